@@ -1,0 +1,82 @@
+cmake_minimum_required(VERSION 3.10)
+project(hbvs)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Portable by default: no -march=native, no -ffast-math (it would break the NaN checks).
+add_compile_options(-Wall -Wextra -Werror)
+
+find_package(catkin REQUIRED COMPONENTS
+  roscpp std_msgs std_srvs sensor_msgs geometry_msgs rosgraph_msgs image_transport cv_bridge
+  tf2 tf2_ros tf2_geometry_msgs rosbag message_generation dynamic_reconfigure)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Eigen3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+add_message_files(FILES ServoStatus.msg)
+add_service_files(FILES SetImage.srv SavePath.srv SetPose.srv SetIllumination.srv)
+generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES hbvs_core
+  CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs
+  DEPENDS OpenCV)
+
+# ---- ROS-free core: histograms, features, control law, renderer, kinematics ----
+add_library(hbvs_core
+  src/core/image_ops.cpp
+  src/core/feature.cpp
+  src/core/control_law.cpp
+  src/core/se3.cpp
+  src/core/scene.cpp
+  src/core/simulation.cpp)
+target_include_directories(hbvs_core PUBLIC include)
+target_include_directories(hbvs_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(hbvs_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
+
+# ---- ROS nodes (thin wrappers) ----
+include_directories(include)
+include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
+add_executable(hbvs_sim src/nodes/hbvs_sim_node.cpp)
+target_link_libraries(hbvs_sim hbvs_core ${catkin_LIBRARIES})
+add_dependencies(hbvs_sim ${PROJECT_NAME}_generate_messages_cpp)
+add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp src/nodes/servo_node.cpp)
+target_link_libraries(hbvs_servo hbvs_core ${catkin_LIBRARIES})
+add_dependencies(hbvs_servo ${PROJECT_NAME}_generate_messages_cpp)
+
+# ---- Benchmark (not a test) ----
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(hbvs_benchmark src/tools/hbvs_benchmark.cpp)
+  target_link_libraries(hbvs_benchmark hbvs_core benchmark::benchmark)
+endif()
+
+install(TARGETS hbvs_core hbvs_sim hbvs_servo
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/hbvs/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config data DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---- Tests ----
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(hbvs_unit_tests
+    test/unit/test_main.cpp
+    test/unit/test_bspline.cpp
+    test/unit/test_scene.cpp
+    test/unit/test_features.cpp
+    test/unit/test_control.cpp
+    test/unit/test_closed_loop.cpp)
+  target_link_libraries(hbvs_unit_tests hbvs_core)
+  target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+  find_package(rostest REQUIRED)
+  foreach(t sim servo_closed_loop servo_bad_input servo_pioneer)
+    add_rostest(test/rostest/${t}.test)
+  endforeach()
+endif()

@@ -1,0 +1,122 @@
+// Visual features of HBVS (section III-IV of Bateux & Marchand, RA-L 2017) and the
+// photometric baseline (eqs. 4-6). All take cv::Mat images and return the stacked error and
+// interaction matrix; no ROS.
+#pragma once
+
+#include "hbvs/types.h"
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hbvs
+{
+enum class FeatureType
+{
+  Intensity,    ///< gray-level histogram, eqs. (7), (14)-(17)
+  HsSynth,      ///< gray image synthesised from hue and saturation, then the intensity pipeline (IV-A3)
+  Hs,           ///< joint hue-saturation histogram, eqs. (18)-(23)
+  Hog,          ///< histogram of (unsigned) gradient orientations weighted by gradient norm, eqs. (24)-(32)
+  Photometric,  ///< baseline: the image itself, SSD, L_I = -grad(I) L_x, eqs. (4)-(6)
+};
+
+/// "intensity", "hs_synth", "hs", "hog", "photometric"; throws std::invalid_argument otherwise.
+FeatureType featureTypeFromString(const std::string& name);
+std::string toString(FeatureType type);
+/// True for the features that need a colour (BGR) image.
+bool needsColour(FeatureType type);
+/// The paper's number of bins: 32 (intensity, hs_synth), 8 per channel (hs), 10 (hog); 0 for photometric.
+int defaultBins(FeatureType type);
+
+/// Parameters of a feature. Defaults are the paper's where it gives them.
+struct FeatureParams
+{
+  FeatureType type = FeatureType::Intensity;
+  int bins = 0;              ///< bins per axis; 0 picks defaultBins(type). Range [2, 256].
+  int grid_rows = 6;         ///< cells along the image height, section III-D. Range [1, 64].
+  int grid_cols = 6;         ///< cells along the image width. Range [1, 64].
+  double cell_overlap = 0.0; ///< each cell grows by this fraction of its size on every side. Range [0, 0.5].
+  double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
+  double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 10].
+  /// hs: hue is meaningless at low saturation, so each pixel is weighted by a C1 smoothstep of its
+  /// saturation rising from 0 at hs_saturation_low to 1 at hs_saturation_high (range 0..1).
+  double hs_saturation_low = 0.05;
+  double hs_saturation_high = 0.2;
+  /// hog: pixels whose gradient norm is below this [gray levels / px] are ignored (their
+  /// orientation is noise and its derivative ~1/|grad|).
+  double hog_min_gradient = 0.5;
+
+  /// Throws std::invalid_argument naming the first bad value and its valid range.
+  void validate() const;
+  int effectiveBins() const { return bins > 0 ? bins : defaultBins(type); }
+};
+
+/// What a feature computes from one image (against the desired one).
+struct FeatureResult
+{
+  /// n x 1 stacked error: the Matusita distance of every cell, eq. (9) (histograms), or the
+  /// mean squared intensity difference of every cell (photometric, for display only).
+  Eigen::VectorXd error;
+  /// n x 6 interaction matrix of `error`, eq. (17) (histograms only; empty for photometric,
+  /// whose N x 6 matrix is never formed).
+  Eigen::MatrixXd L;
+  Matrix6 H = Matrix6::Zero();  ///< L^T L: Gauss-Newton Hessian of eq. (15) (or of eq. (5))
+  Vector6 g = Vector6::Zero();  ///< L^T e: gradient term of eq. (15) (or of eq. (5))
+  double cost = 0.0;            ///< sum of cell distances (histograms) or mean squared difference (photometric)
+  int valid_cells = 0;          ///< cells with a defined histogram in both images
+};
+
+/// A visual feature: set the desired image once, then compute the error and interaction
+/// matrix for each current image. Not thread-safe; one instance per control loop. After the
+/// first call at a given image size, compute() does not allocate.
+class Feature
+{
+public:
+  /// Throws std::invalid_argument on bad parameters or intrinsics.
+  static std::unique_ptr<Feature> create(const FeatureParams& params, const CameraIntrinsics& camera);
+  virtual ~Feature() = default;
+
+  /// Sets the desired image I*. Image: CV_8U or CV_32F (0..255), gray or BGR as the feature
+  /// needs, of the camera's size. Throws std::invalid_argument otherwise.
+  virtual void setDesired(const cv::Mat& image) = 0;
+  bool hasDesired() const { return has_desired_; }
+  /// Computes error and interaction matrix of `image` with respect to the desired image.
+  /// Throws std::invalid_argument on an unsuitable image or when no desired image is set.
+  virtual void compute(const cv::Mat& image, FeatureResult& out) = 0;
+  /// Number of rows of the error vector.
+  virtual int size() const = 0;
+  /// Normalised histogram of cell `cell` of the desired image (empty for photometric), for
+  /// inspection and tests. Bins are row-major (hue, saturation) for hs.
+  virtual std::vector<double> desiredHistogram(int cell) const
+  {
+    (void)cell;
+    return {};
+  }
+  /// The cell rectangles [px].
+  virtual const std::vector<cv::Rect>& cells() const = 0;
+
+  const FeatureParams& params() const { return params_; }
+  const CameraIntrinsics& camera() const { return camera_; }
+  /// Checks type and size of an input image; throws std::invalid_argument naming what to fix.
+  void checkImage(const cv::Mat& image, const char* what) const;
+
+protected:
+  Feature(const FeatureParams& params, const CameraIntrinsics& camera);
+  FeatureParams params_;
+  CameraIntrinsics camera_;
+  bool has_desired_ = false;
+};
+
+/// Photometric baseline with access to the full N x 6 interaction matrix (for tests).
+/// Rows follow the valid pixels in row-major order.
+void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera, const cv::Mat& image,
+                     const cv::Mat& desired, Eigen::VectorXd& e, Eigen::MatrixXd& L);
+
+/// The cell rectangles of a grid over the usable image (a margin of `border` pixels, where
+/// derivatives are not defined, is excluded).
+std::vector<cv::Rect> cellGrid(int width, int height, int rows, int cols, double overlap, int border);
+/// Margin [px] a feature leaves at the image border for its filters.
+int featureBorder(const FeatureParams& params);
+}  // namespace hbvs

@@ -1,0 +1,32 @@
+// Allocation-free image operations of the core (float planes, gray levels 0..255).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <vector>
+
+namespace hbvs
+{
+/// Converts CV_8UC1/CV_8UC3(BGR)/CV_32FC1/CV_32FC3 to a CV_32FC1 gray plane in [0, 255]
+/// (BGR weights 0.114, 0.587, 0.299). Throws std::invalid_argument on other types or empty input.
+void toGrayFloat(const cv::Mat& in, cv::Mat& out);
+/// Converts CV_8UC3/CV_32FC3 (BGR, 0..255) to CV_32FC3. Throws std::invalid_argument otherwise.
+void toBgrFloat(const cv::Mat& in, cv::Mat& out);
+
+/// Separable Gaussian blur of a CV_32FC1 or CV_32FC3 image with standard deviation sigma [px]
+/// (kernel radius ceil(3 sigma)), border replicated; sigma == 0 copies. `tmp` is scratch.
+void gaussianBlur(const cv::Mat& in, cv::Mat& out, double sigma, cv::Mat& tmp, std::vector<float>& kernel);
+/// Kernel radius used by gaussianBlur for sigma [px].
+int blurRadius(double sigma);
+
+/// Central differences of a CV_32FC1 plane: du = (I(u+1) - I(u-1)) / 2, dv likewise [units/px].
+/// The outermost row/column is set to 0 (the feature grids never use it).
+void centralDiff(const cv::Mat& in, cv::Mat& du, cv::Mat& dv);
+/// As centralDiff, for an angle plane in degrees with period `period`: differences are wrapped
+/// into (-period/2, period/2] so that the 0/360 seam of hue gives no spurious gradient.
+void centralDiffCyclic(const cv::Mat& in, cv::Mat& du, cv::Mat& dv, float period);
+
+/// BGR float (0..255) to hue [deg, 0..360), saturation [0..1], value [0..255] planes
+/// (the standard hexcone HSV). Hue is set to 0 where the pixel is gray (max == min).
+void bgrToHsv(const cv::Mat& bgr, cv::Mat& hue, cv::Mat& sat, cv::Mat& val);
+}  // namespace hbvs

@@ -1,0 +1,229 @@
+#include "hbvs/image_ops.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace hbvs
+{
+namespace
+{
+std::string describe(const cv::Mat& m)
+{
+  return std::to_string(m.cols) + "x" + std::to_string(m.rows) + " with " + std::to_string(m.channels()) +
+         " channel(s) of depth " + std::to_string(m.depth());
+}
+}  // namespace
+
+void toGrayFloat(const cv::Mat& in, cv::Mat& out)
+{
+  if (in.empty())
+    throw std::invalid_argument("image is empty");
+  out.create(in.rows, in.cols, CV_32FC1);
+  const int t = in.type();
+  for (int r = 0; r < in.rows; ++r)
+  {
+    float* o = out.ptr<float>(r);
+    if (t == CV_8UC1)
+    {
+      const uchar* p = in.ptr<uchar>(r);
+      for (int c = 0; c < in.cols; ++c)
+        o[c] = p[c];
+    }
+    else if (t == CV_32FC1)
+    {
+      const float* p = in.ptr<float>(r);
+      for (int c = 0; c < in.cols; ++c)
+        o[c] = p[c];
+    }
+    else if (t == CV_8UC3)
+    {
+      const uchar* p = in.ptr<uchar>(r);
+      for (int c = 0; c < in.cols; ++c)
+        o[c] = 0.114f * p[3 * c] + 0.587f * p[3 * c + 1] + 0.299f * p[3 * c + 2];
+    }
+    else if (t == CV_32FC3)
+    {
+      const float* p = in.ptr<float>(r);
+      for (int c = 0; c < in.cols; ++c)
+        o[c] = 0.114f * p[3 * c] + 0.587f * p[3 * c + 1] + 0.299f * p[3 * c + 2];
+    }
+    else
+    {
+      throw std::invalid_argument("unsupported image type (" + describe(in) +
+                                  "): expected 8-bit or float, 1 (gray) or 3 (BGR) channels");
+    }
+  }
+}
+
+void toBgrFloat(const cv::Mat& in, cv::Mat& out)
+{
+  if (in.empty())
+    throw std::invalid_argument("image is empty");
+  if (in.type() == CV_8UC3)
+    in.convertTo(out, CV_32FC3);
+  else if (in.type() == CV_32FC3)
+    in.copyTo(out);
+  else
+    throw std::invalid_argument("colour feature needs a 3-channel BGR image, got " + describe(in));
+}
+
+int blurRadius(double sigma)
+{
+  return sigma > 0.0 ? static_cast<int>(std::ceil(3.0 * sigma)) : 0;
+}
+
+void gaussianBlur(const cv::Mat& in, cv::Mat& out, double sigma, cv::Mat& tmp, std::vector<float>& kernel)
+{
+  if (sigma <= 0.0)
+  {
+    in.copyTo(out);
+    return;
+  }
+  const int rad = blurRadius(sigma);
+  kernel.resize(2 * rad + 1);
+  double sum = 0.0;
+  for (int k = -rad; k <= rad; ++k)
+    sum += (kernel[k + rad] = static_cast<float>(std::exp(-0.5 * k * k / (sigma * sigma))));
+  for (auto& k : kernel)
+    k = static_cast<float>(k / sum);
+  const int ch = in.channels();
+  const int W = in.cols, H = in.rows;
+  tmp.create(H, W, in.type());
+  out.create(H, W, in.type());
+  const float* kk = kernel.data() + rad;
+  // Horizontal pass into tmp.
+  for (int r = 0; r < H; ++r)
+  {
+    const float* p = in.ptr<float>(r);
+    float* o = tmp.ptr<float>(r);
+    for (int c = 0; c < W; ++c)
+    {
+      const bool inner = c >= rad && c + rad < W;
+      for (int k = 0; k < ch; ++k)
+      {
+        float acc = 0.f;
+        if (inner)
+        {
+          const float* q = p + (c * ch + k);
+          for (int j = -rad; j <= rad; ++j)
+            acc += kk[j] * q[j * ch];
+        }
+        else
+        {
+          for (int j = -rad; j <= rad; ++j)
+          {
+            const int cc = std::min(std::max(c + j, 0), W - 1);
+            acc += kk[j] * p[cc * ch + k];
+          }
+        }
+        o[c * ch + k] = acc;
+      }
+    }
+  }
+  // Vertical pass into out, row by row (cache friendly).
+  const int n = W * ch;
+  for (int r = 0; r < H; ++r)
+  {
+    float* o = out.ptr<float>(r);
+    for (int i = 0; i < n; ++i)
+      o[i] = 0.f;
+    for (int j = -rad; j <= rad; ++j)
+    {
+      const int rr = std::min(std::max(r + j, 0), H - 1);
+      const float* q = tmp.ptr<float>(rr);
+      const float w = kk[j];
+      for (int i = 0; i < n; ++i)
+        o[i] += w * q[i];
+    }
+  }
+}
+
+namespace
+{
+template <class Wrap>
+void diffImpl(const cv::Mat& in, cv::Mat& du, cv::Mat& dv, Wrap wrap)
+{
+  CV_Assert(in.type() == CV_32FC1);
+  const int W = in.cols, H = in.rows;
+  du.create(H, W, CV_32FC1);
+  dv.create(H, W, CV_32FC1);
+  for (int r = 0; r < H; ++r)
+  {
+    float* pu = du.ptr<float>(r);
+    float* pv = dv.ptr<float>(r);
+    if (r == 0 || r == H - 1)
+    {
+      for (int c = 0; c < W; ++c)
+        pu[c] = pv[c] = 0.f;
+      continue;
+    }
+    const float* p = in.ptr<float>(r);
+    const float* up = in.ptr<float>(r - 1);
+    const float* dn = in.ptr<float>(r + 1);
+    pu[0] = pv[0] = pu[W - 1] = pv[W - 1] = 0.f;
+    for (int c = 1; c < W - 1; ++c)
+    {
+      pu[c] = 0.5f * wrap(p[c + 1] - p[c - 1]);
+      pv[c] = 0.5f * wrap(dn[c] - up[c]);
+    }
+  }
+}
+}  // namespace
+
+void centralDiff(const cv::Mat& in, cv::Mat& du, cv::Mat& dv)
+{
+  diffImpl(in, du, dv, [](float d) { return d; });
+}
+
+void centralDiffCyclic(const cv::Mat& in, cv::Mat& du, cv::Mat& dv, float period)
+{
+  const float half = 0.5f * period;
+  diffImpl(in, du, dv, [period, half](float d) {
+    if (d > half)
+      d -= period;
+    else if (d <= -half)
+      d += period;
+    return d;
+  });
+}
+
+void bgrToHsv(const cv::Mat& bgr, cv::Mat& hue, cv::Mat& sat, cv::Mat& val)
+{
+  CV_Assert(bgr.type() == CV_32FC3);
+  hue.create(bgr.rows, bgr.cols, CV_32FC1);
+  sat.create(bgr.rows, bgr.cols, CV_32FC1);
+  val.create(bgr.rows, bgr.cols, CV_32FC1);
+  for (int r = 0; r < bgr.rows; ++r)
+  {
+    const float* p = bgr.ptr<float>(r);
+    float* h = hue.ptr<float>(r);
+    float* s = sat.ptr<float>(r);
+    float* v = val.ptr<float>(r);
+    for (int c = 0; c < bgr.cols; ++c)
+    {
+      const float b = p[3 * c], g = p[3 * c + 1], rr = p[3 * c + 2];
+      const float mx = std::max(rr, std::max(g, b));
+      const float mn = std::min(rr, std::min(g, b));
+      const float d = mx - mn;
+      v[c] = mx;
+      s[c] = mx > 0.f ? d / mx : 0.f;
+      float hh = 0.f;
+      if (d > 0.f)
+      {
+        if (mx == rr)
+          hh = 60.f * (g - b) / d;
+        else if (mx == g)
+          hh = 120.f + 60.f * (b - rr) / d;
+        else
+          hh = 240.f + 60.f * (rr - g) / d;
+        if (hh < 0.f)
+          hh += 360.f;
+        if (hh >= 360.f)
+          hh -= 360.f;
+      }
+      h[c] = hh;
+    }
+  }
+}
+}  // namespace hbvs

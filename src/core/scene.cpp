@@ -1,0 +1,325 @@
+#include "hbvs/scene.h"
+#include "hbvs/se3.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace hbvs
+{
+Plane makePlane(const std::string& image_path, double width, double height, const Pose& T_world_plane,
+                double pixels_per_metre, double texture_blur)
+{
+  cv::Mat img = cv::imread(image_path, cv::IMREAD_COLOR);
+  if (img.empty())
+    throw std::invalid_argument("cannot read texture image '" + image_path + "'");
+  if (!(width > 0.0) || !(height >= 0.0))
+    throw std::invalid_argument("plane size " + std::to_string(width) + " x " + std::to_string(height) +
+                                " m: width must be > 0, height >= 0 (0: from the aspect ratio)");
+  Plane p;
+  p.width = width;
+  p.height = height > 0.0 ? height : width * img.rows / img.cols;
+  if (pixels_per_metre > 0.0)
+  {
+    const int tw = std::max(2, static_cast<int>(std::lround(p.width * pixels_per_metre)));
+    const int th = std::max(2, static_cast<int>(std::lround(p.height * pixels_per_metre)));
+    cv::Mat r;
+    cv::resize(img, r, cv::Size(tw, th), 0, 0, tw < img.cols ? cv::INTER_AREA : cv::INTER_LINEAR);
+    img = r;
+  }
+  img.convertTo(p.texture, CV_32FC3);
+  if (texture_blur > 0.0)
+    cv::GaussianBlur(p.texture, p.texture, cv::Size(), texture_blur, texture_blur, cv::BORDER_REPLICATE);
+  p.T_world_plane = T_world_plane;
+  return p;
+}
+
+Scene loadScene(const std::string& yaml_path, const std::string& data_dir)
+{
+  YAML::Node root;
+  try
+  {
+    root = YAML::LoadFile(yaml_path);
+  }
+  catch (const std::exception& e)
+  {
+    throw std::invalid_argument("cannot load scene '" + yaml_path + "': " + e.what());
+  }
+  Scene s;
+  try
+  {
+    if (root["background"])
+    {
+      const auto b = root["background"].as<std::vector<double>>();
+      if (b.size() != 3)
+        throw std::invalid_argument("background needs 3 values [b, g, r]");
+      s.background = cv::Vec3f(b[0], b[1], b[2]);
+    }
+    const double ppm = root["pixels_per_metre"] ? root["pixels_per_metre"].as<double>() : 0.0;
+    const double blur = root["texture_blur"] ? root["texture_blur"].as<double>() : 0.0;
+    if (!root["planes"] || !root["planes"].IsSequence() || root["planes"].size() == 0)
+      throw std::invalid_argument("no 'planes' list");
+    for (const auto& n : root["planes"])
+    {
+      const std::string tex = n["texture"].as<std::string>();
+      const double w = n["width"].as<double>();
+      const double h = n["height"] ? n["height"].as<double>() : 0.0;
+      std::vector<double> pos{0, 0, 0}, rpy{0, 0, 0};
+      if (n["position"])
+        pos = n["position"].as<std::vector<double>>();
+      if (n["rpy_deg"])
+        rpy = n["rpy_deg"].as<std::vector<double>>();
+      if (pos.size() != 3 || rpy.size() != 3)
+        throw std::invalid_argument("position and rpy_deg need 3 values");
+      const double d = M_PI / 180.0;
+      const double plane_ppm = n["pixels_per_metre"] ? n["pixels_per_metre"].as<double>() : ppm;
+      const double plane_blur = n["texture_blur"] ? n["texture_blur"].as<double>() : blur;
+      const std::string path = (!tex.empty() && tex[0] == '/') ? tex : data_dir + "/" + tex;
+      s.planes.push_back(
+          makePlane(path, w, h, poseFromXyzRpy(pos[0], pos[1], pos[2], rpy[0] * d, rpy[1] * d, rpy[2] * d), plane_ppm,
+                   plane_blur));
+    }
+  }
+  catch (const YAML::Exception& e)
+  {
+    throw std::invalid_argument("scene '" + yaml_path + "': " + e.what());
+  }
+  catch (const std::invalid_argument& e)
+  {
+    throw std::invalid_argument("scene '" + yaml_path + "': " + e.what());
+  }
+  return s;
+}
+
+void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam)
+{
+  const int W = cam.width, H = cam.height;
+  rad_.create(H, W, CV_32FC3);
+  zbuf_.create(H, W, CV_32FC1);
+  rad_.setTo(scene.background);
+  zbuf_.setTo(0.f);
+  const Eigen::Matrix3d K = cam.K(), Kinv = K.inverse();
+  const Pose T_cam_world = T_world_cam.inverse();
+  for (const Plane& pl : scene.planes)
+  {
+    const Pose T = T_cam_world * pl.T_world_plane;
+    const Eigen::Matrix3d R = T.linear();
+    const Eigen::Vector3d t = T.translation();
+    const int tw = pl.texture.cols, th = pl.texture.rows;
+    const double ku = pl.width / tw, kv = pl.height / th;
+    // Texture pixel (s, q) -> camera point A (s, q, 1): plane-induced homography K A.
+    Eigen::Matrix3d A;
+    A.col(0) = R.col(0) * ku;
+    A.col(1) = R.col(1) * kv;
+    A.col(2) = t + R.col(0) * (0.5 * ku - 0.5 * pl.width) + R.col(1) * (0.5 * kv - 0.5 * pl.height);
+    const Eigen::Matrix3d KA = K * A;
+    if (std::fabs(KA.determinant()) < 1e-12)
+      continue;  // seen edge-on
+    const Eigen::Matrix3d G = KA.inverse();
+    // Inverse depth along pixel rays: 1/Z = n . K^-1 (u, v, 1) / (n . t), linear in (u, v).
+    const Eigen::Vector3d nrm = R.col(2);
+    const double nt = nrm.dot(t);
+    if (std::fabs(nt) < 1e-12)
+      continue;  // the camera centre lies on the plane
+    const Eigen::Vector3d iz = (Kinv.transpose() * nrm) / nt;
+    const float smax = tw - 1, qmax = th - 1;
+    for (int v = 0; v < H; ++v)
+    {
+      float* out = rad_.ptr<float>(v);
+      float* zb = zbuf_.ptr<float>(v);
+      double hx = G(0, 1) * v + G(0, 2), hy = G(1, 1) * v + G(1, 2), hw = G(2, 1) * v + G(2, 2);
+      double izv = iz[1] * v + iz[2];
+      for (int u = 0; u < W; ++u, hx += G(0, 0), hy += G(1, 0), hw += G(2, 0), izv += iz[0])
+      {
+        if (!(izv > 0.0))
+          continue;  // behind the camera
+        const float z = static_cast<float>(1.0 / izv);
+        if (zb[u] > 0.f && zb[u] <= z)
+          continue;  // a nearer plane already drew here
+        const double inv = 1.0 / hw;
+        const float s = static_cast<float>(hx * inv), q = static_cast<float>(hy * inv);
+        if (!(s >= -0.5f && s <= smax + 0.5f && q >= -0.5f && q <= qmax + 0.5f))
+          continue;
+        const float sc = std::min(std::max(s, 0.f), smax), qc = std::min(std::max(q, 0.f), qmax);
+        int s0 = static_cast<int>(sc), q0 = static_cast<int>(qc);
+        s0 = std::min(s0, tw - 2);
+        q0 = std::min(q0, th - 2);
+        const float a = sc - s0, b = qc - q0;
+        const float* t0 = pl.texture.ptr<float>(q0) + 3 * s0;
+        const float* t1 = pl.texture.ptr<float>(q0 + 1) + 3 * s0;
+        const float w00 = (1 - a) * (1 - b), w01 = a * (1 - b), w10 = (1 - a) * b, w11 = a * b;
+        for (int k = 0; k < 3; ++k)
+          out[3 * u + k] = w00 * t0[k] + w01 * t0[3 + k] + w10 * t1[k] + w11 * t1[3 + k];
+        zb[u] = z;
+      }
+    }
+  }
+}
+
+void Renderer::convert(int type, cv::Mat& out) const
+{
+  switch (type)
+  {
+    case CV_32FC3:
+      rad_.copyTo(out);
+      break;
+    case CV_8UC3:
+      rad_.convertTo(out, CV_8UC3);  // rounds and saturates to 0..255
+      break;
+    case CV_32FC1:
+    case CV_8UC1:
+    {
+      out.create(rad_.rows, rad_.cols, type);
+      for (int r = 0; r < rad_.rows; ++r)
+      {
+        const float* p = rad_.ptr<float>(r);
+        if (type == CV_32FC1)
+        {
+          float* o = out.ptr<float>(r);
+          for (int c = 0; c < rad_.cols; ++c)
+            o[c] = 0.114f * p[3 * c] + 0.587f * p[3 * c + 1] + 0.299f * p[3 * c + 2];
+        }
+        else
+        {
+          uchar* o = out.ptr<uchar>(r);
+          for (int c = 0; c < rad_.cols; ++c)
+            o[c] = cv::saturate_cast<uchar>(0.114f * p[3 * c] + 0.587f * p[3 * c + 1] + 0.299f * p[3 * c + 2]);
+        }
+      }
+      break;
+    }
+    default:
+      throw std::invalid_argument("render: output type must be CV_8UC1, CV_8UC3, CV_32FC1 or CV_32FC3");
+  }
+}
+
+void Renderer::render(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam, int type, cv::Mat& out)
+{
+  cam.validate();
+  renderRadiance(scene, cam, T_world_cam);
+  convert(type, out);
+}
+
+void Renderer::render(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam, int type, cv::Mat& out,
+                      const ImageEffects& fx, double t, std::mt19937& rng)
+{
+  cam.validate();
+  if (!(fx.illumination >= 0.0) || !(fx.noise_sigma >= 0.0))
+    throw std::invalid_argument("image effects: illumination and noise_sigma must be >= 0");
+  renderRadiance(scene, cam, T_world_cam);
+  if (fx.illumination != 1.0)
+    rad_ *= fx.illumination;
+  if (fx.occluder)
+  {
+    const int W = cam.width, H = cam.height;
+    const double span = 1.0 + fx.occluder_rect.width;  // crosses the view, then starts over
+    double x0 = fx.occluder_rect.x + fx.occluder_speed * t;
+    x0 = std::fmod(x0 + fx.occluder_rect.width, span);
+    if (x0 < 0)
+      x0 += span;
+    x0 -= fx.occluder_rect.width;
+    const cv::Rect box(static_cast<int>(std::lround(x0 * W)), static_cast<int>(std::lround(fx.occluder_rect.y * H)),
+                       std::max(1, static_cast<int>(std::lround(fx.occluder_rect.width * W))),
+                       std::max(1, static_cast<int>(std::lround(fx.occluder_rect.height * H))));
+    const cv::Rect vis = box & cv::Rect(0, 0, W, H);
+    if (vis.area() > 0)
+    {
+      if (fx.occluder_texture.empty())
+        rad_(vis).setTo(cv::Scalar(90, 60, 160) * fx.illumination);
+      else
+      {
+        cv::Mat tex;
+        cv::resize(fx.occluder_texture, tex, box.size(), 0, 0, cv::INTER_LINEAR);
+        cv::Mat part = tex(cv::Rect(vis.x - box.x, vis.y - box.y, vis.width, vis.height)) * fx.illumination;
+        part.copyTo(rad_(vis));
+      }
+    }
+  }
+  if (fx.noise_sigma > 0.0)
+  {
+    std::normal_distribution<float> n(0.f, static_cast<float>(fx.noise_sigma));
+    for (int r = 0; r < rad_.rows; ++r)
+    {
+      float* p = rad_.ptr<float>(r);
+      for (int c = 0; c < rad_.cols * 3; ++c)
+        p[c] += n(rng);
+    }
+  }
+  if (type == CV_32FC1 || type == CV_32FC3)
+    cv::max(cv::min(rad_, 255.0), 0.0, rad_);
+  convert(type, out);
+}
+
+bool projectPoint(const CameraIntrinsics& cam, const Pose& T_world_cam, const Eigen::Vector3d& p_world,
+                  Eigen::Vector2d& uv)
+{
+  const Eigen::Vector3d p = T_world_cam.inverse() * p_world;
+  if (!(p.z() > 0.0))
+    return false;
+  uv << cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy;
+  return true;
+}
+
+void GantryCamera::step(const Twist& twist, double dt)
+{
+  if (!(dt > 0.0) || !twist.allFinite())
+    throw std::invalid_argument("GantryCamera::step: dt must be > 0 and the twist finite");
+  Twist v = twist;
+  const double nl = v.head<3>().norm(), na = v.tail<3>().norm();
+  if (max_linear > 0.0 && nl > max_linear)
+    v.head<3>() *= max_linear / nl;
+  if (max_angular > 0.0 && na > max_angular)
+    v.tail<3>() *= max_angular / na;
+  pose_ = pose_ * se3Exp(v, dt);
+}
+
+void UnicycleRobot::step(double v, double w, double dt)
+{
+  if (!(dt > 0.0) || !std::isfinite(v) || !std::isfinite(w))
+    throw std::invalid_argument("UnicycleRobot::step: dt must be > 0 and the command finite");
+  if (max_linear > 0.0)
+    v = std::min(std::max(v, -max_linear), max_linear);
+  if (max_angular > 0.0)
+    w = std::min(std::max(w, -max_angular), max_angular);
+  const double dth = w * dt;
+  if (std::fabs(dth) < 1e-9)
+  {
+    x_ += v * dt * std::cos(yaw_ + 0.5 * dth);
+    y_ += v * dt * std::sin(yaw_ + 0.5 * dth);
+  }
+  else
+  {
+    const double r = v / w;
+    x_ += r * (std::sin(yaw_ + dth) - std::sin(yaw_));
+    y_ += -r * (std::cos(yaw_ + dth) - std::cos(yaw_));
+  }
+  yaw_ = std::remainder(yaw_ + dth, 2.0 * M_PI);
+}
+
+Pose UnicycleRobot::basePose() const
+{
+  Pose T = Pose::Identity();
+  T.linear() = Eigen::AngleAxisd(yaw_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(x_, y_, 0.0);
+  return T;
+}
+
+Pose UnicycleRobot::cameraPose() const
+{
+  return basePose() * T_base_cam_;
+}
+
+Pose forwardCameraMount(double forward, double height)
+{
+  Pose T = Pose::Identity();
+  Eigen::Matrix3d R;
+  // columns: optical x, y, z expressed in base_link
+  R << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  T.linear() = R;
+  T.translation() = Eigen::Vector3d(forward, 0.0, height);
+  return T;
+}
+}  // namespace hbvs

@@ -1,0 +1,118 @@
+#include "hbvs/control_law.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+using namespace hbvs;
+
+namespace
+{
+void randomSystem(Matrix6& H, Vector6& g, unsigned seed)
+{
+  std::srand(seed);
+  const Eigen::MatrixXd L = Eigen::MatrixXd::Random(36, 6);
+  const Eigen::VectorXd e = Eigen::VectorXd::Random(36);
+  H = L.transpose() * L;
+  g = L.transpose() * e;
+}
+}  // namespace
+
+TEST(ControlLaw, SolvesTheLevenbergMarquardtStep)
+{
+  Matrix6 H;
+  Vector6 g;
+  randomSystem(H, g, 1);
+  ControlParams p;
+  p.lambda = 0.7;
+  p.mu = 0.01;
+  bool ok = false;
+  const Twist v = computeVelocity(H, g, p, &ok);
+  ASSERT_TRUE(ok);
+  // eq. (15): (H + mu diag H) v = -lambda g
+  const Matrix6 A = H + p.mu * Matrix6(H.diagonal().asDiagonal());
+  EXPECT_LT((A * v + p.lambda * g).norm(), 1e-10 * g.norm());
+}
+
+TEST(ControlLaw, ZeroErrorGivesZeroVelocity)
+{
+  Matrix6 H;
+  Vector6 g;
+  randomSystem(H, g, 2);
+  bool ok = false;
+  const Twist v = computeVelocity(H, Vector6::Zero(), ControlParams(), &ok);
+  EXPECT_TRUE(ok);
+  EXPECT_EQ(v.squaredNorm(), 0.0);
+  // Degenerate: nothing seen at all.
+  EXPECT_EQ(computeVelocity(Matrix6::Zero(), Vector6::Zero(), ControlParams()).squaredNorm(), 0.0);
+}
+
+TEST(ControlLaw, MaskLeavesOtherDofExactlyZeroAndSolvesReducedSystem)
+{
+  Matrix6 H;
+  Vector6 g;
+  randomSystem(H, g, 3);
+  ControlParams p;
+  p.dof_mask = {false, false, false, false, true, false};  // Pioneer: rotation about the camera's y
+  const Twist v = computeVelocity(H, g, p);
+  for (int i = 0; i < 6; ++i)
+  {
+    if (i != 4)
+    {
+      EXPECT_EQ(v[i], 0.0);
+    }
+  }
+  EXPECT_NEAR(v[4], -p.lambda * g[4] / (H(4, 4) * (1 + p.mu)), 1e-12);
+  p.dof_mask = {true, true, false, false, false, true};
+  const Twist w = computeVelocity(H, g, p);
+  EXPECT_EQ(w[2], 0.0);
+  EXPECT_EQ(w[3], 0.0);
+  EXPECT_EQ(w[4], 0.0);
+  EXPECT_NE(w[0], 0.0);
+}
+
+TEST(ControlLaw, SaturationKeepsDirection)
+{
+  Matrix6 H;
+  Vector6 g;
+  randomSystem(H, g, 4);
+  ControlParams p;
+  const Twist free = computeVelocity(H, g, p);
+  p.max_linear = 0.25 * free.head<3>().norm();
+  p.max_angular = 0.5 * free.tail<3>().norm();
+  const Twist v = computeVelocity(H, g, p);
+  EXPECT_NEAR(v.head<3>().norm(), p.max_linear, 1e-12);
+  EXPECT_NEAR(v.tail<3>().norm(), p.max_angular, 1e-12);
+  EXPECT_NEAR(v.head<3>().normalized().dot(free.head<3>().normalized()), 1.0, 1e-12);
+}
+
+TEST(ControlLaw, NeverReturnsNaN)
+{
+  Matrix6 H = Matrix6::Identity();
+  Vector6 g = Vector6::Ones();
+  g[2] = std::numeric_limits<double>::quiet_NaN();
+  bool ok = true;
+  EXPECT_TRUE(computeVelocity(H, g, ControlParams(), &ok).allFinite());
+  EXPECT_FALSE(ok);
+  // A servoed DoF the feature cannot see (zero column): refused, zero twist.
+  H(3, 3) = 0.0;
+  g = Vector6::Ones();
+  EXPECT_EQ(computeVelocity(H, g, ControlParams(), &ok).squaredNorm(), 0.0);
+  EXPECT_FALSE(ok);
+}
+
+TEST(ControlLaw, InvalidParametersThrow)
+{
+  ControlParams p;
+  p.lambda = 0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = ControlParams();
+  p.mu = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = ControlParams();
+  p.dof_mask = {false, false, false, false, false, false};
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = ControlParams();
+  p.max_linear = std::nan("");
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+}

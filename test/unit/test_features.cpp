@@ -1,0 +1,236 @@
+#include "hbvs/feature.h"
+#include "hbvs/control_law.h"
+#include "test_helpers.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <numeric>
+
+using namespace hbvs;
+using hbvs_test::kDeg;
+
+namespace
+{
+const FeatureType kAll[] = {FeatureType::Intensity, FeatureType::HsSynth, FeatureType::Hs, FeatureType::Hog,
+                            FeatureType::Photometric};
+const FeatureType kHistograms[] = {FeatureType::Intensity, FeatureType::HsSynth, FeatureType::Hs, FeatureType::Hog};
+
+FeatureParams paramsFor(FeatureType t)
+{
+  FeatureParams p;
+  p.type = t;
+  p.depth = 0.8;
+  return p;
+}
+
+/// The error vector of `f` at pose T, and for the photometric feature the pixel errors.
+Eigen::VectorXd errorAt(Feature& f, const Scene& s, const CameraIntrinsics& cam, const Pose& T, const cv::Mat& desired)
+{
+  Renderer r;
+  cv::Mat img;
+  r.render(s, cam, T, CV_32FC3, img);
+  if (f.params().type == FeatureType::Photometric)
+  {
+    Eigen::VectorXd e;
+    Eigen::MatrixXd L;
+    photometricFull(f.params(), cam, img, desired, e, L);
+    return e;
+  }
+  FeatureResult res;
+  f.compute(img, res);
+  return res.error;
+}
+}  // namespace
+
+TEST(Histograms, NormalisedInEveryCell)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat img;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, img);
+  for (FeatureType t : kHistograms)
+  {
+    auto f = Feature::create(paramsFor(t), cam);
+    f->setDesired(img);
+    ASSERT_EQ(f->size(), 36);
+    for (int c = 0; c < f->size(); ++c)
+    {
+      const std::vector<double> p = f->desiredHistogram(c);
+      ASSERT_EQ(static_cast<int>(p.size()), t == FeatureType::Hs ? 64 : defaultBins(t));
+      EXPECT_NEAR(std::accumulate(p.begin(), p.end(), 0.0), 1.0, 1e-9) << toString(t) << " cell " << c;
+      for (double v : p)
+        EXPECT_GE(v, 0.0);
+    }
+  }
+}
+
+TEST(Histograms, ClampedAxisKeepsMassAtTheEnds)
+{
+  // A black and a white image: all mass in the first / last intensity bin, nothing lost.
+  const CameraIntrinsics cam = hbvs_test::camera(96, 72);
+  FeatureParams p = paramsFor(FeatureType::Intensity);
+  for (int level : {0, 255})
+  {
+    auto f = Feature::create(p, cam);
+    f->setDesired(cv::Mat(72, 96, CV_8UC1, cv::Scalar(level)));
+    const std::vector<double> h = f->desiredHistogram(7);
+    const double end = level == 0 ? h.front() : h.back();
+    EXPECT_NEAR(end, 1.0 - 0.125, 1e-5);  // phi(0) + phi(1) folded = 0.875, phi(1) in the neighbour
+    EXPECT_NEAR(std::accumulate(h.begin(), h.end(), 0.0), 1.0, 1e-12);
+  }
+}
+
+TEST(Histograms, CyclicOrientationAxisIsContinuousAcrossPi)
+{
+  // Ramps whose gradient orientation is just below and just above pi (unsigned: just above 0).
+  const CameraIntrinsics cam = hbvs_test::camera(96, 72);
+  FeatureParams p = paramsFor(FeatureType::Hog);
+  p.grid_rows = p.grid_cols = 1;
+  p.blur_sigma = 0.0;
+  auto hist = [&](double theta) {
+    cv::Mat img(72, 96, CV_32FC1);
+    for (int r = 0; r < 72; ++r)
+      for (int c = 0; c < 96; ++c)
+        img.at<float>(r, c) = static_cast<float>(128.0 + 1.5 * (std::cos(theta) * c + std::sin(theta) * r));
+    auto f = Feature::create(p, cam);
+    f->setDesired(img);
+    return f->desiredHistogram(0);
+  };
+  const double eps = 1e-3;
+  const auto a = hist(M_PI - eps), b = hist(M_PI + eps), c = hist(M_PI / 2);
+  double dab = 0, dac = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+  {
+    dab += std::fabs(a[i] - b[i]);
+    dac += std::fabs(a[i] - c[i]);
+  }
+  EXPECT_LT(dab, 0.02);  // neighbours across the seam
+  EXPECT_GT(dac, 1.0);   // a really different orientation
+  // Orientation ~pi == 0 (unsigned): bin 0 takes phi(0), its cyclic neighbours 9 and 1 phi(1).
+  EXPECT_NEAR(a.front(), 0.75, 0.01);
+  EXPECT_NEAR(a.back(), 0.125, 0.01);
+  EXPECT_NEAR(a[1], 0.125, 0.01);
+}
+
+TEST(Features, ZeroErrorAtTheDesiredImage)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat img;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, img);
+  ControlParams cp;
+  for (FeatureType t : kAll)
+  {
+    auto f = Feature::create(paramsFor(t), cam);
+    f->setDesired(img);
+    FeatureResult res;
+    f->compute(img, res);
+    EXPECT_EQ(res.cost, 0.0) << toString(t);
+    EXPECT_EQ(res.g.squaredNorm(), 0.0) << toString(t);
+    bool ok = false;
+    const Twist v = computeVelocity(res.H, res.g, cp, &ok);
+    EXPECT_TRUE(ok);
+    EXPECT_EQ(v.squaredNorm(), 0.0) << toString(t);
+  }
+}
+
+TEST(Features, BadImagesAreRefusedWithClearErrors)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  auto expectThrow = [](auto fn, const std::string& needle) {
+    try
+    {
+      fn();
+      ADD_FAILURE() << "no exception, expected one mentioning '" << needle << "'";
+    }
+    catch (const std::invalid_argument& e)
+    {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  auto f = Feature::create(paramsFor(FeatureType::Hs), cam);
+  expectThrow([&] { f->setDesired(cv::Mat()); }, "empty");
+  expectThrow([&] { f->setDesired(cv::Mat(240, 320, CV_8UC1, cv::Scalar(3))); }, "colour");
+  expectThrow([&] { f->setDesired(cv::Mat(100, 320, CV_8UC3)); }, "320x240");
+  expectThrow([&] { f->setDesired(cv::Mat(240, 320, CV_16UC3)); }, "8-bit or float");
+  FeatureResult res;
+  expectThrow([&] { f->compute(cv::Mat(240, 320, CV_8UC3), res); }, "no desired image");
+  cv::Mat nan(240, 320, CV_32FC3, cv::Scalar(1, 2, 3));
+  nan.at<cv::Vec3f>(10, 10)[1] = std::numeric_limits<float>::quiet_NaN();
+  expectThrow([&] { f->setDesired(nan); }, "NaN");
+  FeatureParams p;
+  p.bins = 1;
+  expectThrow([&] { Feature::create(p, cam); }, "bins = 1");
+  p = FeatureParams();
+  p.depth = -1;
+  expectThrow([&] { Feature::create(p, cam); }, "depth");
+  p = FeatureParams();
+  p.grid_rows = 40;
+  expectThrow([&] { Feature::create(p, hbvs_test::camera(96, 72)); }, "too small");
+  CameraIntrinsics bad = cam;
+  bad.fx = 0;
+  expectThrow([&] { Feature::create(FeatureParams(), bad); }, "uncalibrated");
+  expectThrow([&] { featureTypeFromString("sift"); }, "valid are");
+}
+
+// The analytic interaction matrix of every feature against central finite differences of the
+// rendered scene along each of the 6 DoF. Column agreement is measured by the cosine between
+// the analytic and numeric columns over all cells (all pixels for photometric) and the ratio of
+// their norms. The model's approximations (constant depth Z, the OFCE on a discretely filtered
+// image) keep them from being identical; a wrong sign, axis or factor would fail by far.
+class InteractionMatrix : public ::testing::TestWithParam<FeatureType>
+{
+};
+
+TEST_P(InteractionMatrix, MatchesFiniteDifferences)
+{
+  const FeatureType t = GetParam();
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  const Pose desired = hbvs_test::desiredPose();
+  const Pose current = desired * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg);
+  Renderer r;
+  cv::Mat dimg, cimg;
+  r.render(s, cam, desired, CV_32FC3, dimg);
+  r.render(s, cam, current, CV_32FC3, cimg);
+  auto f = Feature::create(paramsFor(t), cam);
+  f->setDesired(dimg);
+  Eigen::MatrixXd L;
+  if (t == FeatureType::Photometric)
+  {
+    Eigen::VectorXd e;
+    photometricFull(f->params(), cam, cimg, dimg, e, L);
+  }
+  else
+  {
+    FeatureResult res;
+    f->compute(cimg, res);
+    L = res.L;
+    EXPECT_EQ(res.valid_cells, f->size());
+  }
+  const double h[6] = {1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3};
+  const char* names[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
+  for (int k = 0; k < 6; ++k)
+  {
+    Twist xi = Twist::Zero();
+    xi[k] = h[k];
+    const Eigen::VectorXd ep = errorAt(*f, s, cam, current * se3Exp(xi, 1.0), dimg);
+    const Eigen::VectorXd em = errorAt(*f, s, cam, current * se3Exp(-xi, 1.0), dimg);
+    const Eigen::VectorXd fd = (ep - em) / (2 * h[k]);
+    const Eigen::VectorXd an = L.col(k);
+    const double cosine = an.dot(fd) / (an.norm() * fd.norm());
+    const double ratio = an.norm() / fd.norm();
+    std::printf("[ %-11s ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", toString(t).c_str(), names[k], cosine,
+                ratio);
+    EXPECT_GE(cosine, 0.9) << toString(t) << " " << names[k];
+    EXPECT_GT(ratio, 0.75) << toString(t) << " " << names[k];
+    EXPECT_LT(ratio, 1.33) << toString(t) << " " << names[k];
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllFeatures, InteractionMatrix, ::testing::ValuesIn(kAll),
+                         [](const ::testing::TestParamInfo<FeatureType>& i) { return toString(i.param); });
