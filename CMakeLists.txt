@@ -17,14 +17,15 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 
-add_message_files(FILES ServoStatus.msg)
+add_message_files(FILES ServoStatus.msg SimPoseError.msg)
 add_service_files(FILES SetImage.srv SavePath.srv SetPose.srv SetIllumination.srv)
 generate_messages(DEPENDENCIES std_msgs sensor_msgs geometry_msgs)
+generate_dynamic_reconfigure_options(cfg/Servo.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES hbvs_core
-  CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs
+  CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs dynamic_reconfigure
   DEPENDS OpenCV)
 
 # ---- ROS-free core: histograms, features, control law, renderer, kinematics ----
@@ -42,12 +43,12 @@ target_link_libraries(hbvs_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
 # ---- ROS nodes (thin wrappers) ----
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
-add_executable(hbvs_sim src/nodes/hbvs_sim_node.cpp)
+add_executable(hbvs_sim src/nodes/hbvs_sim_node.cpp src/nodes/sim_node.cpp)
 target_link_libraries(hbvs_sim hbvs_core ${catkin_LIBRARIES})
 add_dependencies(hbvs_sim ${PROJECT_NAME}_generate_messages_cpp)
 add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp src/nodes/servo_node.cpp)
 target_link_libraries(hbvs_servo hbvs_core ${catkin_LIBRARIES})
-add_dependencies(hbvs_servo ${PROJECT_NAME}_generate_messages_cpp)
+add_dependencies(hbvs_servo ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
 # ---- Benchmark (not a test) ----
 find_package(benchmark QUIET)
@@ -76,7 +77,12 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
   find_package(rostest REQUIRED)
-  foreach(t sim servo_closed_loop servo_bad_input servo_pioneer)
-    add_rostest(test/rostest/${t}.test)
+  # rostests start the nodes: make sure they are built (catkin_make run_tests builds tests only).
+  add_custom_target(hbvs_rostest_deps DEPENDS hbvs_sim hbvs_servo)
+  foreach(t sim sim_realtime servo_bad_input servo_pioneer)
+    add_rostest(test/rostest/${t}.test DEPENDENCIES hbvs_rostest_deps)
+  endforeach()
+  foreach(f intensity hs_synth hs hog photometric)
+    add_rostest(test/rostest/servo_closed_loop.test ARGS feature:=${f} DEPENDENCIES hbvs_rostest_deps)
   endforeach()
 endif()

@@ -40,6 +40,14 @@ struct FeatureParams
   double cell_overlap = 0.0; ///< each cell grows by this fraction of its size on every side. Range [0, 0.5].
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
   double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 10].
+  /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
+  /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
+  /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
+  /// the total Matusita distance itself, whose residual grows linearly with the pose error and
+  /// gives Gauss-Newton its full step -- while cells closer than eps behave like rho / (2 eps), a
+  /// smooth residual whose Jacobian does not flip direction on image noise at convergence.
+  bool hellinger = true;
+  double hellinger_epsilon = 2e-3;  ///< eps above, in units of sqrt(rho). Range [0, 1].
   /// hs: hue is meaningless at low saturation, so each pixel is weighted by a C1 smoothstep of its
   /// saturation rising from 0 at hs_saturation_low to 1 at hs_saturation_high (range 0..1).
   double hs_saturation_low = 0.05;
@@ -56,7 +64,8 @@ struct FeatureParams
 /// What a feature computes from one image (against the desired one).
 struct FeatureResult
 {
-  /// n x 1 stacked error: the Matusita distance of every cell, eq. (9) (histograms), or the
+  /// n x 1 stacked error: the Matusita distance of every cell, eq. (9), or its square root
+  /// (FeatureParams::hellinger) (histograms), or the
   /// mean squared intensity difference of every cell (photometric, for display only).
   Eigen::VectorXd error;
   /// n x 6 interaction matrix of `error`, eq. (17) (histograms only; empty for photometric,
@@ -64,7 +73,7 @@ struct FeatureResult
   Eigen::MatrixXd L;
   Matrix6 H = Matrix6::Zero();  ///< L^T L: Gauss-Newton Hessian of eq. (15) (or of eq. (5))
   Vector6 g = Vector6::Zero();  ///< L^T e: gradient term of eq. (15) (or of eq. (5))
-  double cost = 0.0;            ///< sum of cell distances (histograms) or mean squared difference (photometric)
+  double cost = 0.0;            ///< sum of the cells' Matusita distances (histograms) or mean squared difference (photometric)
   int valid_cells = 0;          ///< cells with a defined histogram in both images
 };
 

@@ -20,6 +20,8 @@ struct Plane
   double width = 1.0;              ///< [m]
   double height = 1.0;             ///< [m]
   Pose T_world_plane = Pose::Identity();
+  int repeat_x = 1;                ///< the texture tiles this many times along the width
+  int repeat_y = 1;                ///< ... and along the height
 };
 
 struct Scene
@@ -47,6 +49,7 @@ Plane makePlane(const std::string& image_path, double width, double height, cons
 ///       height: 0.4                  # [m], optional
 ///       position: [x, y, z]          # plane centre in the world frame [m]
 ///       rpy_deg: [rx, ry, rz]        # R = Rx Ry Rz [deg]
+///       repeat: [nx, ny]             # optional texture tiling (width and height hold nx x ny copies)
 /// Throws std::invalid_argument naming the file and the bad entry.
 Scene loadScene(const std::string& yaml_path, const std::string& data_dir);
 

@@ -115,6 +115,8 @@ void FeatureParams::validate() const
               hs_saturation_high <= 1.0 && hs_saturation_low < hs_saturation_high,
           "hs_saturation_low/high = " + std::to_string(hs_saturation_low) + "/" + std::to_string(hs_saturation_high) +
               ": need 0 <= low < high <= 1");
+  require(std::isfinite(hellinger_epsilon) && hellinger_epsilon >= 0.0 && hellinger_epsilon <= 1.0,
+          "hellinger_epsilon = " + std::to_string(hellinger_epsilon) + ": valid range [0, 1]");
   require(std::isfinite(hog_min_gradient) && hog_min_gradient >= 0.0,
           "hog_min_gradient = " + std::to_string(hog_min_gradient) + ": must be >= 0");
 }
@@ -421,17 +423,27 @@ public:
     out.error.resize(n);
     out.L.resize(n, 6);
     out.valid_cells = 0;
+    out.cost = 0.0;
     dispatch([&](const auto& m) {
       for (int k = 0; k < n; ++k)
       {
         Vector6 row;
-        out.error[k] = cell(m, cells_[k], &pstar_[k * nbins_], wstar_[k], row, out.valid_cells);
+        double rho = cell(m, cells_[k], &pstar_[k * nbins_], wstar_[k], row, out.valid_cells);
+        out.cost += rho;
+        if (params_.hellinger)
+        {
+          // e = sqrt(rho + eps^2) - eps, de/dr = drho/dr / (2 sqrt(rho + eps^2)).
+          const double eps = params_.hellinger_epsilon;
+          const double s = std::sqrt(rho + eps * eps);
+          row = s > 1e-12 ? Vector6(row / (2.0 * s)) : Vector6::Zero();
+          rho = s - eps;
+        }
+        out.error[k] = rho;
         out.L.row(k) = row.transpose();
       }
     });
     out.H.noalias() = out.L.transpose() * out.L;
     out.g.noalias() = out.L.transpose() * out.error;
-    out.cost = out.error.sum();
   }
 
   std::vector<double> desiredHistogram(int cell) const override

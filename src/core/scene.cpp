@@ -78,9 +78,19 @@ Scene loadScene(const std::string& yaml_path, const std::string& data_dir)
       const double plane_ppm = n["pixels_per_metre"] ? n["pixels_per_metre"].as<double>() : ppm;
       const double plane_blur = n["texture_blur"] ? n["texture_blur"].as<double>() : blur;
       const std::string path = (!tex.empty() && tex[0] == '/') ? tex : data_dir + "/" + tex;
-      s.planes.push_back(
-          makePlane(path, w, h, poseFromXyzRpy(pos[0], pos[1], pos[2], rpy[0] * d, rpy[1] * d, rpy[2] * d), plane_ppm,
-                   plane_blur));
+      std::vector<int> rep{1, 1};
+      if (n["repeat"])
+        rep = n["repeat"].as<std::vector<int>>();
+      if (rep.size() != 2 || rep[0] < 1 || rep[1] < 1)
+        throw std::invalid_argument("repeat needs 2 integers >= 1");
+      // The texture is resampled for one tile: width / nx by height / ny.
+      Plane pl = makePlane(path, w / rep[0], h / rep[1],
+                           poseFromXyzRpy(pos[0], pos[1], pos[2], rpy[0] * d, rpy[1] * d, rpy[2] * d), plane_ppm, plane_blur);
+      pl.width *= rep[0];
+      pl.height = (h > 0.0 ? h / rep[1] : pl.height) * rep[1];
+      pl.repeat_x = rep[0];
+      pl.repeat_y = rep[1];
+      s.planes.push_back(pl);
     }
   }
   catch (const YAML::Exception& e)
@@ -109,7 +119,8 @@ void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, c
     const Eigen::Matrix3d R = T.linear();
     const Eigen::Vector3d t = T.translation();
     const int tw = pl.texture.cols, th = pl.texture.rows;
-    const double ku = pl.width / tw, kv = pl.height / th;
+    const int TW = tw * pl.repeat_x, TH = th * pl.repeat_y;  // the tiled texture's size
+    const double ku = pl.width / TW, kv = pl.height / TH;
     // Texture pixel (s, q) -> camera point A (s, q, 1): plane-induced homography K A.
     Eigen::Matrix3d A;
     A.col(0) = R.col(0) * ku;
@@ -125,14 +136,43 @@ void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, c
     if (std::fabs(nt) < 1e-12)
       continue;  // the camera centre lies on the plane
     const Eigen::Vector3d iz = (Kinv.transpose() * nrm) / nt;
-    const float smax = tw - 1, qmax = th - 1;
-    for (int v = 0; v < H; ++v)
+    // Only the plane's image bounding box needs visiting when all its corners are in front.
+    int u0 = 0, u1 = W, v0 = 0, v1 = H;
+    {
+      bool front = true;
+      double bu0 = 1e18, bu1 = -1e18, bv0 = 1e18, bv1 = -1e18;
+      for (int c = 0; c < 4; ++c)
+      {
+        const Eigen::Vector3d P = A * Eigen::Vector3d((c & 1) ? TW - 0.5 : -0.5, (c & 2) ? TH - 0.5 : -0.5, 1.0);
+        if (!(P.z() > 1e-6))
+        {
+          front = false;
+          break;
+        }
+        const Eigen::Vector3d p = K * P;
+        bu0 = std::min(bu0, p.x() / p.z());
+        bu1 = std::max(bu1, p.x() / p.z());
+        bv0 = std::min(bv0, p.y() / p.z());
+        bv1 = std::max(bv1, p.y() / p.z());
+      }
+      if (front)
+      {
+        u0 = std::max(0, static_cast<int>(std::floor(bu0)) - 1);
+        u1 = std::min(W, static_cast<int>(std::ceil(bu1)) + 2);
+        v0 = std::max(0, static_cast<int>(std::floor(bv0)) - 1);
+        v1 = std::min(H, static_cast<int>(std::ceil(bv1)) + 2);
+      }
+    }
+    const bool tiled = pl.repeat_x > 1 || pl.repeat_y > 1;
+    const float smax = TW - 1, qmax = TH - 1;
+    for (int v = v0; v < v1; ++v)
     {
       float* out = rad_.ptr<float>(v);
       float* zb = zbuf_.ptr<float>(v);
-      double hx = G(0, 1) * v + G(0, 2), hy = G(1, 1) * v + G(1, 2), hw = G(2, 1) * v + G(2, 2);
-      double izv = iz[1] * v + iz[2];
-      for (int u = 0; u < W; ++u, hx += G(0, 0), hy += G(1, 0), hw += G(2, 0), izv += iz[0])
+      double hx = G(0, 0) * u0 + G(0, 1) * v + G(0, 2), hy = G(1, 0) * u0 + G(1, 1) * v + G(1, 2),
+             hw = G(2, 0) * u0 + G(2, 1) * v + G(2, 2);
+      double izv = iz[0] * u0 + iz[1] * v + iz[2];
+      for (int u = u0; u < u1; ++u, hx += G(0, 0), hy += G(1, 0), hw += G(2, 0), izv += iz[0])
       {
         if (!(izv > 0.0))
           continue;  // behind the camera
@@ -145,14 +185,33 @@ void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, c
           continue;
         const float sc = std::min(std::max(s, 0.f), smax), qc = std::min(std::max(q, 0.f), qmax);
         int s0 = static_cast<int>(sc), q0 = static_cast<int>(qc);
-        s0 = std::min(s0, tw - 2);
-        q0 = std::min(q0, th - 2);
-        const float a = sc - s0, b = qc - q0;
-        const float* t0 = pl.texture.ptr<float>(q0) + 3 * s0;
-        const float* t1 = pl.texture.ptr<float>(q0 + 1) + 3 * s0;
+        int s1, q1;
+        float a, b;
+        if (tiled)
+        {
+          a = sc - s0;
+          b = qc - q0;
+          s0 %= tw;
+          q0 %= th;
+          s1 = (s0 + 1) % tw;  // bilinear across the tile seam wraps
+          q1 = (q0 + 1) % th;
+        }
+        else
+        {
+          s0 = std::min(s0, tw - 2);
+          q0 = std::min(q0, th - 2);
+          a = sc - s0;
+          b = qc - q0;
+          s1 = s0 + 1;
+          q1 = q0 + 1;
+        }
+        const float* t00 = pl.texture.ptr<float>(q0) + 3 * s0;
+        const float* t01 = pl.texture.ptr<float>(q0) + 3 * s1;
+        const float* t10 = pl.texture.ptr<float>(q1) + 3 * s0;
+        const float* t11 = pl.texture.ptr<float>(q1) + 3 * s1;
         const float w00 = (1 - a) * (1 - b), w01 = a * (1 - b), w10 = (1 - a) * b, w11 = a * b;
         for (int k = 0; k < 3; ++k)
-          out[3 * u + k] = w00 * t0[k] + w01 * t0[3 + k] + w10 * t1[k] + w11 * t1[3 + k];
+          out[3 * u + k] = w00 * t00[k] + w01 * t01[k] + w10 * t10[k] + w11 * t11[k];
         zb[u] = z;
       }
     }

@@ -1,0 +1,483 @@
+#include "servo_node.h"
+#include "ros_utils.h"
+
+#include "hbvs/se3.h"
+
+#include <cv_bridge/cv_bridge.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sensor_msgs/image_encodings.h>
+
+#include <chrono>
+
+namespace enc = sensor_msgs::image_encodings;
+
+namespace hbvs_ros
+{
+cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
+{
+  if (msg.width == 0 || msg.height == 0 || msg.data.empty())
+    throw std::invalid_argument("empty image (" + std::to_string(msg.width) + "x" + std::to_string(msg.height) + ")");
+  const std::string& e = msg.encoding;
+  const bool gray_in = e == enc::MONO8 || e == enc::MONO16;
+  const bool colour_in = e == enc::BGR8 || e == enc::RGB8 || e == enc::BGRA8 || e == enc::RGBA8;
+  if (!gray_in && !colour_in)
+    throw std::invalid_argument("unsupported image encoding '" + e + "': use mono8, mono16, bgr8, rgb8, bgra8 or rgba8");
+  if (colour && gray_in)
+    throw std::invalid_argument("this feature needs colour images but the camera publishes '" + e +
+                                "': use a colour stream (bgr8/rgb8) or feature intensity, hog or photometric");
+  const size_t bpp = (e == enc::MONO8 ? 1 : e == enc::MONO16 ? 2 : (e == enc::BGR8 || e == enc::RGB8) ? 3 : 4);
+  if (msg.step < msg.width * bpp || msg.data.size() < static_cast<size_t>(msg.step) * msg.height)
+    throw std::invalid_argument("malformed image: " + std::to_string(msg.width) + "x" + std::to_string(msg.height) + " " +
+                                e + " needs step >= " + std::to_string(msg.width * bpp) + " and " +
+                                std::to_string(static_cast<size_t>(msg.step) * msg.height) + " bytes, got step " +
+                                std::to_string(msg.step) + " and " + std::to_string(msg.data.size()) + " bytes");
+  cv_bridge::CvImageConstPtr cv;
+  try
+  {
+    // cv_bridge checks that step and data size agree with width, height and encoding.
+    cv = cv_bridge::toCvShare(msg, nullptr);
+  }
+  catch (const cv_bridge::Exception& ex)
+  {
+    throw std::invalid_argument(std::string("malformed image: ") + ex.what());
+  }
+  cv::Mat out;
+  if (e == enc::MONO16)
+    cv->image.convertTo(out, CV_8U, 1.0 / 256.0);
+  else if (e == enc::MONO8 || e == enc::BGR8)
+    out = cv->image.clone();
+  else if (e == enc::RGB8)
+    cv::cvtColor(cv->image, out, cv::COLOR_RGB2BGR);
+  else if (e == enc::BGRA8)
+    cv::cvtColor(cv->image, out, cv::COLOR_BGRA2BGR);
+  else
+    cv::cvtColor(cv->image, out, cv::COLOR_RGBA2BGR);
+  if (!colour && out.channels() == 3)
+    cv::cvtColor(out, out, cv::COLOR_BGR2GRAY);
+  return out;
+}
+
+ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_)
+{
+  fparams_.type = hbvs::featureTypeFromString(param<std::string>(pnh, "feature", "intensity"));
+  fparams_.bins = param(pnh, "bins", 0);
+  fparams_.grid_rows = param(pnh, "grid_rows", 6);
+  fparams_.grid_cols = param(pnh, "grid_cols", 6);
+  fparams_.cell_overlap = param(pnh, "cell_overlap", 0.0);
+  fparams_.depth = param(pnh, "depth", 0.8);
+  fparams_.blur_sigma = param(pnh, "blur_sigma", 2.0);
+  fparams_.validate();
+  colour_input_ = hbvs::needsColour(fparams_.type);
+
+  cparams_.lambda = param(pnh, "gain", 10.0);
+  cparams_.mu = param(pnh, "mu", 1e-3);
+  cparams_.max_linear = param(pnh, "max_linear", 0.1);
+  cparams_.max_angular = param(pnh, "max_angular", 0.3);
+  const std::string robot = param<std::string>(pnh, "robot", "gantry");
+  if (robot != "gantry" && robot != "pioneer")
+    throw std::invalid_argument("parameter ~robot = '" + robot + "': valid are gantry, pioneer");
+  pioneer_ = robot == "pioneer";
+  if (pioneer_)
+    cparams_.dof_mask = {false, false, false, false, true, false};  // rotation about the camera's vertical axis
+  cparams_.validate();
+  output_frame_ = param<std::string>(pnh, "output_frame", "");
+  base_frame_ = param<std::string>(pnh, "base_frame", "base_link");
+  forward_speed_ = param(pnh, "forward_speed", 0.2);
+  requireRange("forward_speed", forward_speed_, -5.0, 5.0);
+  image_timeout_ = param(pnh, "image_timeout", 1.0);
+  requireRange("image_timeout", image_timeout_, 0.01, 3600.0);
+  converged_cost_ = param(pnh, "converged_cost", 1.0);
+  converged_linear_ = param(pnh, "converged_linear", 1e-3);
+  converged_angular_ = param(pnh, "converged_angular", 2e-3);
+  converged_frames_ = param(pnh, "converged_frames", 10);
+  requireRange("converged_cost", converged_cost_, 0.0, 1e12);
+  requireRange("converged_linear", converged_linear_, 0.0, 10.0);
+  requireRange("converged_angular", converged_angular_, 0.0, 10.0);
+  requireRange("converged_frames", converged_frames_, 1, 100000);
+  autostart_ = param(pnh, "autostart", false);
+  servo_requested_ = autostart_;
+
+  const std::string desired = param<std::string>(pnh, "desired_image", "");
+  if (!desired.empty())
+    loadDesiredFile(desired);  // throws: a goal that cannot be read must not start silently
+
+  cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("cmd_vel", 10);
+  status_pub_ = pnh_.advertise<hbvs::ServoStatus>("status", 10);
+  error_pub_ = image_transport::ImageTransport(pnh_).advertise("error_image", 1);
+  image_sub_ = it_.subscribe("image_raw", 1, &ServoNode::onImage, this);
+  info_sub_ = nh_.subscribe("camera_info", 1, &ServoNode::onCameraInfo, this);
+  set_srv_ = pnh_.advertiseService("set_desired_image", &ServoNode::onSetDesired, this);
+  save_srv_ = pnh_.advertiseService("save_desired_image", &ServoNode::onSaveDesired, this);
+  load_srv_ = pnh_.advertiseService("load_desired_image", &ServoNode::onLoadDesired, this);
+  start_srv_ = pnh_.advertiseService("start", &ServoNode::onStart, this);
+  watchdog_ = nh_.createTimer(ros::Duration(0.1), &ServoNode::onWatchdog, this);
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<hbvs::ServoConfig>>(pnh_);
+  hbvs::ServoConfig cfg;
+  cfg.gain = cparams_.lambda;
+  cfg.mu = cparams_.mu;
+  cfg.depth = fparams_.depth;
+  reconfigure_->updateConfig(cfg);
+  reconfigure_->setCallback([this](hbvs::ServoConfig& c, uint32_t l) { onReconfigure(c, l); });
+  ROS_INFO("hbvs_servo: feature %s (%d bins, %dx%d cells), robot %s, gain %.3g, mu %.3g, Z %.3g m%s",
+           hbvs::toString(fparams_.type).c_str(), fparams_.effectiveBins(), fparams_.grid_cols, fparams_.grid_rows,
+           robot.c_str(), cparams_.lambda, cparams_.mu, fparams_.depth, autostart_ ? ", autostart" : "");
+}
+
+void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
+{
+  cparams_.lambda = cfg.gain;
+  cparams_.mu = cfg.mu;
+  if (cfg.depth != fparams_.depth)
+  {
+    fparams_.depth = cfg.depth;
+    feature_dirty_ = true;
+  }
+}
+
+void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
+{
+  hbvs::CameraIntrinsics c;
+  c.fx = msg->K[0];
+  c.fy = msg->K[4];
+  c.cx = msg->K[2];
+  c.cy = msg->K[5];
+  c.width = static_cast<int>(msg->width);
+  c.height = static_cast<int>(msg->height);
+  bool finite = true;
+  for (double k : msg->K)
+    finite = finite && std::isfinite(k);
+  if (!finite)
+  {
+    info_error_ = "camera_info K contains NaN or Inf: fix the camera driver's calibration";
+    return;
+  }
+  if (msg->K[0] == 0.0)
+  {
+    info_error_ = "camera_info is uncalibrated (K[0] = 0): calibrate the camera and publish its intrinsics";
+    return;
+  }
+  try
+  {
+    c.validate();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    info_error_ = std::string("camera_info unusable: ") + e.what();
+    return;
+  }
+  info_error_.clear();
+  if (!have_info_ || c.fx != intrinsics_.fx || c.fy != intrinsics_.fy || c.cx != intrinsics_.cx ||
+      c.cy != intrinsics_.cy || c.width != intrinsics_.width || c.height != intrinsics_.height)
+  {
+    intrinsics_ = c;
+    feature_dirty_ = true;
+  }
+  have_info_ = true;
+}
+
+void ServoNode::rebuildFeature()
+{
+  feature_ = hbvs::Feature::create(fparams_, intrinsics_);
+  feature_dirty_ = false;
+  if (!desired_.empty())
+    feature_->setDesired(desired_);  // throws on a size mismatch: the caller reports it
+}
+
+void ServoNode::setDesired(const cv::Mat& image)
+{
+  if (have_info_ && (image.cols != intrinsics_.width || image.rows != intrinsics_.height))
+    throw std::invalid_argument("desired image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                                " but the camera's images are " + std::to_string(intrinsics_.width) + "x" +
+                                std::to_string(intrinsics_.height));
+  if (colour_input_ && image.channels() != 3)
+    throw std::invalid_argument("feature " + hbvs::toString(fparams_.type) + " needs a colour desired image");
+  desired_ = image.clone();
+  feature_dirty_ = true;
+  settled_ = 0;
+  iteration_ = 0;
+  if (state_ == CONVERGED)
+    state_ = SERVOING;
+}
+
+void ServoNode::loadDesiredFile(const std::string& path)
+{
+  cv::Mat img = cv::imread(path, colour_input_ ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+  if (img.empty())
+    throw std::invalid_argument("cannot read desired image '" + path + "'");
+  setDesired(img);
+}
+
+bool ServoNode::onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Response& res)
+{
+  if (req.image.width == 0 || req.image.height == 0)
+  {
+    take_next_frame_ = true;
+    res.success = true;
+    res.message = "the next camera frame becomes the desired image";
+    return true;
+  }
+  try
+  {
+    setDesired(toFeatureImage(req.image, colour_input_));
+    take_next_frame_ = false;
+    res.success = true;
+    res.message = "desired image set";
+  }
+  catch (const std::exception& e)
+  {
+    res.success = false;
+    res.message = e.what();
+    ROS_ERROR("hbvs_servo: set_desired_image refused: %s", e.what());
+  }
+  return true;
+}
+
+bool ServoNode::onSaveDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res)
+{
+  res.success = false;
+  if (desired_.empty())
+    res.message = "no desired image to save";
+  else
+  {
+    try
+    {
+      res.success = cv::imwrite(req.path, desired_);
+      res.message = res.success ? "saved to " + req.path : "cannot write '" + req.path + "'";
+    }
+    catch (const cv::Exception& e)
+    {
+      res.message = std::string("cannot write '") + req.path + "': " + e.what();
+    }
+  }
+  return true;
+}
+
+bool ServoNode::onLoadDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res)
+{
+  try
+  {
+    loadDesiredFile(req.path);
+    take_next_frame_ = false;
+    res.success = true;
+    res.message = "loaded " + req.path;
+  }
+  catch (const std::exception& e)
+  {
+    res.success = false;
+    res.message = e.what();
+  }
+  return true;
+}
+
+bool ServoNode::onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res)
+{
+  servo_requested_ = req.data;
+  settled_ = 0;
+  iteration_ = 0;
+  if (!req.data)
+  {
+    state_ = IDLE;
+    publishZero();
+  }
+  else if (state_ != FAULT)
+    state_ = SERVOING;
+  res.success = true;
+  res.message = req.data ? (desired_.empty() && !take_next_frame_ ? "started; waiting for a desired image" : "started")
+                         : "stopped";
+  return true;
+}
+
+void ServoNode::publishZero()
+{
+  last_cmd_ = geometry_msgs::Twist();
+  last_v_.setZero();
+  cmd_pub_.publish(last_cmd_);
+}
+
+void ServoNode::fault(const std::string& why, const std_msgs::Header& header)
+{
+  ROS_ERROR_THROTTLE(2.0, "hbvs_servo: %s", why.c_str());
+  state_ = FAULT;
+  settled_ = 0;
+  publishZero();
+  result_.error.resize(0);
+  result_.cost = 0.0;
+  result_.valid_cells = 0;
+  publishStatus(header, why);
+}
+
+bool ServoNode::toRobotCommand(const hbvs::Twist& v, const std::string& camera_frame, geometry_msgs::Twist& cmd,
+                               std::string& why)
+{
+  const std::string target = pioneer_ ? base_frame_ : output_frame_;
+  if (target.empty() || target == camera_frame)
+  {
+    cmd = toMsg(v);
+    return true;
+  }
+  hbvs::Pose T = hbvs::Pose::Identity();
+  try
+  {
+    const geometry_msgs::TransformStamped t = tf_buffer_.lookupTransform(target, camera_frame, ros::Time(0));
+    geometry_msgs::Pose p;
+    p.position.x = t.transform.translation.x;
+    p.position.y = t.transform.translation.y;
+    p.position.z = t.transform.translation.z;
+    p.orientation = t.transform.rotation;
+    T = fromMsg(p);
+  }
+  catch (const std::exception& e)
+  {
+    why = "no transform " + camera_frame + " -> " + target + " (" + e.what() + ")";
+    return false;
+  }
+  const hbvs::Twist vb = hbvs::transformTwist(T, v);
+  if (pioneer_)
+  {
+    // Only the rotation is servoed (paper, V-C): the yaw rate of base_link, the forward speed fixed.
+    cmd = geometry_msgs::Twist();
+    cmd.linear.x = forward_speed_;
+    cmd.angular.z = vb[5];
+  }
+  else
+    cmd = toMsg(vb);
+  return true;
+}
+
+void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  last_image_ = ros::Time::now();
+  if (!info_error_.empty())
+    return fault(info_error_ + " (topic " + info_sub_.getTopic() + ")", msg->header);
+  cv::Mat img;
+  try
+  {
+    img = toFeatureImage(*msg, colour_input_);
+    if (img.cols != intrinsics_.width || img.rows != intrinsics_.height)
+      throw std::invalid_argument("image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                                  " but camera_info says " + std::to_string(intrinsics_.width) + "x" +
+                                  std::to_string(intrinsics_.height));
+    if (take_next_frame_)
+    {
+      setDesired(img);
+      take_next_frame_ = false;
+      ROS_INFO("hbvs_servo: desired image taken from the camera (frame %s, stamp %.3f)", msg->header.frame_id.c_str(),
+               msg->header.stamp.toSec());
+    }
+    if (feature_dirty_ || !feature_)
+      rebuildFeature();
+  }
+  catch (const std::exception& e)
+  {
+    return fault(e.what(), msg->header);
+  }
+  if (desired_.empty() || !servo_requested_)
+  {
+    state_ = IDLE;
+    publishZero();
+    return publishStatus(msg->header, desired_.empty() ? "no desired image: call ~set_desired_image" : "stopped");
+  }
+  if (state_ == CONVERGED)
+  {
+    publishZero();
+    return publishStatus(msg->header, "");
+  }
+  hbvs::Twist v;
+  try
+  {
+    feature_->compute(img, result_);
+    bool solved = false;
+    v = hbvs::computeVelocity(result_.H, result_.g, cparams_, &solved);
+    if (!solved || !v.allFinite())
+      throw std::invalid_argument("the control law has no solution for this image (no texture in view?)");
+  }
+  catch (const std::exception& e)
+  {
+    return fault(e.what(), msg->header);
+  }
+  geometry_msgs::Twist cmd;
+  std::string why;
+  if (!toRobotCommand(v, msg->header.frame_id, cmd, why))
+    return fault(why, msg->header);
+  ++iteration_;
+  state_ = SERVOING;
+  if (!pioneer_)
+  {
+    const bool small = result_.cost <= converged_cost_ && v.head<3>().norm() <= converged_linear_ &&
+                       v.tail<3>().norm() <= converged_angular_;
+    settled_ = small ? settled_ + 1 : 0;
+    if (settled_ >= converged_frames_)
+    {
+      state_ = CONVERGED;
+      ROS_INFO("hbvs_servo: converged after %u iterations (cost %.3g)", iteration_, result_.cost);
+      publishZero();
+      last_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return publishStatus(msg->header, "");
+    }
+  }
+  last_v_ = v;
+  last_cmd_ = cmd;
+  cmd_pub_.publish(cmd);
+  last_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  publishStatus(msg->header, "");
+  if (error_pub_.getNumSubscribers() > 0)
+    publishErrorImage(msg->header, img);
+}
+
+void ServoNode::publishErrorImage(const std_msgs::Header& header, const cv::Mat& current)
+{
+  cv::Mat a, b, d;
+  if (current.channels() == 3)
+    cv::cvtColor(current, a, cv::COLOR_BGR2GRAY);
+  else
+    a = current;
+  if (desired_.channels() == 3)
+    cv::cvtColor(desired_, b, cv::COLOR_BGR2GRAY);
+  else
+    b = desired_;
+  // I - I*, mapped to mono8 as 128 + (I - I*) / 2
+  cv::addWeighted(a, 0.5, b, -0.5, 128.0, d, CV_8U);
+  error_pub_.publish(cv_bridge::CvImage(header, enc::MONO8, d).toImageMsg());
+}
+
+void ServoNode::publishStatus(const std_msgs::Header& header, const std::string& message)
+{
+  static const char* names[] = {"idle", "servoing", "converged", "fault"};
+  hbvs::ServoStatus s;
+  s.header = header;
+  s.state = state_;
+  s.state_name = names[state_];
+  s.feature = hbvs::toString(fparams_.type);
+  s.message = message;
+  s.cost = result_.cost;
+  s.cell_errors.assign(result_.error.data(), result_.error.data() + result_.error.size());
+  s.valid_cells = result_.valid_cells;
+  s.iteration = iteration_;
+  s.computation_time = last_time_;
+  s.camera_velocity = toMsg(last_v_);
+  s.command = last_cmd_;
+  s.converged = state_ == CONVERGED;
+  s.keyframe_index = -1;
+  s.keyframe_count = 0;
+  status_pub_.publish(s);
+}
+
+void ServoNode::onWatchdog(const ros::TimerEvent&)
+{
+  if (!servo_requested_ || state_ == CONVERGED)
+    return;
+  const ros::Time now = ros::Time::now();
+  if (last_image_.isZero())
+    last_image_ = now;  // start counting from the first tick
+  const double age = (now - last_image_).toSec();
+  if (age > image_timeout_)
+  {
+    std_msgs::Header h;
+    h.stamp = now;
+    fault("no image on " + image_sub_.getTopic() + " for " + std::to_string(age) + " s: commanding zero velocity", h);
+  }
+}
+}  // namespace hbvs_ros

@@ -1,0 +1,35 @@
+<!-- Positioning demo (paper, V-A): the simulated gantry starts from the paper's initial error
+     (14.4 cm, -17.7 cm, 1.3 cm, -28 deg, -18 deg, -2.4 deg) at 80 cm mean depth and servoes
+     back to the desired image. Headless, lockstep; ends by itself when converged or at the
+     time limit. Usage: roslaunch hbvs positioning_demo.launch feature:=hog -->
+<launch>
+  <arg name="feature" default="intensity"/>
+  <arg name="start" default="[0.144, -0.177, -0.787, -28.0, -18.0, -2.4]"/>
+  <arg name="reference" default="[0.0, 0.0, -0.8, 0.0, 0.0, 0.0]"/>
+  <arg name="time_limit" default="60.0"/>
+  <arg name="results_dir" default=""/>
+  <arg name="width" default="640"/>
+  <arg name="height" default="480"/>
+  <arg name="gain" default="10.0"/>
+  <param name="/use_sim_time" value="true"/>
+  <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
+    <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
+    <param name="scene" value="$(find hbvs)/config/scenes/gantry.yaml"/>
+    <param name="data_dir" value="$(find hbvs)/data"/>
+    <param name="lockstep" value="true"/>
+    <param name="width" value="$(arg width)"/>
+    <param name="height" value="$(arg height)"/>
+  </node>
+  <node pkg="hbvs" type="hbvs_servo" name="hbvs_servo" output="log" required="true">
+    <rosparam command="load" file="$(find hbvs)/config/servo.yaml"/>
+    <param name="feature" value="$(arg feature)"/>
+    <param name="gain" value="$(arg gain)"/>
+  </node>
+  <node pkg="hbvs" type="hbvs_positioning.py" name="hbvs_positioning" output="screen" required="true">
+    <rosparam param="start" subst_value="true">$(arg start)</rosparam>
+    <rosparam param="reference" subst_value="true">$(arg reference)</rosparam>
+    <param name="time_limit" value="$(arg time_limit)"/>
+    <param name="results_dir" value="$(arg results_dir)"/>
+    <param name="feature" value="$(arg feature)"/>
+  </node>
+</launch>

@@ -1,0 +1,234 @@
+#!/usr/bin/python3
+"""Positioning run against hbvs_sim + hbvs_servo: take the desired image at the reference pose,
+move the camera to the start pose, servo until converged or a time limit, record everything.
+
+Used by launch/positioning_demo.launch (as a node) and imported by the closed-loop rostests."""
+import math
+import os
+import sys
+import time
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import Pose
+from sensor_msgs.msg import Image
+from std_srvs.srv import SetBool
+
+from hbvs.msg import ServoStatus, SimPoseError
+from hbvs.srv import SavePath, SetImage, SetPose
+
+
+def pose_from_list(v):
+    """[x, y, z, rx_deg, ry_deg, rz_deg] (R = Rx Ry Rz) -> geometry_msgs/Pose."""
+    rx, ry, rz = [math.radians(a) for a in v[3:6]]
+    cx, sx, cy, sy, cz, sz = math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
+    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    R = Rx @ Ry @ Rz
+    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
+    if w > 1e-6:
+        q = [(R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w), w]
+    else:  # 180 deg rotations
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = math.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k]) * 2
+        q = [0.0, 0.0, 0.0, (R[k, j] - R[j, k]) / s]
+        q[i] = s / 4
+        q[j] = (R[j, i] + R[i, j]) / s
+        q[k] = (R[k, i] + R[i, k]) / s
+    p = Pose()
+    p.position.x, p.position.y, p.position.z = v[0], v[1], v[2]
+    p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
+    return p
+
+
+def image_to_array(msg):
+    """sensor_msgs/Image (mono8 / bgr8 / rgb8) -> numpy array (BGR for colour)."""
+    ch = {'mono8': 1, 'bgr8': 3, 'rgb8': 3}[msg.encoding]
+    a = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.step)[:, :msg.width * ch]
+    a = a.reshape(msg.height, msg.width, ch) if ch == 3 else a.reshape(msg.height, msg.width)
+    return a[:, :, ::-1] if msg.encoding == 'rgb8' else a
+
+
+def gray(a):
+    a = a.astype(np.float64)
+    return a if a.ndim == 2 else 0.114 * a[:, :, 0] + 0.587 * a[:, :, 1] + 0.299 * a[:, :, 2]
+
+
+class PositioningRun:
+    def __init__(self, sim='/hbvs_sim', servo='/hbvs_servo', image_topic='image_raw'):
+        self.sim_ns, self.servo_ns = sim, servo
+        self.last_image, self.frames = None, 0
+        self.status, self.error = None, None
+        self.log = []  # (iteration, cost, twist[6], translation_error, rotation_error)
+        self.recording = False
+        rospy.Subscriber(image_topic, Image, self._on_image, queue_size=1)
+        rospy.Subscriber(servo + '/status', ServoStatus, self._on_status, queue_size=50)
+        rospy.Subscriber(sim + '/pose_error', SimPoseError, self._on_error, queue_size=50)
+        for s in (sim + '/set_pose', servo + '/set_desired_image', servo + '/start', servo + '/save_desired_image'):
+            rospy.wait_for_service(s, timeout=60.0)
+        self.set_pose = rospy.ServiceProxy(sim + '/set_pose', SetPose)
+        self.set_desired = rospy.ServiceProxy(servo + '/set_desired_image', SetImage)
+        self.start_srv = rospy.ServiceProxy(servo + '/start', SetBool)
+        self.save_desired = rospy.ServiceProxy(servo + '/save_desired_image', SavePath)
+        self.load_desired = rospy.ServiceProxy(servo + '/load_desired_image', SavePath)
+
+    def _on_image(self, msg):
+        self.last_image = msg
+        self.frames += 1
+
+    def _on_error(self, msg):
+        self.error = msg
+
+    def _on_status(self, msg):
+        self.status = msg
+        if self.recording and msg.state in (ServoStatus.SERVOING, ServoStatus.CONVERGED):
+            v = msg.camera_velocity
+            e = self.error
+            self.log.append((msg.iteration, msg.cost, [v.linear.x, v.linear.y, v.linear.z, v.angular.x,
+                                                       v.angular.y, v.angular.z],
+                             e.translation if e else float('nan'), e.rotation if e else float('nan')))
+
+    def wait_frames(self, n, wall_timeout=30.0):
+        """Waits until n more frames arrived (frames in flight then show the new state)."""
+        target, t0 = self.frames + n, time.time()
+        while self.frames < target and not rospy.is_shutdown():
+            if time.time() - t0 > wall_timeout:
+                raise RuntimeError('no images from the simulator for %.0f s' % wall_timeout)
+            time.sleep(0.002)
+
+    def wait_status(self, pred, wall_timeout=30.0):
+        t0 = time.time()
+        while not rospy.is_shutdown():
+            if self.status is not None and pred(self.status):
+                return self.status
+            if time.time() - t0 > wall_timeout:
+                raise RuntimeError('servo status never satisfied the condition (last: %s)' % self.status)
+            time.sleep(0.002)
+
+    def move(self, pose_list, set_reference=False):
+        r = self.set_pose(pose=pose_from_list(pose_list), set_reference=set_reference)
+        if not r.success:
+            raise RuntimeError('set_pose failed: ' + r.message)
+        self.wait_frames(4)
+
+    def take_desired(self, reference, mode='next_frame'):
+        self.move(reference, set_reference=True)
+        self.desired_image = self.last_image
+        if mode == 'next_frame':
+            r = self.set_desired(image=Image())
+        else:
+            r = self.set_desired(image=self.desired_image)
+        if not r.success:
+            raise RuntimeError('set_desired_image failed: ' + r.message)
+        self.wait_frames(3)
+        self.wait_status(lambda s: 'no desired image' not in s.message)
+
+    def servo(self, start, time_limit=60.0, wall_limit=600.0):
+        """Servo from `start` until converged or `time_limit` [s of ROS time]. Returns a dict."""
+        self.move(start)
+        self.initial_image = self.last_image
+        self.log = []
+        self.recording = True
+        t0, w0 = rospy.get_time(), time.time()
+        r = self.start_srv(True)
+        if not r.success:
+            raise RuntimeError('start failed: ' + r.message)
+        converged = False
+        while not rospy.is_shutdown():
+            s = self.status
+            if s is not None and s.converged:
+                converged = True
+                break
+            if rospy.get_time() - t0 > time_limit or time.time() - w0 > wall_limit:
+                break
+            time.sleep(0.005)
+        self.wait_frames(2)
+        self.recording = False
+        self.final_image = self.last_image
+        self.start_srv(False)
+        e = self.error
+        return {'converged': converged, 'iterations': self.status.iteration if self.status else 0,
+                'translation_error_mm': 1e3 * e.translation if e else float('nan'),
+                'rotation_error_deg': math.degrees(e.rotation) if e else float('nan'),
+                'wall_time_s': time.time() - w0}
+
+    def figure(self, path, title):
+        """Figure like the paper's Figs. 2-4: velocities, cost, images and I - I*."""
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+        it = [l[0] for l in self.log]
+        v = np.array([l[2] for l in self.log]) if self.log else np.zeros((0, 6))
+        cost = [l[1] for l in self.log]
+        des = image_to_array(self.desired_image)
+        ini = image_to_array(self.initial_image)
+        fin = image_to_array(self.final_image)
+        fig, ax = plt.subplots(2, 4, figsize=(18, 8))
+        names = ['vx', 'vy', 'vz', 'wx', 'wy', 'wz']
+        for k in range(6):
+            ax[0, 0].plot(it, v[:, k] if len(v) else [], label=names[k])
+        ax[0, 0].set_title('(a) camera velocity [m/s, rad/s]')
+        ax[0, 0].set_xlabel('iteration')
+        ax[0, 0].legend(ncol=2, fontsize=8)
+        ax[0, 1].semilogy(it, np.maximum(cost, 1e-12))
+        ax[0, 1].set_title('(b) cost (sum of Matusita distances)' if 'photometric' not in title else '(b) cost (MSE)')
+        ax[0, 1].set_xlabel('iteration')
+        show = lambda a, img, t: (a.imshow(img[:, :, ::-1] if img.ndim == 3 else img, cmap='gray', vmin=0, vmax=255),
+                                  a.set_title(t), a.axis('off'))
+        show(ax[0, 2], ini, '(c) initial image')
+        show(ax[0, 3], des, '(d) desired image')
+        diff = lambda a: np.clip(128 + 0.5 * (gray(a) - gray(des)), 0, 255)
+        show(ax[1, 0], diff(ini), '(e) I - I* at the initial pose')
+        show(ax[1, 1], diff(fin), '(f) I - I* at the end')
+        show(ax[1, 2], fin, '(g) final image')
+        te = [1e3 * l[3] for l in self.log]
+        re = [math.degrees(l[4]) for l in self.log]
+        ax[1, 3].semilogy(it, np.maximum(te, 1e-6), label='translation [mm]')
+        ax[1, 3].semilogy(it, np.maximum(re, 1e-6), label='rotation [deg]')
+        ax[1, 3].set_title('(h) ground-truth pose error')
+        ax[1, 3].set_xlabel('iteration')
+        ax[1, 3].legend()
+        fig.suptitle(title)
+        fig.tight_layout()
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        fig.savefig(path, dpi=80)
+        plt.close(fig)
+
+
+def main():
+    rospy.init_node('hbvs_positioning')
+    reference = rospy.get_param('~reference', [0.0, 0.0, -0.8, 0.0, 0.0, 0.0])
+    start = rospy.get_param('~start', [0.144, -0.177, -0.787, -28.0, -18.0, -2.4])
+    time_limit = float(rospy.get_param('~time_limit', 60.0))
+    results = rospy.get_param('~results_dir', '')
+    feature = rospy.get_param('~feature', 'intensity')
+    run = PositioningRun()
+    run.take_desired(reference)
+    res = run.servo(start, time_limit=time_limit)
+    line = 'converged=%s iterations=%d translation_error_mm=%.3f rotation_error_deg=%.4f' % (
+        'true' if res['converged'] else 'false', res['iterations'], res['translation_error_mm'],
+        res['rotation_error_deg'])
+    if results:
+        os.makedirs(results, exist_ok=True)
+        png = os.path.join(results, 'positioning_%s.png' % feature)
+        run.figure(png, 'hbvs positioning, feature %s: %s' % (feature, line))
+        with open(os.path.join(results, 'positioning_%s.txt' % feature), 'w') as f:
+            f.write(line + '\n')
+        with open(os.path.join(results, 'positioning_%s.csv' % feature), 'w') as f:
+            f.write('iteration,cost,vx,vy,vz,wx,wy,wz,translation_error_m,rotation_error_rad\n')
+            for l in run.log:
+                f.write('%d,%.9g,%s,%.9g,%.9g\n' % (l[0], l[1], ','.join('%.9g' % x for x in l[2]), l[3], l[4]))
+        rospy.loginfo('figure written to %s', png)
+    print(line, flush=True)
+    rospy.signal_shutdown('done')
+
+
+if __name__ == '__main__':
+    try:
+        main()
+    except (RuntimeError, rospy.ROSException) as e:
+        print('positioning failed: %s' % e, file=sys.stderr)
+        print('converged=false iterations=0 translation_error_mm=nan rotation_error_deg=nan', flush=True)
+        sys.exit(1)

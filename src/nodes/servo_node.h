@@ -1,0 +1,106 @@
+// hbvs_servo: histogram-based visual servoing node, a thin wrapper of the core.
+#pragma once
+
+#include "hbvs/control_law.h"
+#include "hbvs/feature.h"
+
+#include <dynamic_reconfigure/server.h>
+#include <hbvs/SavePath.h>
+#include <hbvs/ServoConfig.h>
+#include <hbvs/ServoStatus.h>
+#include <hbvs/SetImage.h>
+#include <image_transport/image_transport.h>
+#include <ros/ros.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <std_srvs/SetBool.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <memory>
+#include <string>
+
+namespace hbvs_ros
+{
+/// Converts a ROS image to what a feature takes: CV_8UC3 (BGR) when `colour`, else CV_8UC1.
+/// Accepts mono8, mono16, bgr8, rgb8, bgra8, rgba8; throws std::invalid_argument naming the
+/// encoding otherwise, or when a colour image is needed from a gray stream.
+cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour);
+
+class ServoNode
+{
+public:
+  /// Reads and validates the parameters; throws std::invalid_argument naming the bad one.
+  ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+
+private:
+  enum State : uint8_t
+  {
+    IDLE = hbvs::ServoStatus::IDLE,
+    SERVOING = hbvs::ServoStatus::SERVOING,
+    CONVERGED = hbvs::ServoStatus::CONVERGED,
+    FAULT = hbvs::ServoStatus::FAULT
+  };
+  void onImage(const sensor_msgs::ImageConstPtr& msg);
+  void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg);
+  bool onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Response& res);
+  bool onSaveDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res);
+  bool onLoadDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res);
+  bool onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res);
+  void onReconfigure(hbvs::ServoConfig& cfg, uint32_t level);
+  void onWatchdog(const ros::TimerEvent&);
+
+  /// Installs a desired image (already converted); throws std::invalid_argument.
+  void setDesired(const cv::Mat& image);
+  void loadDesiredFile(const std::string& path);
+  /// (Re)builds the feature for the current intrinsics and parameters; re-applies the desired image.
+  void rebuildFeature();
+  /// Robot command from the camera twist; false (and `why`) when tf is missing.
+  bool toRobotCommand(const hbvs::Twist& v_cam, const std::string& camera_frame, geometry_msgs::Twist& cmd,
+                      std::string& why);
+  void fault(const std::string& why, const std_msgs::Header& header);
+  void publishZero();
+  void publishStatus(const std_msgs::Header& header, const std::string& message);
+  void publishErrorImage(const std_msgs::Header& header, const cv::Mat& current);
+
+  ros::NodeHandle nh_, pnh_;
+  image_transport::ImageTransport it_;
+  image_transport::Subscriber image_sub_;
+  image_transport::Publisher error_pub_;
+  ros::Subscriber info_sub_;
+  ros::Publisher cmd_pub_, status_pub_;
+  ros::ServiceServer set_srv_, save_srv_, load_srv_, start_srv_;
+  ros::Timer watchdog_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  std::unique_ptr<dynamic_reconfigure::Server<hbvs::ServoConfig>> reconfigure_;
+
+  hbvs::FeatureParams fparams_;
+  hbvs::ControlParams cparams_;
+  std::unique_ptr<hbvs::Feature> feature_;
+  hbvs::FeatureResult result_;
+  hbvs::CameraIntrinsics intrinsics_;
+  bool have_info_ = false;
+  std::string info_error_ = "no camera_info received yet";
+  bool feature_dirty_ = true;
+
+  cv::Mat desired_;  // as the feature takes it
+  bool take_next_frame_ = false;
+  bool pioneer_ = false;
+  std::string output_frame_, base_frame_;
+  double forward_speed_ = 0.0;
+  double image_timeout_ = 1.0;
+  double converged_cost_ = 1.0, converged_linear_ = 1e-3, converged_angular_ = 2e-3;
+  int converged_frames_ = 10;
+  bool autostart_ = false;
+
+  State state_ = IDLE;
+  bool servo_requested_ = false;
+  int settled_ = 0;
+  uint32_t iteration_ = 0;
+  ros::Time last_image_;
+  hbvs::Twist last_v_ = hbvs::Twist::Zero();
+  geometry_msgs::Twist last_cmd_;
+  double last_time_ = 0.0;
+  bool colour_input_ = false;  // the feature needs colour
+};
+}  // namespace hbvs_ros

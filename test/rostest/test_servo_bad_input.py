@@ -1,0 +1,182 @@
+#!/usr/bin/python3
+"""rostest: every kind of bad input leaves hbvs_servo alive, in FAULT, commanding zero twist,
+with a message naming what to fix; good input brings it back."""
+import math
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from geometry_msgs.msg import Twist
+from sensor_msgs.msg import CameraInfo, Image
+from std_srvs.srv import SetBool
+
+from hbvs.msg import ServoStatus
+from hbvs.srv import SetImage
+
+W, H = 160, 120
+
+
+def texture(shift=0):
+    """A smooth random colour texture, shifted right by `shift` pixels."""
+    rng = np.random.RandomState(7)
+    small = rng.randint(0, 255, (H // 8 + 2, W // 8 + 2, 3)).astype(np.float64)
+    big = np.kron(small, np.ones((8, 8, 1)))
+    k = np.exp(-0.5 * (np.arange(-6, 7) / 3.0) ** 2)
+    k /= k.sum()
+    for ax in (0, 1):
+        big = np.apply_along_axis(lambda r: np.convolve(r, k, mode='same'), ax, big)
+    return np.ascontiguousarray(big[4:4 + H, 4 + shift:4 + shift + W]).astype(np.uint8)
+
+
+def image_msg(a, encoding='bgr8'):
+    m = Image()
+    m.header.stamp = rospy.Time.now()
+    m.header.frame_id = 'camera_optical'
+    m.height, m.width = a.shape[0], a.shape[1]
+    m.encoding = encoding
+    m.step = a.strides[0]
+    m.data = a.tobytes()
+    return m
+
+
+def info_msg(K=None, w=W, h=H):
+    c = CameraInfo()
+    c.header.frame_id = 'camera_optical'
+    c.width, c.height = w, h
+    f = 0.5 * W / math.tan(math.radians(30))
+    c.K = K if K is not None else [f, 0, (W - 1) / 2.0, 0, f, (H - 1) / 2.0, 0, 0, 1]
+    c.D = [0.0] * 5
+    c.R = [1, 0, 0, 0, 1, 0, 0, 0, 1]
+    c.P = [c.K[0], 0, c.K[2], 0, 0, c.K[4], c.K[5], 0, 0, 0, 1, 0]
+    return c
+
+
+class Node:
+    """One servo instance under test."""
+
+    def __init__(self, ns):
+        self.status, self.cmds = None, []
+        self.img = rospy.Publisher(ns + '/image_raw', Image, queue_size=1)
+        self.info = rospy.Publisher(ns + '/camera_info', CameraInfo, queue_size=1, latch=True)
+        rospy.Subscriber(ns + '/hbvs_servo/status', ServoStatus, self.on_status)
+        rospy.Subscriber(ns + '/cmd_vel', Twist, lambda m: self.cmds.append(m))
+        rospy.wait_for_service(ns + '/hbvs_servo/set_desired_image', 30)
+        self.set_desired = rospy.ServiceProxy(ns + '/hbvs_servo/set_desired_image', SetImage)
+        self.start = rospy.ServiceProxy(ns + '/hbvs_servo/start', SetBool)
+        t0 = time.time()
+        while self.img.get_num_connections() == 0 or self.info.get_num_connections() == 0:
+            assert time.time() - t0 < 30, 'servo did not subscribe'
+            time.sleep(0.05)
+
+    def on_status(self, m):
+        self.status = m
+
+    def send(self, msg, n=3):
+        """Publishes an image n times; returns the last status seen for it."""
+        for _ in range(n):
+            self.status = None
+            self.cmds = []
+            msg.header.stamp = rospy.Time.now()
+            self.img.publish(msg)
+            t0 = time.time()
+            while (self.status is None or not self.cmds) and time.time() - t0 < 10:
+                time.sleep(0.005)
+        assert self.status is not None, 'no status: is the node alive?'
+        return self.status, self.cmds[-1]
+
+
+def is_zero(t):
+    return all(v == 0.0 for v in (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z))
+
+
+class TestBadInput(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('test_servo_bad_input')
+        cls.gray = Node('/gray')   # feature intensity
+        cls.col = Node('/colour')  # feature hs
+        cls.good = image_msg(texture(0))
+        cls.shifted = image_msg(texture(3))
+
+    def expect_fault(self, node, msg, words):
+        s, cmd = node.send(msg)
+        self.assertEqual(s.state, ServoStatus.FAULT, 'state %s (%s), expected FAULT' % (s.state_name, s.message))
+        for w in words:
+            self.assertIn(w, s.message)
+        self.assertTrue(is_zero(cmd), 'non-zero twist in FAULT: %s' % cmd)
+
+    def expect_servoing(self, node):
+        s, cmd = node.send(self.shifted)
+        self.assertEqual(s.state, ServoStatus.SERVOING, '%s: %s' % (s.state_name, s.message))
+        self.assertFalse(is_zero(cmd), 'servoing on a shifted image must command motion')
+        self.assertTrue(all(math.isfinite(v) for v in (cmd.linear.x, cmd.angular.y)))
+
+    def test_1_missing_camera_info(self):
+        self.expect_fault(self.gray, self.good, ['no camera_info'])
+
+    def test_2_uncalibrated_and_nan_camera_info(self):
+        self.gray.info.publish(info_msg(K=[0.0] * 9))
+        time.sleep(0.3)
+        self.expect_fault(self.gray, self.good, ['uncalibrated'])
+        k = list(info_msg().K)
+        k[2] = float('nan')
+        self.gray.info.publish(info_msg(K=k))
+        time.sleep(0.3)
+        self.expect_fault(self.gray, self.good, ['NaN'])
+
+    def test_3_good_input_servoes(self):
+        for n in (self.gray, self.col):
+            n.info.publish(info_msg())
+            time.sleep(0.3)
+            r = n.set_desired(image=self.good)
+            self.assertTrue(r.success, r.message)
+            self.assertTrue(n.start(True).success)
+            self.expect_servoing(n)
+
+    def test_4_bad_images_then_recovery(self):
+        n = self.gray
+        cases = [
+            (image_msg(np.zeros((H, W), np.float32), '32FC1'), ['encoding', '32FC1']),
+            (image_msg(texture(0)[:80, :100].copy()), ['100x80', '160x120']),
+            (Image(encoding='bgr8'), ['empty']),
+            (Image(width=W, height=H, encoding='bgr8', step=W * 3, data=bytes(10)), ['malformed']),
+        ]
+        for msg, words in cases:
+            self.expect_fault(n, msg, words)
+            self.expect_servoing(n)  # recovers as soon as good images return
+
+    def test_5_gray_stream_for_a_colour_feature(self):
+        n = self.col
+        gray = image_msg(np.ascontiguousarray(texture(0)[:, :, 1]), 'mono8')
+        self.expect_fault(n, gray, ['colour'])
+        r = n.set_desired(image=gray)
+        self.assertFalse(r.success)
+        self.assertIn('colour', r.message)
+        self.expect_servoing(n)
+
+    def test_6_other_encodings_are_accepted(self):
+        n = self.gray
+        a = texture(3)
+        for enc, img in (('rgb8', a[:, :, ::-1]), ('bgra8', np.dstack([a, np.full((H, W), 255, np.uint8)])),
+                         ('rgba8', np.dstack([a[:, :, ::-1], np.full((H, W), 255, np.uint8)])),
+                         ('mono16', (a[:, :, 1].astype(np.uint16) * 256)), ('mono8', a[:, :, 1])):
+            s, cmd = n.send(image_msg(np.ascontiguousarray(img), enc), n=1)
+            self.assertEqual(s.state, ServoStatus.SERVOING, '%s: %s' % (enc, s.message))
+
+    def test_7_watchdog_zero_twist_without_images(self):
+        n = self.gray
+        n.send(self.shifted, n=1)
+        n.cmds = []
+        t0 = time.time()
+        while time.time() - t0 < 3.0 and not (n.status and n.status.state == ServoStatus.FAULT):
+            time.sleep(0.05)
+        self.assertEqual(n.status.state, ServoStatus.FAULT)
+        self.assertIn('no image', n.status.message)
+        self.assertTrue(n.cmds and is_zero(n.cmds[-1]))
+        self.expect_servoing(n)
+
+
+if __name__ == '__main__':
+    rostest.rosrun('hbvs', 'test_servo_bad_input', TestBadInput)
