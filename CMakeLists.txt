@@ -55,6 +55,7 @@ find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(hbvs_benchmark src/tools/hbvs_benchmark.cpp)
   target_link_libraries(hbvs_benchmark hbvs_core benchmark::benchmark)
+  target_compile_definitions(hbvs_benchmark PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
 install(TARGETS hbvs_core hbvs_sim hbvs_servo
@@ -75,6 +76,9 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_closed_loop.cpp)
   target_link_libraries(hbvs_unit_tests hbvs_core)
   target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  catkin_add_gtest(hbvs_no_alloc_test test/unit/test_main.cpp test/unit/test_no_alloc.cpp)
+  target_link_libraries(hbvs_no_alloc_test hbvs_core)
+  target_compile_definitions(hbvs_no_alloc_test PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
   find_package(rostest REQUIRED)
   # rostests start the nodes: make sure they are built (catkin_make run_tests builds tests only).

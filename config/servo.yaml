@@ -4,10 +4,10 @@ bins: 0                  # bins per histogram axis; 0: the paper's (32 intensity
 grid_rows: 6             # cells along the height (paper: 6 x 6)
 grid_cols: 6
 cell_overlap: 0.0        # each cell grows by this fraction of its size on every side [0, 0.5]
-blur_sigma: 2.0          # Gaussian pre-smoothing [px] before the central-difference derivatives
+blur_sigma: 6.0          # Gaussian pre-smoothing [px] before the central-difference derivatives (6 px suits 640x480)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)
-gain: 10.0               # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
-mu: 0.001                # Levenberg-Marquardt damping of eq. (15) (dynamic_reconfigure)
+gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
+mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)
 max_linear: 0.1          # saturation of the camera twist's linear part [m/s]
 max_angular: 0.3         # ... and angular part [rad/s]
 robot: gantry            # gantry: 6-DoF camera twist; pioneer: angular.z from the camera's rotation about its y axis
@@ -16,8 +16,8 @@ base_frame: base_link    # pioneer: the robot's base frame (tf2 camera -> base)
 forward_speed: 0.2       # pioneer: constant linear.x while servoing [m/s]
 image_timeout: 1.0       # watchdog: no image for this long -> zero twist, fault [s]
 converged_cost: 1.0      # converged when cost <= this ...
-converged_linear: 0.001  # ... and |v| <= this [m/s] ...
-converged_angular: 0.002 # ... and |w| <= this [rad/s] ...
-converged_frames: 10     # ... for this many consecutive frames
+converged_linear: 0.00005 # ... and the mean |v| over the last converged_frames frames <= this [m/s] ...
+converged_angular: 0.0001 # ... and the mean |w| likewise <= this [rad/s]
+converged_frames: 10     # the averaging window [frames]
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)

@@ -3,14 +3,15 @@
      back to the desired image. Headless, lockstep; ends by itself when converged or at the
      time limit. Usage: roslaunch hbvs positioning_demo.launch feature:=hog -->
 <launch>
-  <arg name="feature" default="intensity"/>
+  <arg name="feature" default="hs"/>
   <arg name="start" default="[0.144, -0.177, -0.787, -28.0, -18.0, -2.4]"/>
   <arg name="reference" default="[0.0, 0.0, -0.8, 0.0, 0.0, 0.0]"/>
   <arg name="time_limit" default="60.0"/>
   <arg name="results_dir" default=""/>
   <arg name="width" default="640"/>
   <arg name="height" default="480"/>
-  <arg name="gain" default="10.0"/>
+  <arg name="gain" default="5.0"/>
+  <arg name="blur_sigma" default="6.0"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
@@ -24,6 +25,7 @@
     <rosparam command="load" file="$(find hbvs)/config/servo.yaml"/>
     <param name="feature" value="$(arg feature)"/>
     <param name="gain" value="$(arg gain)"/>
+    <param name="blur_sigma" value="$(arg blur_sigma)"/>
   </node>
   <node pkg="hbvs" type="hbvs_positioning.py" name="hbvs_positioning" output="screen" required="true">
     <rosparam param="start" subst_value="true">$(arg start)</rosparam>

@@ -48,8 +48,11 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
   for (int i = 0; i < 6; ++i)
     if (params.dof_mask[i])
       idx[n++] = i;
-  Eigen::MatrixXd Hr(n, n);
-  Eigen::VectorXd gr(n);
+  // Fixed-capacity matrices: no heap allocation in the control loop.
+  using MatR = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+  using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+  MatR Hr(n, n);
+  VecR gr(n);
   for (int i = 0; i < n; ++i)
   {
     gr[i] = g[idx[i]];
@@ -72,10 +75,10 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
       return v;  // a servoed DoF the feature cannot see
     Hr(i, i) *= 1.0 + params.mu;
   }
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(Hr);
+  Eigen::LDLT<MatR> ldlt(Hr);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
     return v;
-  const Eigen::VectorXd x = ldlt.solve(gr);
+  const VecR x = ldlt.solve(gr);
   if (!x.allFinite())
     return v;
   for (int i = 0; i < n; ++i)

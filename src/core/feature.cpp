@@ -502,6 +502,11 @@ private:
       case FeatureType::HsSynth:
       {
         // IV-A3: I = (H + S) / 2 normalised to 0..255 (H scaled from [0, 360) to [0, 255]).
+        // Hue is undefined at low saturation, where it is quantisation noise that flickers as
+        // the camera moves: its term is weighted by the same C1 saturation smoothstep as hs, so
+        // gray pixels give I = S / 2 and the synthesised image stays continuous.
+        // The colour image is smoothed first (blurring the synthesised plane instead smears its
+        // hue-wrap steps into wide ramps, which measured far worse).
         toBgrFloat(image, in_);
         gaussianBlur(in_, bgr_, sigma, tmp_, kernel_);
         bgrToHsv(bgr_, hue_, sat_, val_);
@@ -512,7 +517,11 @@ private:
           const float* s = sat_.ptr<float>(r);
           float* g = gray_.ptr<float>(r);
           for (int c = 0; c < gray_.cols; ++c)
-            g[c] = 0.5f * (h[c] * (255.f / 360.f) + 255.f * s[c]);
+          {
+            double ds;
+            const double w = smoothstep(s[c], params_.hs_saturation_low, params_.hs_saturation_high, ds);
+            g[c] = static_cast<float>(0.5 * (w * h[c] * (255.0 / 360.0) + 255.0 * s[c]));
+          }
         }
         centralDiff(gray_, du_, dv_);
         break;

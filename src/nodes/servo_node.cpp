@@ -67,12 +67,12 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   fparams_.grid_cols = param(pnh, "grid_cols", 6);
   fparams_.cell_overlap = param(pnh, "cell_overlap", 0.0);
   fparams_.depth = param(pnh, "depth", 0.8);
-  fparams_.blur_sigma = param(pnh, "blur_sigma", 2.0);
+  fparams_.blur_sigma = param(pnh, "blur_sigma", 6.0);
   fparams_.validate();
   colour_input_ = hbvs::needsColour(fparams_.type);
 
-  cparams_.lambda = param(pnh, "gain", 10.0);
-  cparams_.mu = param(pnh, "mu", 1e-3);
+  cparams_.lambda = param(pnh, "gain", 5.0);
+  cparams_.mu = param(pnh, "mu", 0.1);
   cparams_.max_linear = param(pnh, "max_linear", 0.1);
   cparams_.max_angular = param(pnh, "max_angular", 0.3);
   const std::string robot = param<std::string>(pnh, "robot", "gantry");
@@ -89,8 +89,8 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   image_timeout_ = param(pnh, "image_timeout", 1.0);
   requireRange("image_timeout", image_timeout_, 0.01, 3600.0);
   converged_cost_ = param(pnh, "converged_cost", 1.0);
-  converged_linear_ = param(pnh, "converged_linear", 1e-3);
-  converged_angular_ = param(pnh, "converged_angular", 2e-3);
+  converged_linear_ = param(pnh, "converged_linear", 5e-5);
+  converged_angular_ = param(pnh, "converged_angular", 1e-4);
   converged_frames_ = param(pnh, "converged_frames", 10);
   requireRange("converged_cost", converged_cost_, 0.0, 1e12);
   requireRange("converged_linear", converged_linear_, 0.0, 10.0);
@@ -196,6 +196,7 @@ void ServoNode::setDesired(const cv::Mat& image)
   desired_ = image.clone();
   feature_dirty_ = true;
   settled_ = 0;
+  recent_v_.clear();
   iteration_ = 0;
   if (state_ == CONVERGED)
     state_ = SERVOING;
@@ -275,6 +276,7 @@ bool ServoNode::onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Resp
 {
   servo_requested_ = req.data;
   settled_ = 0;
+  recent_v_.clear();
   iteration_ = 0;
   if (!req.data)
   {
@@ -406,10 +408,18 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   state_ = SERVOING;
   if (!pioneer_)
   {
-    const bool small = result_.cost <= converged_cost_ && v.head<3>().norm() <= converged_linear_ &&
-                       v.tail<3>().norm() <= converged_angular_;
+    // Converged: cost small and the mean velocity of the last converged_frames_ frames small
+    // (the mean, because image noise makes single-frame velocities jitter around zero).
+    if (static_cast<int>(recent_v_.size()) != converged_frames_)
+      recent_v_.assign(converged_frames_, hbvs::Twist::Constant(1e9));
+    recent_v_[iteration_ % converged_frames_] = v;
+    hbvs::Twist mean = hbvs::Twist::Zero();
+    for (const auto& r : recent_v_)
+      mean += r / converged_frames_;
+    const bool small = result_.cost <= converged_cost_ && mean.head<3>().norm() <= converged_linear_ &&
+                       mean.tail<3>().norm() <= converged_angular_;
     settled_ = small ? settled_ + 1 : 0;
-    if (settled_ >= converged_frames_)
+    if (settled_ >= 1 && iteration_ >= static_cast<uint32_t>(converged_frames_))
     {
       state_ = CONVERGED;
       ROS_INFO("hbvs_servo: converged after %u iterations (cost %.3g)", iteration_, result_.cost);

@@ -18,6 +18,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace hbvs_ros
 {
@@ -89,13 +90,14 @@ private:
   std::string output_frame_, base_frame_;
   double forward_speed_ = 0.0;
   double image_timeout_ = 1.0;
-  double converged_cost_ = 1.0, converged_linear_ = 1e-3, converged_angular_ = 2e-3;
+  double converged_cost_ = 1.0, converged_linear_ = 5e-5, converged_angular_ = 1e-4;
   int converged_frames_ = 10;
   bool autostart_ = false;
 
   State state_ = IDLE;
   bool servo_requested_ = false;
   int settled_ = 0;
+  std::vector<hbvs::Twist> recent_v_;  // last converged_frames_ velocities (ring buffer)
   uint32_t iteration_ = 0;
   ros::Time last_image_;
   hbvs::Twist last_v_ = hbvs::Twist::Zero();

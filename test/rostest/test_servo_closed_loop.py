@@ -61,7 +61,7 @@ class TestClosedLoop(unittest.TestCase):
     def test_3_converges_from_moderate_offset(self):
         run = self.pr
         run.take_desired(REFERENCE, mode='next_frame')
-        res = run.servo(self.start, time_limit=40.0, wall_limit=240.0)
+        res = run.servo(self.start, time_limit=60.0, wall_limit=240.0)
         print('[%s] %s' % (self.feature, res))
         self.assertTrue(res['converged'], res)
         self.assertLessEqual(res['translation_error_mm'], 1.0)

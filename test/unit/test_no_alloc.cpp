@@ -1,0 +1,76 @@
+// Counts heap allocations (malloc/calloc/realloc, which operator new and OpenCV's allocator
+// use) around a warmed-up servo iteration: there must be none.
+#include "hbvs/control_law.h"
+#include "hbvs/feature.h"
+#include "test_helpers.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+
+extern "C" void* __libc_malloc(size_t);
+extern "C" void* __libc_calloc(size_t, size_t);
+extern "C" void* __libc_realloc(void*, size_t);
+
+namespace
+{
+std::atomic<long> g_allocs{0};
+}
+
+extern "C" void* malloc(size_t n)
+{
+  ++g_allocs;
+  return __libc_malloc(n);
+}
+extern "C" void* calloc(size_t a, size_t b)
+{
+  ++g_allocs;
+  return __libc_calloc(a, b);
+}
+extern "C" void* realloc(void* p, size_t n)
+{
+  ++g_allocs;
+  return __libc_realloc(p, n);
+}
+
+using namespace hbvs;
+
+TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat desired, current;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
+  for (FeatureType t : {FeatureType::Intensity, FeatureType::HsSynth, FeatureType::Hs, FeatureType::Hog,
+                        FeatureType::Photometric})
+  {
+    FeatureParams p;
+    p.type = t;
+    auto f = Feature::create(p, cam);
+    f->setDesired(desired);
+    FeatureResult res;
+    ControlParams cp;
+    f->compute(current, res);  // warm-up: buffers get their size
+    computeVelocity(res.H, res.g, cp);
+    const long before = g_allocs.load();
+    for (int k = 0; k < 3; ++k)
+    {
+      f->compute(current, res);
+      const Twist v = computeVelocity(res.H, res.g, cp);
+      ASSERT_TRUE(v.allFinite());
+    }
+    EXPECT_EQ(g_allocs.load() - before, 0) << toString(t) << ": heap allocations in a warm iteration";
+    EXPECT_GT(res.cost, 0.0);
+  }
+}
+
+TEST(NoAllocation, CounterSeesAllocations)
+{
+  const long before = g_allocs.load();
+  cv::Mat m(100, 100, CV_8UC1);
+  std::vector<int> v(1000);
+  EXPECT_GE(g_allocs.load() - before, 2);  // the counter itself works
+}
