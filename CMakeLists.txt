@@ -16,6 +16,7 @@ find_package(catkin REQUIRED COMPONENTS
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
 
 add_message_files(FILES ServoStatus.msg SimPoseError.msg)
 add_service_files(FILES SetImage.srv SavePath.srv SetPose.srv SetIllumination.srv)
@@ -50,6 +51,11 @@ add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp src/nodes/servo_node.cpp
 target_link_libraries(hbvs_servo hbvs_core ${catkin_LIBRARIES})
 add_dependencies(hbvs_servo ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
+# ---- Convergence study (no ROS) ----
+add_executable(hbvs_study src/tools/hbvs_study.cpp)
+target_link_libraries(hbvs_study hbvs_core Threads::Threads)
+target_compile_definitions(hbvs_study PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
 # ---- Benchmark (not a test) ----
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
@@ -58,7 +64,7 @@ if(benchmark_FOUND)
   target_compile_definitions(hbvs_benchmark PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
-install(TARGETS hbvs_core hbvs_sim hbvs_servo
+install(TARGETS hbvs_core hbvs_sim hbvs_servo hbvs_study
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -76,6 +82,9 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_closed_loop.cpp)
   target_link_libraries(hbvs_unit_tests hbvs_core)
   target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  catkin_add_gtest(hbvs_study_test test/unit/test_main.cpp test/unit/test_study.cpp)
+  add_dependencies(hbvs_study_test hbvs_study)
+  target_compile_definitions(hbvs_study_test PRIVATE HBVS_STUDY_EXE="$<TARGET_FILE:hbvs_study>")
   catkin_add_gtest(hbvs_no_alloc_test test/unit/test_main.cpp test/unit/test_no_alloc.cpp)
   target_link_libraries(hbvs_no_alloc_test hbvs_core)
   target_compile_definitions(hbvs_no_alloc_test PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -61,7 +61,7 @@ class PositioningRun:
         self.sim_ns, self.servo_ns = sim, servo
         self.last_image, self.frames = None, 0
         self.status, self.error = None, None
-        self.log = []  # (iteration, cost, twist[6], translation_error, rotation_error)
+        self.log = []  # (iteration, cost, twist[6], translation_error, rotation_error, computation_time)
         self.recording = False
         rospy.Subscriber(image_topic, Image, self._on_image, queue_size=1)
         rospy.Subscriber(servo + '/status', ServoStatus, self._on_status, queue_size=50)
@@ -88,7 +88,8 @@ class PositioningRun:
             e = self.error
             self.log.append((msg.iteration, msg.cost, [v.linear.x, v.linear.y, v.linear.z, v.angular.x,
                                                        v.angular.y, v.angular.z],
-                             e.translation if e else float('nan'), e.rotation if e else float('nan')))
+                             e.translation if e else float('nan'), e.rotation if e else float('nan'),
+                             msg.computation_time))
 
     def wait_frames(self, n, wall_timeout=30.0):
         """Waits until n more frames arrived (frames in flight then show the new state)."""
@@ -217,10 +218,15 @@ def main():
         with open(os.path.join(results, 'positioning_%s.txt' % feature), 'w') as f:
             f.write(line + '\n')
         with open(os.path.join(results, 'positioning_%s.csv' % feature), 'w') as f:
-            f.write('iteration,cost,vx,vy,vz,wx,wy,wz,translation_error_m,rotation_error_rad\n')
+            f.write('iteration,cost,vx,vy,vz,wx,wy,wz,translation_error_m,rotation_error_rad,computation_time_s\n')
             for l in run.log:
-                f.write('%d,%.9g,%s,%.9g,%.9g\n' % (l[0], l[1], ','.join('%.9g' % x for x in l[2]), l[3], l[4]))
+                f.write('%d,%.9g,%s,%.9g,%.9g,%.6g\n' % (l[0], l[1], ','.join('%.9g' % x for x in l[2]), l[3], l[4],
+                                                        l[5]))
         rospy.loginfo('figure written to %s', png)
+    times = sorted(l[5] for l in run.log if l[5] > 0)
+    if times:
+        print('servo computation per image (image received -> twist published): median %.2f ms, 90%% %.2f ms'
+              % (1e3 * times[len(times) // 2], 1e3 * times[int(0.9 * (len(times) - 1))]), flush=True)
     print(line, flush=True)
     rospy.signal_shutdown('done')
 

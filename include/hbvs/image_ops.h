@@ -14,7 +14,8 @@ void toGrayFloat(const cv::Mat& in, cv::Mat& out);
 void toBgrFloat(const cv::Mat& in, cv::Mat& out);
 
 /// Separable Gaussian blur of a CV_32FC1 or CV_32FC3 image with standard deviation sigma [px]
-/// (kernel radius ceil(3 sigma)), border replicated; sigma == 0 copies. `tmp` is scratch.
+/// (kernel radius ceil(3 sigma)), border replicated; sigma == 0 copies. `tmp` and `kernel` are
+/// scratch buffers kept by the caller, so that a warm call does not allocate.
 void gaussianBlur(const cv::Mat& in, cv::Mat& out, double sigma, cv::Mat& tmp, std::vector<float>& kernel);
 /// Kernel radius used by gaussianBlur for sigma [px].
 int blurRadius(double sigma);

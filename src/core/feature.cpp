@@ -407,6 +407,7 @@ public:
     checkImage(image, "desired");
     prepare(image);
     dispatch([&](const auto& m) {
+      fillValues(m);
       for (size_t k = 0; k < cells_.size(); ++k)
         wstar_[k] = histogram(m, cells_[k], &pstar_[k * nbins_]);
     });
@@ -425,6 +426,7 @@ public:
     out.valid_cells = 0;
     out.cost = 0.0;
     dispatch([&](const auto& m) {
+      fillValues(m);
       for (int k = 0; k < n; ++k)
       {
         Vector6 row;
@@ -545,6 +547,27 @@ private:
     }
   }
 
+  /// Bin coordinates and weights of every pixel of the grid, computed once per image (the two
+  /// passes of every cell, and overlapping cells, read them): w = 0 marks an ignored pixel.
+  template <class M>
+  void fillValues(const M& m)
+  {
+    vals_.create(camera_.height, camera_.width, CV_32FC3);
+    for (int r = border_; r < camera_.height - border_; ++r)
+    {
+      float* o = vals_.ptr<float>(r);
+      for (int c = border_; c < camera_.width - border_; ++c)
+      {
+        double v1 = 0, v2 = 0, w = 0;
+        if (!m.value(r, c, v1, v2, w))
+          w = 0.0;
+        o[3 * c] = static_cast<float>(v1);
+        o[3 * c + 1] = static_cast<float>(v2);
+        o[3 * c + 2] = static_cast<float>(w);
+      }
+    }
+  }
+
   /// Pass 1: p(i) = 1/W sum w phi(v - i). Returns W.
   template <class M>
   double histogram(const M& m, const cv::Rect& rc, double* p) const
@@ -552,13 +575,16 @@ private:
     std::fill(p, p + nbins_, 0.0);
     double W = 0.0;
     const int n2 = ax2_.n;
+    (void)m;
     for (int r = rc.y; r < rc.y + rc.height; ++r)
     {
+      const float* vr = vals_.ptr<float>(r);
       for (int c = rc.x; c < rc.x + rc.width; ++c)
       {
-        double v1, v2, w;
-        if (!m.value(r, c, v1, v2, w))
+        const double w = vr[3 * c + 2];
+        if (!(w > 0.0))
           continue;
+        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
         W += w;
         const SplineWeights s1 = splineWeights(v1);
         if constexpr (M::kJoint)
@@ -617,11 +643,13 @@ private:
     for (int r = rc.y; r < rc.y + rc.height; ++r)
     {
       RowSums rs;
+      const float* vr = vals_.ptr<float>(r);
       for (int c = rc.x; c < rc.x + rc.width; ++c)
       {
-        double v1, v2, w;
-        if (!m.value(r, c, v1, v2, w))
+        const double w = vr[3 * c + 2];
+        if (!(w > 0.0))
           continue;
+        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
         Coef d1, d2, dw;
         m.coef(r, c, d1, d2, dw);
         const SplineWeights s1 = splineWeights(v1);
@@ -688,6 +716,7 @@ private:
   std::vector<double> pstar_, wstar_, p_, gcoef_, xs_, ys_;
   std::vector<float> kernel_;
   cv::Mat in_, tmp_, gray_, bgr_, hue_, sat_, val_, du_, dv_, duu_, duv_, dvv_, hu_, hv_, su_, sv_;
+  cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -81,60 +81,60 @@ void gaussianBlur(const cv::Mat& in, cv::Mat& out, double sigma, cv::Mat& tmp, s
     return;
   }
   const int rad = blurRadius(sigma);
-  kernel.resize(2 * rad + 1);
+  const int ch = in.channels();
+  const int W = in.cols, H = in.rows, n = W * ch;
+  // kernel[0..rad] holds the normalised half kernel; the rest is a padded-row scratch buffer.
+  kernel.resize(rad + 1 + n + 2 * rad * ch);
   double sum = 0.0;
   for (int k = -rad; k <= rad; ++k)
-    sum += (kernel[k + rad] = static_cast<float>(std::exp(-0.5 * k * k / (sigma * sigma))));
-  for (auto& k : kernel)
-    k = static_cast<float>(k / sum);
-  const int ch = in.channels();
-  const int W = in.cols, H = in.rows;
+    sum += std::exp(-0.5 * k * k / (sigma * sigma));
+  for (int k = 0; k <= rad; ++k)
+    kernel[k] = static_cast<float>(std::exp(-0.5 * k * k / (sigma * sigma)) / sum);
+  const float* kk = kernel.data();
+  float* pad = kernel.data() + rad + 1;
   tmp.create(H, W, in.type());
   out.create(H, W, in.type());
-  const float* kk = kernel.data() + rad;
-  // Horizontal pass into tmp.
+  // Horizontal pass: the row, replicated at both ends, then a symmetric sum of shifted copies;
+  // every inner loop runs over contiguous floats, which the compiler vectorises.
   for (int r = 0; r < H; ++r)
   {
     const float* p = in.ptr<float>(r);
-    float* o = tmp.ptr<float>(r);
-    for (int c = 0; c < W; ++c)
-    {
-      const bool inner = c >= rad && c + rad < W;
+    for (int j = 0; j < rad; ++j)
       for (int k = 0; k < ch; ++k)
       {
-        float acc = 0.f;
-        if (inner)
-        {
-          const float* q = p + (c * ch + k);
-          for (int j = -rad; j <= rad; ++j)
-            acc += kk[j] * q[j * ch];
-        }
-        else
-        {
-          for (int j = -rad; j <= rad; ++j)
-          {
-            const int cc = std::min(std::max(c + j, 0), W - 1);
-            acc += kk[j] * p[cc * ch + k];
-          }
-        }
-        o[c * ch + k] = acc;
+        pad[j * ch + k] = p[k];
+        pad[(rad + W + j) * ch + k] = p[(W - 1) * ch + k];
       }
+    std::copy(p, p + n, pad + rad * ch);
+    float* __restrict o = tmp.ptr<float>(r);
+    const float* __restrict c = pad + rad * ch;
+    const float k0 = kk[0];
+    for (int i = 0; i < n; ++i)
+      o[i] = k0 * c[i];
+    for (int j = 1; j <= rad; ++j)
+    {
+      const float kj = kk[j];
+      const float* __restrict a = c - j * ch;
+      const float* __restrict b = c + j * ch;
+      for (int i = 0; i < n; ++i)
+        o[i] += kj * (a[i] + b[i]);
     }
   }
-  // Vertical pass into out, row by row (cache friendly).
-  const int n = W * ch;
+  // Vertical pass, row by row, symmetric likewise.
   for (int r = 0; r < H; ++r)
   {
-    float* o = out.ptr<float>(r);
+    float* __restrict o = out.ptr<float>(r);
+    const float* __restrict c = tmp.ptr<float>(r);
+    const float k0 = kk[0];
     for (int i = 0; i < n; ++i)
-      o[i] = 0.f;
-    for (int j = -rad; j <= rad; ++j)
+      o[i] = k0 * c[i];
+    for (int j = 1; j <= rad; ++j)
     {
-      const int rr = std::min(std::max(r + j, 0), H - 1);
-      const float* q = tmp.ptr<float>(rr);
-      const float w = kk[j];
+      const float* __restrict a = tmp.ptr<float>(std::max(r - j, 0));
+      const float* __restrict b = tmp.ptr<float>(std::min(r + j, H - 1));
+      const float kj = kk[j];
       for (int i = 0; i < n; ++i)
-        o[i] += w * q[i];
+        o[i] += kj * (a[i] + b[i]);
     }
   }
 }

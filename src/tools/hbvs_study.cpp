@@ -1,0 +1,450 @@
+// hbvs_study: convergence-area study of the paper's section V-B (Fig. 5), in process (core +
+// renderer, no roscore). For each method and each of `steps` noise levels, `runs` initial poses
+// are drawn around the desired pose and servoed; a run converges when its final ground-truth pose
+// error is under the thresholds. Seeded: a run's initial pose depends only on (seed, step, run),
+// so threads and shards never change the result.
+//
+//   hbvs_study [options] > summary.txt          (CSV with --csv FILE)
+//   hbvs_study --merge out.csv shard0.csv shard1.csv ...
+// Run with --help for the options.
+#include "hbvs/simulation.h"
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+using namespace hbvs;
+
+namespace
+{
+struct Options
+{
+  std::vector<std::string> methods{"intensity", "hs_synth", "hs", "hog", "photometric"};
+  int steps = 10, runs = 40;
+  double depth = 0.10;                                      // desired distance to the plane [m]
+  double sigma_xy = 0.01, sigma_z = 0.05;                   // std of the last step [m]
+  double sigma_rxy = 10.0, sigma_rz = 20.0;                 // [deg]
+  bool illumination = false;                                // Fig. 5b
+  double illumination_last = 0.1;                           // illumination at the last step
+  std::string texture, data_dir;
+  double plane_width = 0.4;                                 // [m]
+  int width = 200, height = 150;
+  double hfov = 60.0;                                       // [deg]
+  double success_t = 1e-3, success_r = 0.5;                 // [m], [deg]
+  int max_iterations = 400;
+  double gain = 5.0, mu = 0.1, blur = 1.5;
+  unsigned seed = 1;
+  int threads = 0;
+  int shard = 0, shards = 1;
+  std::string csv;
+  bool progress = true;
+};
+
+void usage()
+{
+  std::cout << R"(hbvs_study: convergence area of the HBVS methods (paper, section V-B, Fig. 5).
+Options (defaults are the paper's where it gives them):
+  --methods a,b,..     intensity,hs_synth,hs,hog,photometric
+  --steps N            noise steps, from 0 to the maximum (10)
+  --runs N             runs per step (40)
+  --depth M            desired distance to the plane [m] (0.10)
+  --sigma-xy M         std of the x/y translation noise at the last step [m] (0.01)
+  --sigma-z M          std of the depth noise at the last step [m] (0.05)
+  --sigma-rxy DEG      std of the rotation noise about x/y at the last step [deg] (10)
+  --sigma-rz DEG       std of the rotation noise about z at the last step [deg] (20)
+  --illumination       also lower the current image's illumination linearly from 100 % at the first
+                       step to --illumination-last at the last (Fig. 5b)
+  --illumination-last F (0.1)
+  --texture FILE       plane texture (data/textures/hubble_deep_field.jpg)
+  --plane-width M      [m] (0.4; height from the texture's aspect ratio)
+  --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
+  --success-t M        success threshold on the final translation error [m] (0.001)
+  --success-r DEG      ... and rotation error [deg] (0.5)
+  --max-iterations N   (400; a run also stops when its mean velocity settles)
+  --gain L --mu M --blur PX   control gain [1/s] (5), LM damping (0.1), blur sigma [px] (1.5)
+  --seed S             (1)
+  --threads N          (0: all cores)
+  --shard I/N          run only the I-th of N disjoint slices of the runs (0-based)
+  --csv FILE           one row per run
+  --no-progress
+  --merge OUT IN...    join shard CSVs into OUT (sorted) and print the summary
+)";
+}
+
+std::vector<std::string> split(const std::string& s, char c)
+{
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, c))
+    if (!item.empty())
+      out.push_back(item);
+  return out;
+}
+
+struct Job
+{
+  int method, step, run;
+};
+
+struct Result
+{
+  std::string method;
+  int step = 0, run = 0;
+  double offset[6] = {0};  // x y z [m], rx ry rz [deg]
+  double illumination = 1.0;
+  bool converged = false;
+  int iterations = 0;
+  double final_t = 0, final_r = 0;  // [mm], [deg]
+  double seconds = 0;
+  double visible = 0;  // fraction of the initial image that sees the plane
+};
+
+const char* kHeader =
+    "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
+    "final_translation_mm,final_rotation_deg,time_s";
+
+std::string toCsv(const Result& r)
+{
+  char buf[512];
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f",
+                r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
+                r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
+                r.seconds);
+  return buf;
+}
+
+bool fromCsv(const std::string& line, Result& r)
+{
+  const std::vector<std::string> f = split(line, ',');
+  if (f.size() != 16 || f[0] == "method")
+    return false;
+  r.method = f[0];
+  r.step = std::stoi(f[1]);
+  r.run = std::stoi(f[2]);
+  for (int k = 0; k < 6; ++k)
+    r.offset[k] = std::stod(f[3 + k]);
+  r.illumination = std::stod(f[9]);
+  r.visible = std::stod(f[10]);
+  r.converged = f[11] == "1";
+  r.iterations = std::stoi(f[12]);
+  r.final_t = std::stod(f[13]);
+  r.final_r = std::stod(f[14]);
+  r.seconds = std::stod(f[15]);
+  return true;
+}
+
+void summary(const std::vector<Result>& results, std::ostream& os)
+{
+  std::map<std::string, std::map<int, std::pair<int, int>>> table;  // method -> step -> (ok, n)
+  int max_step = 0;
+  for (const Result& r : results)
+  {
+    auto& c = table[r.method][r.step];
+    c.first += r.converged;
+    c.second += 1;
+    max_step = std::max(max_step, r.step);
+  }
+  os << "convergence [%] per noise step\nmethod      ";
+  for (int s = 0; s <= max_step; ++s)
+    os << "  " << (s < 10 ? " " : "") << s << "  ";
+  os << "\n";
+  for (const auto& m : table)
+  {
+    char name[16];
+    std::snprintf(name, sizeof(name), "%-12s", m.first.c_str());
+    os << name;
+    for (int s = 0; s <= max_step; ++s)
+    {
+      auto it = m.second.find(s);
+      char cell[16];
+      if (it == m.second.end())
+        std::snprintf(cell, sizeof(cell), "   -  ");
+      else
+        std::snprintf(cell, sizeof(cell), " %4.0f ", 100.0 * it->second.first / it->second.second);
+      os << cell;
+    }
+    os << "\n";
+  }
+}
+
+/// The initial offset of a run: N(0, sigma_k) on each DoF, sigma_k = k / (steps - 1) * sigma_max.
+void sampleOffset(const Options& o, int step, int run, int attempt, double off[6])
+{
+  std::seed_seq seq{o.seed, static_cast<unsigned>(step), static_cast<unsigned>(run), static_cast<unsigned>(attempt)};
+  std::mt19937 rng(seq);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double f = o.steps > 1 ? static_cast<double>(step) / (o.steps - 1) : 1.0;
+  const double s[6] = {o.sigma_xy, o.sigma_xy, o.sigma_z, o.sigma_rxy, o.sigma_rxy, o.sigma_rz};
+  for (int k = 0; k < 6; ++k)
+    off[k] = f * s[k] * n(rng);
+}
+
+Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam, const Job& j)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  Result r;
+  r.method = o.methods[j.method];
+  r.step = j.step;
+  r.run = j.run;
+  const double d = M_PI / 180.0;
+  const Pose desired = poseFromXyzRpy(0, 0, -o.depth, 0, 0, 0);
+  // Starts that see too little of the plane are redrawn (up to 20 times): the protocol is about
+  // the cost function, not about losing the scene.
+  Renderer probe;
+  cv::Mat tmp;
+  Pose start;
+  for (int attempt = 0; attempt < 20; ++attempt)
+  {
+    sampleOffset(o, j.step, j.run, attempt, r.offset);
+    start = desired * poseFromXyzRpy(r.offset[0], r.offset[1], r.offset[2], r.offset[3] * d, r.offset[4] * d,
+                                     r.offset[5] * d);
+    probe.render(scene, cam, start, CV_8UC1, tmp);
+    r.visible = cv::countNonZero(probe.depth() > 0.f) / static_cast<double>(cam.width * cam.height);
+    if (r.visible >= 0.9)
+      break;
+  }
+  FeatureParams fp;
+  fp.type = featureTypeFromString(r.method);
+  fp.depth = o.depth;
+  fp.blur_sigma = o.blur;
+  auto feature = Feature::create(fp, cam);
+  ControlParams cp;
+  cp.lambda = o.gain;
+  cp.mu = o.mu;
+  PositioningParams pp;
+  pp.max_iterations = o.max_iterations;
+  pp.stop_linear = 1e-5;
+  pp.stop_angular = 1e-4;
+  pp.settle_iterations = 10;
+  r.illumination =
+      o.illumination ? 1.0 - (1.0 - o.illumination_last) * (o.steps > 1 ? double(j.step) / (o.steps - 1) : 1.0) : 1.0;
+  pp.effects.illumination = r.illumination;
+  const PositioningResult res = runPositioning(scene, cam, *feature, cp, desired, start, pp);
+  r.iterations = res.iterations;
+  r.final_t = 1e3 * res.final_error.translation;
+  r.final_r = res.final_error.rotation / d;
+  r.converged = !res.diverged && res.final_error.translation <= o.success_t && r.final_r <= o.success_r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+void sortResults(std::vector<Result>& v)
+{
+  std::sort(v.begin(), v.end(), [](const Result& a, const Result& b) {
+    return std::tie(a.method, a.step, a.run) < std::tie(b.method, b.step, b.run);
+  });
+}
+
+int merge(int argc, char** argv, int i)
+{
+  if (i + 2 >= argc + 1 || i + 1 >= argc)
+    throw std::invalid_argument("--merge needs OUT and at least one IN file");
+  const std::string out = argv[i + 1];
+  std::vector<Result> all;
+  for (int k = i + 2; k < argc; ++k)
+  {
+    std::ifstream in(argv[k]);
+    if (!in)
+      throw std::invalid_argument(std::string("cannot read ") + argv[k]);
+    std::string line;
+    while (std::getline(in, line))
+    {
+      Result r;
+      if (fromCsv(line, r))
+        all.push_back(r);
+    }
+  }
+  sortResults(all);
+  std::ofstream os(out);
+  os << kHeader << "\n";
+  for (const Result& r : all)
+    os << toCsv(r) << "\n";
+  summary(all, std::cout);
+  return 0;
+}
+
+double num(const char* s, const char* name)
+{
+  char* end = nullptr;
+  const double v = std::strtod(s, &end);
+  if (!end || *end || !std::isfinite(v))
+    throw std::invalid_argument(std::string(name) + ": not a number: '" + s + "'");
+  return v;
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  try
+  {
+    Options o;
+    for (int i = 1; i < argc; ++i)
+    {
+      const std::string a = argv[i];
+      auto next = [&](void) -> const char* {
+        if (i + 1 >= argc)
+          throw std::invalid_argument(a + " needs a value");
+        return argv[++i];
+      };
+      if (a == "--help" || a == "-h")
+      {
+        usage();
+        return 0;
+      }
+      else if (a == "--merge")
+        return merge(argc, argv, i);
+      else if (a == "--methods")
+        o.methods = split(next(), ',');
+      else if (a == "--steps")
+        o.steps = static_cast<int>(num(next(), "--steps"));
+      else if (a == "--runs")
+        o.runs = static_cast<int>(num(next(), "--runs"));
+      else if (a == "--depth")
+        o.depth = num(next(), "--depth");
+      else if (a == "--sigma-xy")
+        o.sigma_xy = num(next(), "--sigma-xy");
+      else if (a == "--sigma-z")
+        o.sigma_z = num(next(), "--sigma-z");
+      else if (a == "--sigma-rxy")
+        o.sigma_rxy = num(next(), "--sigma-rxy");
+      else if (a == "--sigma-rz")
+        o.sigma_rz = num(next(), "--sigma-rz");
+      else if (a == "--illumination")
+        o.illumination = true;
+      else if (a == "--illumination-last")
+        o.illumination_last = num(next(), "--illumination-last");
+      else if (a == "--texture")
+        o.texture = next();
+      else if (a == "--data-dir")
+        o.data_dir = next();
+      else if (a == "--plane-width")
+        o.plane_width = num(next(), "--plane-width");
+      else if (a == "--width")
+        o.width = static_cast<int>(num(next(), "--width"));
+      else if (a == "--height")
+        o.height = static_cast<int>(num(next(), "--height"));
+      else if (a == "--hfov")
+        o.hfov = num(next(), "--hfov");
+      else if (a == "--success-t")
+        o.success_t = num(next(), "--success-t");
+      else if (a == "--success-r")
+        o.success_r = num(next(), "--success-r");
+      else if (a == "--max-iterations")
+        o.max_iterations = static_cast<int>(num(next(), "--max-iterations"));
+      else if (a == "--gain")
+        o.gain = num(next(), "--gain");
+      else if (a == "--mu")
+        o.mu = num(next(), "--mu");
+      else if (a == "--blur")
+        o.blur = num(next(), "--blur");
+      else if (a == "--seed")
+        o.seed = static_cast<unsigned>(num(next(), "--seed"));
+      else if (a == "--threads")
+        o.threads = static_cast<int>(num(next(), "--threads"));
+      else if (a == "--shard")
+      {
+        const std::vector<std::string> p = split(next(), '/');
+        if (p.size() != 2)
+          throw std::invalid_argument("--shard needs I/N");
+        o.shard = std::stoi(p[0]);
+        o.shards = std::stoi(p[1]);
+        if (o.shards < 1 || o.shard < 0 || o.shard >= o.shards)
+          throw std::invalid_argument("--shard I/N needs 0 <= I < N");
+      }
+      else if (a == "--csv")
+        o.csv = next();
+      else if (a == "--no-progress")
+        o.progress = false;
+      else
+        throw std::invalid_argument("unknown option '" + a + "' (see --help)");
+    }
+    if (o.steps < 1 || o.runs < 1 || o.max_iterations < 1)
+      throw std::invalid_argument("--steps, --runs and --max-iterations must be >= 1");
+    if (!(o.depth > 0) || !(o.plane_width > 0) || o.width < 32 || o.height < 32)
+      throw std::invalid_argument("--depth and --plane-width must be > 0, images at least 32x32");
+    for (const auto& m : o.methods)
+      featureTypeFromString(m);  // throws on an unknown method
+    if (o.data_dir.empty())
+      o.data_dir = HBVS_DATA_DIR;
+    if (o.texture.empty())
+      o.texture = o.data_dir + "/textures/hubble_deep_field.jpg";
+
+    Scene scene;
+    scene.background = cv::Vec3f(0, 0, 0);
+    scene.planes.push_back(makePlane(o.texture, o.plane_width, 0.0, Pose::Identity(),
+                                     o.width / (2.0 * o.depth * std::tan(0.5 * o.hfov * M_PI / 180.0)), 1.0));
+    const CameraIntrinsics cam = CameraIntrinsics::fromFov(o.width, o.height, o.hfov);
+
+    std::vector<Job> jobs;
+    int index = 0;
+    for (int m = 0; m < static_cast<int>(o.methods.size()); ++m)
+      for (int s = 0; s < o.steps; ++s)
+        for (int r = 0; r < o.runs; ++r, ++index)
+          if (index % o.shards == o.shard)
+            jobs.push_back({m, s, r});
+    std::vector<Result> results(jobs.size());
+    std::atomic<size_t> next_job{0}, done{0};
+    const int nthreads = o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+    cv::setNumThreads(1);
+    const auto t0 = std::chrono::steady_clock::now();
+    std::mutex io;
+    std::vector<std::thread> pool;
+    for (int t = 0; t < nthreads; ++t)
+      pool.emplace_back([&] {
+        for (size_t k; (k = next_job++) < jobs.size();)
+        {
+          results[k] = runOne(o, scene, cam, jobs[k]);
+          const size_t n = ++done;
+          if (o.progress)
+          {
+            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            const double eta = el / n * (jobs.size() - n);
+            std::lock_guard<std::mutex> lock(io);
+            const int bar = static_cast<int>(40.0 * n / jobs.size());
+            std::fprintf(stderr, "\r[%s%s] %zu/%zu  %.0f s elapsed, ETA %.0f s ", std::string(bar, '#').c_str(),
+                         std::string(40 - bar, '.').c_str(), n, jobs.size(), el, eta);
+          }
+        }
+      });
+    for (auto& t : pool)
+      t.join();
+    if (o.progress)
+      std::fprintf(stderr, "\n");
+    sortResults(results);
+    if (!o.csv.empty())
+    {
+      std::ofstream os(o.csv);
+      if (!os)
+        throw std::invalid_argument("cannot write " + o.csv);
+      os << kHeader << "\n";
+      for (const Result& r : results)
+        os << toCsv(r) << "\n";
+    }
+    std::cout << (o.illumination ? "mode: spatial noise + decreasing illumination\n" : "mode: spatial noise\n");
+    summary(results, std::cout);
+    std::printf("%zu runs in %.1f s on %d thread(s)\n", results.size(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), nthreads);
+    return 0;
+  }
+  catch (const std::exception& e)
+  {
+    std::fprintf(stderr, "hbvs_study: %s\n", e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,97 @@
+// Runs a tiny convergence study with the hbvs_study executable: CSV shape, zero noise converges
+// for every method, the same seed gives the same CSV, and shards merge into the whole.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace
+{
+std::string run(const std::string& args)
+{
+  const std::string cmd = std::string(HBVS_STUDY_EXE) + " --no-progress " + args + " 2>&1";
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p)
+    return "popen failed";
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), p)) > 0)
+    out.append(buf, n);
+  const int rc = pclose(p);
+  if (rc != 0)
+    out = "exit status " + std::to_string(rc) + ": " + out;
+  return out;
+}
+
+std::vector<std::vector<std::string>> readCsv(const std::string& path)
+{
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line))
+  {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string x;
+    while (std::getline(ss, x, ','))
+      f.push_back(x);
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+const std::string kTiny = "--steps 2 --runs 3 --width 96 --height 72 --max-iterations 250 --blur 1.0 --threads 2 ";
+}  // namespace
+
+TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
+{
+  const std::string dir = testing::TempDir();
+  const std::string out = run(kTiny + "--seed 5 --csv " + dir + "/a.csv");
+  ASSERT_NE(out.find("convergence [%]"), std::string::npos) << out;
+  const auto rows = readCsv(dir + "/a.csv");
+  ASSERT_EQ(rows.size(), 1u + 5 * 2 * 3) << "header + methods x steps x runs";
+  ASSERT_EQ(rows[0].size(), 16u);
+  EXPECT_EQ(rows[0][0], "method");
+  for (size_t k = 1; k < rows.size(); ++k)
+  {
+    ASSERT_EQ(rows[k].size(), 16u);
+    if (rows[k][1] == "0")  // step 0: no noise at all, the start is the goal
+    {
+      EXPECT_EQ(rows[k][11], "1") << rows[k][0] << " run " << rows[k][2] << " did not converge from zero noise";
+      for (int c = 3; c < 9; ++c)
+        EXPECT_EQ(std::stod(rows[k][c]), 0.0);
+    }
+  }
+  // Reproducible: the same seed, other thread count, same CSV (up to the timing column).
+  run(kTiny + "--seed 5 --threads 1 --csv " + dir + "/b.csv");
+  const auto again = readCsv(dir + "/b.csv");
+  ASSERT_EQ(again.size(), rows.size());
+  for (size_t k = 0; k < rows.size(); ++k)
+    for (size_t c = 0; c + 1 < rows[k].size(); ++c)
+      EXPECT_EQ(rows[k][c], again[k][c]) << "row " << k << " column " << c;
+  // Another seed draws other starts.
+  run(kTiny + "--seed 6 --csv " + dir + "/c.csv");
+  EXPECT_NE(readCsv(dir + "/c.csv")[5][3], rows[5][3]);
+  // Two shards merge into the whole study.
+  run(kTiny + "--seed 5 --shard 0/2 --csv " + dir + "/s0.csv");
+  run(kTiny + "--seed 5 --shard 1/2 --csv " + dir + "/s1.csv");
+  const auto s0 = readCsv(dir + "/s0.csv"), s1 = readCsv(dir + "/s1.csv");
+  EXPECT_EQ(s0.size() + s1.size(), rows.size() + 1);
+  run("--merge " + dir + "/m.csv " + dir + "/s0.csv " + dir + "/s1.csv");
+  const auto m = readCsv(dir + "/m.csv");
+  ASSERT_EQ(m.size(), rows.size());
+  for (size_t k = 1; k < m.size(); ++k)
+    EXPECT_EQ(m[k][3], rows[k][3]);
+}
+
+TEST(Study, BadOptionsAreRefused)
+{
+  EXPECT_NE(run("--methods sift").find("unknown feature 'sift'"), std::string::npos);
+  EXPECT_NE(run("--shard 3/2").find("--shard"), std::string::npos);
+  EXPECT_NE(run("--frobnicate").find("unknown option"), std::string::npos);
+}
