@@ -1,4 +1,5 @@
 #include "hbvs/scene.h"
+#include "hbvs/control_law.h"
 #include "hbvs/se3.h"
 
 #include <opencv2/imgcodecs.hpp>
@@ -326,13 +327,7 @@ void GantryCamera::step(const Twist& twist, double dt)
 {
   if (!(dt > 0.0) || !twist.allFinite())
     throw std::invalid_argument("GantryCamera::step: dt must be > 0 and the twist finite");
-  Twist v = twist;
-  const double nl = v.head<3>().norm(), na = v.tail<3>().norm();
-  if (max_linear > 0.0 && nl > max_linear)
-    v.head<3>() *= max_linear / nl;
-  if (max_angular > 0.0 && na > max_angular)
-    v.tail<3>() *= max_angular / na;
-  pose_ = pose_ * se3Exp(v, dt);
+  pose_ = pose_ * se3Exp(saturate(twist, max_linear, max_angular), dt);
 }
 
 void UnicycleRobot::step(double v, double w, double dt)

@@ -47,7 +47,7 @@ struct Options
   double hfov = 60.0;                                       // [deg]
   double success_t = 1e-3, success_r = 0.5;                 // [m], [deg]
   int max_iterations = 400;
-  double gain = 5.0, mu = 0.1, blur = 1.5;
+  double gain = 10.0, mu = 1e-3, blur = 1.5;
   unsigned seed = 1;
   int threads = 0;
   int shard = 0, shards = 1;
@@ -70,13 +70,13 @@ Options (defaults are the paper's where it gives them):
   --illumination       also lower the current image's illumination linearly from 100 % at the first
                        step to --illumination-last at the last (Fig. 5b)
   --illumination-last F (0.1)
-  --texture FILE       plane texture (data/textures/hubble_deep_field.jpg)
+  --texture FILE       plane texture (data/textures/chelsea.png)
   --plane-width M      [m] (0.4; height from the texture's aspect ratio)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
   --success-t M        success threshold on the final translation error [m] (0.001)
   --success-r DEG      ... and rotation error [deg] (0.5)
   --max-iterations N   (400; a run also stops when its mean velocity settles)
-  --gain L --mu M --blur PX   control gain [1/s] (5), LM damping (0.1), blur sigma [px] (1.5)
+  --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
   --seed S             (1)
   --threads N          (0: all cores)
   --shard I/N          run only the I-th of N disjoint slices of the runs (0-based)
@@ -383,7 +383,7 @@ int main(int argc, char** argv)
     if (o.data_dir.empty())
       o.data_dir = HBVS_DATA_DIR;
     if (o.texture.empty())
-      o.texture = o.data_dir + "/textures/hubble_deep_field.jpg";
+      o.texture = o.data_dir + "/textures/chelsea.png";
 
     Scene scene;
     scene.background = cv::Vec3f(0, 0, 0);

@@ -140,7 +140,10 @@ class TestSim(unittest.TestCase):
         with self.lock:
             p2 = self.poses[max(self.poses)]
         moved = np.linalg.inv(p0) @ p1
-        self.assertAlmostEqual(moved[0, 3], 0.1, delta=0.03)  # along the camera's x
+        # The last command is applied until it is cmd_timeout (0.3 s) old: the camera moves for
+        # between 1.0 and 1.3 s (+- one 0.05 s frame) at 0.1 m/s, along its x axis.
+        self.assertGreaterEqual(moved[0, 3], 0.1 * (1.0 - 0.05))
+        self.assertLessEqual(moved[0, 3], 0.1 * (1.3 + 0.05))
         self.assertLess(abs(moved[1, 3]) + abs(moved[2, 3]), 1e-6)
         self.assertLess(np.abs(p2 - p1).max(), 1e-9, 'camera still moving after the command stopped')
 
