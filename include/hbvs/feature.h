@@ -52,9 +52,12 @@ struct FeatureParams
   /// saturation rising from 0 at hs_saturation_low to 1 at hs_saturation_high (range 0..1).
   double hs_saturation_low = 0.05;
   double hs_saturation_high = 0.2;
-  /// hog: pixels whose gradient norm is below this [gray levels / px] are ignored (their
-  /// orientation is noise and its derivative ~1/|grad|).
-  double hog_min_gradient = 0.5;
+  /// hog: pixels whose gradient norm is below max(hog_min_gradient, hog_relative_gradient x the
+  /// mean gradient norm of the image's grid) are ignored: their orientation is noise and its
+  /// derivative ~1/|grad|. The relative part scales with the illumination, so that a global
+  /// illumination change does not change which pixels count. [gray levels / px], [-]
+  double hog_min_gradient = 0.05;
+  double hog_relative_gradient = 0.1;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;

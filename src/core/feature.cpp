@@ -119,6 +119,8 @@ void FeatureParams::validate() const
           "hellinger_epsilon = " + std::to_string(hellinger_epsilon) + ": valid range [0, 1]");
   require(std::isfinite(hog_min_gradient) && hog_min_gradient >= 0.0,
           "hog_min_gradient = " + std::to_string(hog_min_gradient) + ": must be >= 0");
+  require(std::isfinite(hog_relative_gradient) && hog_relative_gradient >= 0.0 && hog_relative_gradient < 10.0,
+          "hog_relative_gradient = " + std::to_string(hog_relative_gradient) + ": valid range [0, 10)");
 }
 
 int featureBorder(const FeatureParams& params)
@@ -481,8 +483,8 @@ private:
       }
       case FeatureType::Hog:
       {
-        HogModel m{&du_, &dv_, &duu_, &duv_, &dvv_, fx, fy, static_cast<double>(nb), nb / M_PI,
-                   params_.hog_min_gradient * params_.hog_min_gradient};
+        const double gmin = std::max(params_.hog_min_gradient, params_.hog_relative_gradient * mean_gradient_);
+        HogModel m{&du_, &dv_, &duu_, &duv_, &dvv_, fx, fy, static_cast<double>(nb), nb / M_PI, gmin * gmin};
         f(m);
         break;
       }
@@ -541,6 +543,18 @@ private:
         centralDiff(gray_, du_, dv_);
         centralDiff(du_, duu_, duv_);
         centralDiff(dv_, tmp_, dvv_);  // d/du of I_v equals d/dv of I_u for these separable filters
+        {
+          double sum = 0.0;
+          long n = 0;
+          for (int r = border_; r < camera_.height - border_; ++r)
+          {
+            const float* gu = du_.ptr<float>(r);
+            const float* gv = dv_.ptr<float>(r);
+            for (int c = border_; c < camera_.width - border_; ++c, ++n)
+              sum += std::sqrt(static_cast<double>(gu[c]) * gu[c] + static_cast<double>(gv[c]) * gv[c]);
+          }
+          mean_gradient_ = n > 0 ? sum / n : 0.0;
+        }
         break;
       default:
         throw std::logic_error("not a histogram feature");
@@ -717,6 +731,7 @@ private:
   std::vector<float> kernel_;
   cv::Mat in_, tmp_, gray_, bgr_, hue_, sat_, val_, du_, dv_, duu_, duv_, dvv_, hu_, hv_, su_, sv_;
   cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
+  double mean_gradient_ = 0.0;  // hog: mean |grad I| over the grid [gray levels / px]
 };
 
 // ---------------------------------------------------------------------------------------------

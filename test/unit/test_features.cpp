@@ -234,3 +234,26 @@ TEST_P(InteractionMatrix, MatchesFiniteDifferences)
 
 INSTANTIATE_TEST_SUITE_P(AllFeatures, InteractionMatrix, ::testing::ValuesIn(kAll),
                          [](const ::testing::TestParamInfo<FeatureType>& i) { return toString(i.param); });
+
+TEST(Features, IlluminationGainInvarianceOfHogAndHs)
+{
+  // A global illumination gain leaves gradient orientations (hog, weight-normalised, relative
+  // threshold) and hue / saturation (hs) unchanged; the intensity histogram moves.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat img;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_32FC3, img);
+  const cv::Mat dark = img * 0.4;
+  for (FeatureType t : {FeatureType::Hog, FeatureType::Hs, FeatureType::Intensity})
+  {
+    auto f = Feature::create(paramsFor(t), cam);
+    f->setDesired(img);
+    FeatureResult res;
+    f->compute(dark, res);
+    if (t == FeatureType::Intensity)
+      EXPECT_GT(res.cost, 1.0) << "intensity histograms must see a 60 % darker image";
+    else
+      EXPECT_LT(res.cost, 1e-6) << toString(t) << " is not invariant to a global gain";
+  }
+}
