@@ -5,6 +5,12 @@ grid_rows: 6             # cells along the height (paper: 6 x 6)
 grid_cols: 6
 cell_overlap: 0.0        # each cell grows by this fraction of its size on every side [0, 0.5]
 blur_sigma: 6.0          # Gaussian pre-smoothing [px] before the central-difference derivatives (6 px suits 640x480)
+hellinger: true          # error of a cell: smoothed Hellinger distance sqrt(rho + eps^2) - eps (true) or Matusita rho, eq. (9) (false)
+hellinger_epsilon: 0.002 # eps of the smoothed Hellinger distance
+hs_saturation_low: 0.05  # hs, hs_synth: hue is weighted by a smoothstep of saturation, 0 below this ...
+hs_saturation_high: 0.2  # ... 1 above this
+hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
+hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)
 gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
 mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)

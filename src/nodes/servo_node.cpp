@@ -68,6 +68,12 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   fparams_.cell_overlap = param(pnh, "cell_overlap", 0.0);
   fparams_.depth = param(pnh, "depth", 0.8);
   fparams_.blur_sigma = param(pnh, "blur_sigma", 6.0);
+  fparams_.hellinger = param(pnh, "hellinger", true);
+  fparams_.hellinger_epsilon = param(pnh, "hellinger_epsilon", 2e-3);
+  fparams_.hs_saturation_low = param(pnh, "hs_saturation_low", 0.05);
+  fparams_.hs_saturation_high = param(pnh, "hs_saturation_high", 0.2);
+  fparams_.hog_min_gradient = param(pnh, "hog_min_gradient", 0.05);
+  fparams_.hog_relative_gradient = param(pnh, "hog_relative_gradient", 0.1);
   fparams_.validate();
   colour_input_ = hbvs::needsColour(fparams_.type);
 
