@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sensor_msgs/image_encodings.h>
+#include <yaml-cpp/yaml.h>
 
 #include <chrono>
 
@@ -108,6 +109,27 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   const std::string desired = param<std::string>(pnh, "desired_image", "");
   if (!desired.empty())
     loadDesiredFile(desired);  // throws: a goal that cannot be read must not start silently
+  const std::string keyframes = param<std::string>(pnh, "keyframes", "");
+  keyframe_min_frames_ = param(pnh, "keyframe_min_frames", 3);
+  keyframe_switch_ratio_ = param(pnh, "keyframe_switch_ratio", 1.0);
+  keyframe_end_frames_ = param(pnh, "keyframe_end_frames", 10);
+  requireRange("keyframe_min_frames", keyframe_min_frames_, 1, 10000);
+  requireRange("keyframe_switch_ratio", keyframe_switch_ratio_, 0.01, 100.0);
+  requireRange("keyframe_end_frames", keyframe_end_frames_, 1, 10000);
+  if (!keyframes.empty())
+  {
+    path_mode_ = true;
+    try
+    {
+      loadKeyframes(keyframes);
+    }
+    catch (const std::exception& e)
+    {
+      // The node stays up, in fault, commanding zero: the operator can see why on ~status.
+      path_error_ = std::string("key-frame set unusable: ") + e.what();
+      ROS_ERROR("hbvs_servo: %s", path_error_.c_str());
+    }
+  }
 
   cmd_pub_ = nh_.advertise<geometry_msgs::Twist>("cmd_vel", 10);
   status_pub_ = pnh_.advertise<hbvs::ServoStatus>("status", 10);
@@ -129,6 +151,101 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   ROS_INFO("hbvs_servo: feature %s (%d bins, %dx%d cells), robot %s, gain %.3g, mu %.3g, Z %.3g m%s",
            hbvs::toString(fparams_.type).c_str(), fparams_.effectiveBins(), fparams_.grid_cols, fparams_.grid_rows,
            robot.c_str(), cparams_.lambda, cparams_.mu, fparams_.depth, autostart_ ? ", autostart" : "");
+}
+
+void ServoNode::loadKeyframes(const std::string& index)
+{
+  YAML::Node root;
+  try
+  {
+    root = YAML::LoadFile(index);
+  }
+  catch (const std::exception& e)
+  {
+    throw std::invalid_argument("cannot read '" + index + "': " + e.what());
+  }
+  const YAML::Node list = root["keyframes"];
+  if (!list || !list.IsSequence() || list.size() == 0)
+    throw std::invalid_argument("'" + index + "' has no 'keyframes' list, or it is empty");
+  const std::string dir = index.find('/') == std::string::npos ? "." : index.substr(0, index.rfind('/'));
+  keyframes_.clear();
+  for (const auto& k : list)
+  {
+    if (!k["file"])
+      throw std::invalid_argument("'" + index + "': key-frame " + std::to_string(keyframes_.size()) + " has no 'file'");
+    const std::string f = k["file"].as<std::string>();
+    const std::string path = (!f.empty() && f[0] == '/') ? f : dir + "/" + f;
+    cv::Mat img = cv::imread(path, colour_input_ ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+    if (img.empty())
+      throw std::invalid_argument("cannot read key-frame image '" + path + "'");
+    if (!keyframes_.empty() && img.size() != keyframes_.front().size())
+      throw std::invalid_argument("key-frame '" + path + "' has another size than the first one");
+    keyframes_.push_back(img);
+  }
+  keyframe_ = 0;
+  frames_on_keyframe_ = 0;
+  setDesired(keyframes_.front());
+  ROS_INFO("hbvs_servo: path mode, %zu key-frames from %s", keyframes_.size(), index.c_str());
+}
+
+bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v)
+{
+  const int n = static_cast<int>(keyframes_.size());
+  try
+  {
+    if (keyframe_ + 1 < n)
+    {
+      if (!next_feature_)
+      {
+        next_feature_ = hbvs::Feature::create(fparams_, intrinsics_);
+        next_feature_->setDesired(keyframes_[keyframe_ + 1]);
+      }
+      next_feature_->compute(img, next_result_);
+    }
+    feature_->compute(img, result_);
+    ++frames_on_keyframe_;
+    // Move on when the next key-frame matches better than the current one (one step at a time,
+    // after at least keyframe_min_frames frames on the current one, so that a passing occluder
+    // cannot make the robot skip ahead).
+    if (keyframe_ + 1 < n && frames_on_keyframe_ >= keyframe_min_frames_ &&
+        next_result_.cost < keyframe_switch_ratio_ * result_.cost)
+    {
+      ++keyframe_;
+      frames_on_keyframe_ = 0;
+      std::swap(feature_, next_feature_);  // it already holds key-frame k+1 as its desired image
+      std::swap(result_, next_result_);
+      desired_ = keyframes_[keyframe_];
+      if (keyframe_ + 1 < n)
+        next_feature_->setDesired(keyframes_[keyframe_ + 1]);
+      best_last_cost_ = result_.cost;
+      last_worse_ = 0;
+    }
+    if (keyframe_ + 1 == n)
+    {
+      // Last key-frame: done when its cost has stopped decreasing for keyframe_end_frames frames.
+      if (frames_on_keyframe_ <= 1 || result_.cost < best_last_cost_)
+      {
+        best_last_cost_ = result_.cost;
+        last_worse_ = 0;
+      }
+      else if (++last_worse_ >= keyframe_end_frames_)
+      {
+        state_ = CONVERGED;
+        ROS_INFO("hbvs_servo: reached the last key-frame (%d of %d)", keyframe_ + 1, n);
+        return false;
+      }
+    }
+    bool solved = false;
+    v = hbvs::computeVelocity(result_.H, result_.g, cparams_, &solved);
+    if (!solved || !v.allFinite())
+      throw std::invalid_argument("the control law has no solution for this image (no texture in view?)");
+  }
+  catch (const std::exception& e)
+  {
+    fault(e.what(), header);
+    return false;
+  }
+  return true;
 }
 
 void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
@@ -186,6 +303,7 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
 void ServoNode::rebuildFeature()
 {
   feature_ = hbvs::Feature::create(fparams_, intrinsics_);
+  next_feature_.reset();  // path mode: rebuilt with the same intrinsics on the next image
   feature_dirty_ = false;
   if (!desired_.empty())
     feature_->setDesired(desired_);  // throws on a size mismatch: the caller reports it
@@ -218,6 +336,12 @@ void ServoNode::loadDesiredFile(const std::string& path)
 
 bool ServoNode::onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Response& res)
 {
+  if (path_mode_)
+  {
+    res.success = false;
+    res.message = "in path mode the desired images are the key-frames (~keyframes)";
+    return true;
+  }
   if (req.image.width == 0 || req.image.height == 0)
   {
     take_next_frame_ = true;
@@ -283,6 +407,15 @@ bool ServoNode::onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Resp
   servo_requested_ = req.data;
   settled_ = 0;
   recent_v_.clear();
+  if (req.data && path_mode_ && state_ == CONVERGED)
+  {
+    // A finished path starts over from its first key-frame.
+    keyframe_ = 0;
+    frames_on_keyframe_ = 0;
+    if (!keyframes_.empty())
+      setDesired(keyframes_.front());
+    next_feature_.reset();
+  }
   iteration_ = 0;
   if (!req.data)
   {
@@ -358,6 +491,8 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
 {
   const auto t0 = std::chrono::steady_clock::now();
   last_image_ = ros::Time::now();
+  if (!path_error_.empty())
+    return fault(path_error_, msg->header);
   if (!info_error_.empty())
     return fault(info_error_ + " (topic " + info_sub_.getTopic() + ")", msg->header);
   cv::Mat img;
@@ -394,7 +529,20 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     return publishStatus(msg->header, "");
   }
   hbvs::Twist v;
-  try
+  if (path_mode_)
+  {
+    if (!pathStep(img, msg->header, v))
+    {
+      if (state_ == CONVERGED)
+      {
+        publishZero();
+        publishStatus(msg->header, "path finished");
+      }
+      return;
+    }
+  }
+  else
+    try
   {
     feature_->compute(img, result_);
     bool solved = false;
@@ -412,7 +560,7 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     return fault(why, msg->header);
   ++iteration_;
   state_ = SERVOING;
-  if (!pioneer_)
+  if (!pioneer_ && !path_mode_)
   {
     // Converged: cost small and the mean velocity of the last converged_frames_ frames small
     // (the mean, because image noise makes single-frame velocities jitter around zero).
@@ -476,8 +624,8 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.camera_velocity = toMsg(last_v_);
   s.command = last_cmd_;
   s.converged = state_ == CONVERGED;
-  s.keyframe_index = -1;
-  s.keyframe_count = 0;
+  s.keyframe_index = path_mode_ ? keyframe_ : -1;
+  s.keyframe_count = static_cast<int>(keyframes_.size());
   status_pub_.publish(s);
 }
 
@@ -493,7 +641,9 @@ void ServoNode::onWatchdog(const ros::TimerEvent&)
   {
     std_msgs::Header h;
     h.stamp = now;
-    fault("no image on " + image_sub_.getTopic() + " for " + std::to_string(age) + " s: commanding zero velocity", h);
+    const std::string no_image =
+        "no image on " + image_sub_.getTopic() + " for " + std::to_string(age) + " s: commanding zero velocity";
+    fault(path_error_.empty() ? no_image : path_error_ + "; " + no_image, h);
   }
 }
 }  // namespace hbvs_ros

@@ -59,6 +59,12 @@ private:
   bool toRobotCommand(const hbvs::Twist& v_cam, const std::string& camera_frame, geometry_msgs::Twist& cmd,
                       std::string& why);
   void fault(const std::string& why, const std_msgs::Header& header);
+  /// Path mode: loads the key-frame set (keyframes.yaml written by hbvs_keyframes.py); throws
+  /// std::invalid_argument naming the file and the problem.
+  void loadKeyframes(const std::string& index);
+  /// Path mode, one image: servo on the current key-frame, move on when the next one matches
+  /// better. Returns false (after reporting a fault) on an error.
+  bool pathStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v);
   void publishZero();
   void publishStatus(const std_msgs::Header& header, const std::string& message);
   void publishErrorImage(const std_msgs::Header& header, const cv::Mat& current);
@@ -104,5 +110,19 @@ private:
   geometry_msgs::Twist last_cmd_;
   double last_time_ = 0.0;
   bool colour_input_ = false;  // the feature needs colour
+
+  // Path mode (key-frame navigation)
+  bool path_mode_ = false;
+  std::string path_error_;  // non-empty: the key-frame set is unusable, permanent fault
+  std::vector<cv::Mat> keyframes_;
+  int keyframe_ = 0;
+  int frames_on_keyframe_ = 0;
+  int keyframe_min_frames_ = 3;
+  double keyframe_switch_ratio_ = 1.0;
+  int keyframe_end_frames_ = 10;
+  double best_last_cost_ = 0.0;
+  int last_worse_ = 0;
+  std::unique_ptr<hbvs::Feature> next_feature_;
+  hbvs::FeatureResult next_result_;
 };
 }  // namespace hbvs_ros

@@ -1,0 +1,3 @@
+# no key-frames
+rate: 1.5
+keyframes: []
