@@ -140,8 +140,9 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   save_srv_ = pnh_.advertiseService("save_desired_image", &ServoNode::onSaveDesired, this);
   load_srv_ = pnh_.advertiseService("load_desired_image", &ServoNode::onLoadDesired, this);
   start_srv_ = pnh_.advertiseService("start", &ServoNode::onStart, this);
+  keyframes_srv_ = pnh_.advertiseService("load_keyframes", &ServoNode::onLoadKeyframes, this);
   watchdog_ = nh_.createTimer(ros::Duration(0.1), &ServoNode::onWatchdog, this);
-  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<hbvs::ServoConfig>>(pnh_);
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<hbvs::ServoConfig>>(reconfigure_mutex_, pnh_);
   hbvs::ServoConfig cfg;
   cfg.gain = cparams_.lambda;
   cfg.mu = cparams_.mu;
@@ -398,6 +399,28 @@ bool ServoNode::onLoadDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Resp
   {
     res.success = false;
     res.message = e.what();
+  }
+  return true;
+}
+
+bool ServoNode::onLoadKeyframes(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res)
+{
+  path_mode_ = true;
+  try
+  {
+    loadKeyframes(req.path);
+    path_error_.clear();
+    next_feature_.reset();
+    if (state_ == CONVERGED || state_ == FAULT)
+      state_ = IDLE;
+    res.success = true;
+    res.message = "loaded " + std::to_string(keyframes_.size()) + " key-frames";
+  }
+  catch (const std::exception& e)
+  {
+    path_error_ = std::string("key-frame set unusable: ") + e.what();
+    res.success = false;
+    res.message = path_error_;
   }
   return true;
 }

@@ -4,6 +4,7 @@
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 
+#include <boost/thread/recursive_mutex.hpp>
 #include <dynamic_reconfigure/server.h>
 #include <hbvs/SavePath.h>
 #include <hbvs/ServoConfig.h>
@@ -47,6 +48,7 @@ private:
   bool onSaveDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res);
   bool onLoadDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res);
   bool onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res);
+  bool onLoadKeyframes(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res);
   void onReconfigure(hbvs::ServoConfig& cfg, uint32_t level);
   void onWatchdog(const ros::TimerEvent&);
 
@@ -75,10 +77,11 @@ private:
   image_transport::Publisher error_pub_;
   ros::Subscriber info_sub_;
   ros::Publisher cmd_pub_, status_pub_;
-  ros::ServiceServer set_srv_, save_srv_, load_srv_, start_srv_;
+  ros::ServiceServer set_srv_, save_srv_, load_srv_, start_srv_, keyframes_srv_;
   ros::Timer watchdog_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;
+  boost::recursive_mutex reconfigure_mutex_;  // given to the server, as updateConfig() is called
   std::unique_ptr<dynamic_reconfigure::Server<hbvs::ServoConfig>> reconfigure_;
 
   hbvs::FeatureParams fparams_;

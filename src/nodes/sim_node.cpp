@@ -238,6 +238,8 @@ bool SimNode::onSetIllumination(hbvs::SetIllumination::Request& req, hbvs::SetIl
   std::lock_guard<std::mutex> lock(mutex_);
   effects_.illumination = req.scale;
   illum_ramp_ = req.ramp_per_second;
+  if (req.occluder >= 0)
+    effects_.occluder = req.occluder > 0;
   res.success = true;
   return true;
 }
