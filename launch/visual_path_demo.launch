@@ -11,8 +11,10 @@
   <arg name="start" default="[0.0, 0.05, 3.0]"/>
   <arg name="illumination" default="0.6"/>
   <arg name="occluder" default="true"/>
-  <arg name="gain" default="5.0"/>
-  <arg name="switch_ratio" default="1.0"/>
+  <arg name="gain" default="30.0"/>
+  <arg name="switch_ratio" default="0.95"/>
+  <arg name="max_angular" default="1.0"/>
+  <arg name="max_frames" default="10"/>  <!-- key-frames come every 6.7 frames at 10 Hz / 1.5 Hz -->
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
@@ -32,10 +34,11 @@
     <param name="forward_speed" value="$(arg speed)"/>
     <param name="depth" value="2.0"/>
     <param name="blur_sigma" value="2.0"/>
-    <param name="max_angular" value="0.6"/>
+    <param name="max_angular" value="$(arg max_angular)"/>
     <param name="keyframe_end_frames" value="3"/>
     <param name="gain" value="$(arg gain)"/>
     <param name="keyframe_switch_ratio" value="$(arg switch_ratio)"/>
+    <param name="keyframe_max_frames" value="$(arg max_frames)"/>
     <remap from="cmd_vel" to="servo_cmd_vel"/>
   </node>
   <node pkg="hbvs" type="hbvs_visual_path.py" name="hbvs_visual_path" output="screen" required="true">

@@ -61,6 +61,7 @@ class VisualPath:
         # The servo's cmd_vel is remapped to servo_cmd_vel and relayed only while following, so
         # that its zero twists while idle do not fight the recording drive in lockstep.
         self.relay = False
+        self.status_log = []
         rospy.Subscriber('servo_cmd_vel', Twist, lambda m: self.relay and self.cmd.publish(m), queue_size=10)
         for s in ('/hbvs_sim/set_pose', '/hbvs_sim/set_illumination'):
             rospy.wait_for_service(s, 60)
@@ -84,6 +85,12 @@ class VisualPath:
 
     def _status(self, m):
         self.status = m
+        if self.relay:
+            with self.lock:
+                pos = self.poses.get(m.header.stamp.to_nsec())
+            self.status_log.append((m.header.stamp.to_sec(), m.keyframe_index, m.state, m.cost,
+                                    m.command.angular.z, pos[0] if pos else float('nan'),
+                                    pos[1] if pos else float('nan'), m.message))
 
     def wait_frames(self, n, timeout=60):
         target, t0 = self.frames + n, time.time()
@@ -259,6 +266,10 @@ def main():
         line = 'keyframes_reached=%d/%d final_position_error_m=%.3f max_lateral_deviation_m=%.3f' % (
             res['keyframes_reached'], res['keyframes'], res['final_position_error_m'], res['max_lateral_deviation_m'])
         os.makedirs(results, exist_ok=True)
+        with open(os.path.join(results, 'visual_path.csv'), 'w') as f:
+            f.write('stamp,keyframe,state,cost,angular_z,x,y,message\n')
+            for r in vp.status_log:
+                f.write('%.3f,%d,%d,%.6g,%.5f,%.4f,%.4f,"%s"\n' % r)
         png = os.path.join(results, 'visual_path.png')
         vp.figure(png, kdir, 'hbvs visual path (hog, illumination 60 %%, occluder): %s' % line)
         print('figure: %s' % png, flush=True)

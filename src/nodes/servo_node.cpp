@@ -111,6 +111,8 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
     loadDesiredFile(desired);  // throws: a goal that cannot be read must not start silently
   const std::string keyframes = param<std::string>(pnh, "keyframes", "");
   keyframe_min_frames_ = param(pnh, "keyframe_min_frames", 3);
+  keyframe_max_frames_ = param(pnh, "keyframe_max_frames", 0);
+  requireRange("keyframe_max_frames", keyframe_max_frames_, 0, 1000000);
   keyframe_switch_ratio_ = param(pnh, "keyframe_switch_ratio", 1.0);
   keyframe_end_frames_ = param(pnh, "keyframe_end_frames", 10);
   requireRange("keyframe_min_frames", keyframe_min_frames_, 1, 10000);
@@ -207,9 +209,13 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, hbv
     ++frames_on_keyframe_;
     // Move on when the next key-frame matches better than the current one (one step at a time,
     // after at least keyframe_min_frames frames on the current one, so that a passing occluder
-    // cannot make the robot skip ahead).
-    if (keyframe_ + 1 < n && frames_on_keyframe_ >= keyframe_min_frames_ &&
-        next_result_.cost < keyframe_switch_ratio_ * result_.cost)
+    // cannot make the robot skip ahead), or after keyframe_max_frames frames in any case (> 0): the
+    // forward speed is fixed, so key-frames recorded at a fixed rate come at a fixed pace, and a
+    // view that keeps matching the current key-frame (an occluder, a textureless stretch) must not
+    // stall the robot on it.
+    const bool better = next_result_.cost < keyframe_switch_ratio_ * result_.cost;
+    const bool overdue = keyframe_max_frames_ > 0 && frames_on_keyframe_ >= keyframe_max_frames_;
+    if (keyframe_ + 1 < n && frames_on_keyframe_ >= keyframe_min_frames_ && (better || overdue))
     {
       ++keyframe_;
       frames_on_keyframe_ = 0;

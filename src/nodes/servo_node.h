@@ -121,6 +121,7 @@ private:
   int keyframe_ = 0;
   int frames_on_keyframe_ = 0;
   int keyframe_min_frames_ = 3;
+  int keyframe_max_frames_ = 0;
   double keyframe_switch_ratio_ = 1.0;
   int keyframe_end_frames_ = 10;
   double best_last_cost_ = 0.0;
