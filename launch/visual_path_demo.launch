@@ -14,7 +14,8 @@
   <arg name="gain" default="30.0"/>
   <arg name="switch_ratio" default="0.95"/>
   <arg name="max_angular" default="1.0"/>
-  <arg name="max_frames" default="10"/>  <!-- key-frames come every 6.7 frames at 10 Hz / 1.5 Hz -->
+  <arg name="max_frames" default="10"/>
+  <arg name="solve_forward" default="false"/>  <!-- key-frames come every 6.7 frames at 10 Hz / 1.5 Hz -->
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
@@ -39,6 +40,7 @@
     <param name="gain" value="$(arg gain)"/>
     <param name="keyframe_switch_ratio" value="$(arg switch_ratio)"/>
     <param name="keyframe_max_frames" value="$(arg max_frames)"/>
+    <param name="pioneer_solve_forward" value="$(arg solve_forward)"/>
     <remap from="cmd_vel" to="servo_cmd_vel"/>
   </node>
   <node pkg="hbvs" type="hbvs_visual_path.py" name="hbvs_visual_path" output="screen" required="true">

@@ -132,9 +132,8 @@ class VisualPath:
             if time.time() - t0 > 600:
                 raise RuntimeError('recording did not finish')
             time.sleep(0.01)
-        self.on_image = None
-        self.cmd.publish(Twist())
-        bag.close()
+        self.on_image = None  # the last reply was already a zero twist; another message would be
+        bag.close()           # taken by the lockstep simulator as the reply to a later frame
         return {'frames': state['n'], 'length_m': total}
 
     def follow(self, keyframes_dir, start=(0.0, 0.05, 3.0), illumination=0.6, occluder=True, time_limit=200.0):

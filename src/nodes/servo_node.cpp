@@ -87,7 +87,14 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
     throw std::invalid_argument("parameter ~robot = '" + robot + "': valid are gantry, pioneer");
   pioneer_ = robot == "pioneer";
   if (pioneer_)
-    cparams_.dof_mask = {false, false, false, false, true, false};  // rotation about the camera's vertical axis
+  {
+    // Only the rotation about the camera's vertical axis is commanded. With pioneer_solve_forward
+    // the forward translation (camera z) is also solved for -- estimated, never commanded -- so that
+    // the image change due to the robot's own forward motion is not read as a heading error.
+    cparams_.dof_mask = {false, false, false, false, true, false};
+    if (param(pnh, "pioneer_solve_forward", false))
+      cparams_.dof_mask[2] = true;
+  }
   cparams_.validate();
   output_frame_ = param<std::string>(pnh, "output_frame", "");
   base_frame_ = param<std::string>(pnh, "base_frame", "base_link");
