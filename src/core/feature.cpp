@@ -736,6 +736,18 @@ private:
 
 // ---------------------------------------------------------------------------------------------
 
+/// One row of the photometric interaction matrix, eq. (6): L_I = -(I_x Lx + I_y Ly) at the
+/// normalised point (x, y) with inverse depth iz, for I_x, I_y in gray levels per normalised unit.
+inline void photometricRow(double ix, double iy, double x, double y, double iz, double l[6])
+{
+  l[0] = ix * iz;
+  l[1] = iy * iz;
+  l[2] = -(ix * x + iy * y) * iz;
+  l[3] = -ix * x * y - iy * (1.0 + y * y);
+  l[4] = ix * (1.0 + x * x) + iy * x * y;
+  l[5] = -ix * y + iy * x;
+}
+
 /// Photometric visual servoing, eqs. (4)-(6): e = I - I* over the usable image,
 /// L_I = -(I_x Lx + I_y Ly); the control law needs only H = L^T L and L^T e, accumulated directly.
 class PhotometricFeature : public Feature
@@ -791,14 +803,8 @@ public:
         {
           const double e = static_cast<double>(I[c]) - Is[c];
           const double ix = fx * gu[c], iy = fy * gv[c], x = xs_[c];
-          // row = -(I_x Lx + I_y Ly), eq. (6)
           double l[6];
-          l[0] = ix * iz;
-          l[1] = iy * iz;
-          l[2] = -(ix * x + iy * y) * iz;
-          l[3] = -ix * x * y - iy * (1.0 + y * y);
-          l[4] = ix * (1.0 + x * x) + iy * x * y;
-          l[5] = -ix * y + iy * x;
+          photometricRow(ix, iy, x, y, iz, l);
           int q = 0;
           for (int i = 0; i < 6; ++i)
           {
@@ -869,8 +875,10 @@ void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera
       const double x = (c - camera.cx) / camera.fx;
       const double ix = camera.fx * du.at<float>(r, c), iy = camera.fy * dv.at<float>(r, c);
       e[k] = static_cast<double>(ga.at<float>(r, c)) - gb.at<float>(r, c);
-      L.row(k) << ix * iz, iy * iz, -(ix * x + iy * y) * iz, -ix * x * y - iy * (1.0 + y * y),
-          ix * (1.0 + x * x) + iy * x * y, -ix * y + iy * x;
+      double l[6];
+      photometricRow(ix, iy, x, y, iz, l);
+      for (int j = 0; j < 6; ++j)
+        L(k, j) = l[j];
     }
   }
 }

@@ -1,5 +1,6 @@
 #include "hbvs/scene.h"
 #include "hbvs/control_law.h"
+#include "hbvs/image_ops.h"
 #include "hbvs/se3.h"
 
 #include <opencv2/imgcodecs.hpp>
@@ -230,24 +231,17 @@ void Renderer::convert(int type, cv::Mat& out) const
       rad_.convertTo(out, CV_8UC3);  // rounds and saturates to 0..255
       break;
     case CV_32FC1:
+      toGrayFloat(rad_, out);  // the features' own BGR -> gray weights
+      break;
     case CV_8UC1:
     {
       out.create(rad_.rows, rad_.cols, type);
       for (int r = 0; r < rad_.rows; ++r)
       {
         const float* p = rad_.ptr<float>(r);
-        if (type == CV_32FC1)
-        {
-          float* o = out.ptr<float>(r);
-          for (int c = 0; c < rad_.cols; ++c)
-            o[c] = 0.114f * p[3 * c] + 0.587f * p[3 * c + 1] + 0.299f * p[3 * c + 2];
-        }
-        else
-        {
-          uchar* o = out.ptr<uchar>(r);
-          for (int c = 0; c < rad_.cols; ++c)
-            o[c] = cv::saturate_cast<uchar>(0.114f * p[3 * c] + 0.587f * p[3 * c + 1] + 0.299f * p[3 * c + 2]);
-        }
+        uchar* o = out.ptr<uchar>(r);
+        for (int c = 0; c < rad_.cols; ++c)
+          o[c] = cv::saturate_cast<uchar>(0.114f * p[3 * c] + 0.587f * p[3 * c + 1] + 0.299f * p[3 * c + 2]);
       }
       break;
     }
