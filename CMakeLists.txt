@@ -36,7 +36,8 @@ add_library(hbvs_core
   src/core/control_law.cpp
   src/core/se3.cpp
   src/core/scene.cpp
-  src/core/simulation.cpp)
+  src/core/simulation.cpp
+  src/core/path_follower.cpp)
 target_include_directories(hbvs_core PUBLIC include)
 target_include_directories(hbvs_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(hbvs_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
@@ -92,7 +93,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # rostests start the nodes: make sure they are built (catkin_make run_tests builds tests only).
   add_custom_target(hbvs_rostest_deps DEPENDS hbvs_sim hbvs_servo)
-  foreach(t sim sim_realtime servo_bad_input servo_pioneer servo_output_frame keyframes servo_keyframes_bad)
+  foreach(t sim sim_realtime servo_bad_input servo_pioneer servo_output_frame keyframes servo_keyframes_bad visual_path)
     add_rostest(test/rostest/${t}.test DEPENDENCIES hbvs_rostest_deps)
   endforeach()
   foreach(f intensity hs_synth hs hog photometric)

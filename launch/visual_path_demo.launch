@@ -11,36 +11,19 @@
   <arg name="start" default="[0.0, 0.05, 3.0]"/>
   <arg name="illumination" default="0.6"/>
   <arg name="occluder" default="true"/>
-  <arg name="gain" default="30.0"/>
-  <arg name="switch_ratio" default="0.95"/>
-  <arg name="max_angular" default="1.0"/>
-  <arg name="max_frames" default="10"/>
-  <arg name="solve_forward" default="false"/>  <!-- key-frames come every 6.7 frames at 10 Hz / 1.5 Hz -->
+  <arg name="feedforward" default="true"/>  <!-- the follower's tuning: config/visual_path_servo.yaml -->
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
-    <param name="robot" value="pioneer"/>
+    <rosparam command="load" file="$(find hbvs)/config/visual_path_sim.yaml"/>
     <param name="scene" value="$(find hbvs)/config/scenes/corridor.yaml"/>
     <param name="data_dir" value="$(find hbvs)/data"/>
-    <param name="width" value="320"/>
-    <param name="height" value="240"/>
-    <param name="encoding" value="mono8"/>
-    <param name="rate" value="10"/>
-    <param name="occluder_speed" value="0.15"/>
   </node>
   <node pkg="hbvs" type="hbvs_servo" name="hbvs_servo" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/servo.yaml"/>
-    <param name="robot" value="pioneer"/>
-    <param name="feature" value="hog"/>
+    <rosparam command="load" file="$(find hbvs)/config/visual_path_servo.yaml"/>
     <param name="forward_speed" value="$(arg speed)"/>
-    <param name="depth" value="2.0"/>
-    <param name="blur_sigma" value="2.0"/>
-    <param name="max_angular" value="$(arg max_angular)"/>
-    <param name="keyframe_end_frames" value="3"/>
-    <param name="gain" value="$(arg gain)"/>
-    <param name="keyframe_switch_ratio" value="$(arg switch_ratio)"/>
-    <param name="keyframe_max_frames" value="$(arg max_frames)"/>
-    <param name="pioneer_solve_forward" value="$(arg solve_forward)"/>
+    <param name="keyframe_feedforward" value="$(arg feedforward)"/>
     <remap from="cmd_vel" to="servo_cmd_vel"/>
   </node>
   <node pkg="hbvs" type="hbvs_visual_path.py" name="hbvs_visual_path" output="screen" required="true">

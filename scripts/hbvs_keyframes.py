@@ -2,7 +2,7 @@
 """Extracts key-frames from a rosbag of camera images at a fixed rate (paper, V-C: 1.5 Hz).
 
     scripts/hbvs_keyframes.py BAG OUT_DIR [--topic /image_raw] [--rate 1.5]
-                              [--pose-topic /hbvs_sim/camera_pose]
+                              [--pose-topic /hbvs_sim/camera_pose] [--last]
 
 Writes OUT_DIR/kf_NNNN.png (mono8 as gray, colour as BGR) and OUT_DIR/keyframes.yaml:
 
@@ -12,7 +12,9 @@ Writes OUT_DIR/kf_NNNN.png (mono8 as gray, colour as BGR) and OUT_DIR/keyframes.
       - {index: 0, file: kf_0000.png, stamp: 1.0, pose: [x, y, z, qx, qy, qz, qw]}   # pose: if recorded
 
 The first image is a key-frame; then each first image whose stamp is at least 1/rate after the
-previous key-frame's. The pose is the latest message of --pose-topic (geometry_msgs/PoseStamped) at or
+previous key-frame's; with --last, the bag's last image ends the set, so that a followed path ends
+where the recording ended (it replaces the last sampled key-frame when that one is less than half a
+period before it: two nearly equal key-frames would make the switch between them arbitrary). The pose is the latest message of --pose-topic (geometry_msgs/PoseStamped) at or
 before the image's stamp, when that topic is in the bag. Exit status 1 with a message on a missing
 bag, topic, or an empty selection."""
 import argparse
@@ -45,7 +47,7 @@ def write_png(path, a):
         raise IOError('cannot write %s' % path)
 
 
-def extract(bag_path, out_dir, topic='/image_raw', rate=1.5, pose_topic='/hbvs_sim/camera_pose'):
+def extract(bag_path, out_dir, topic='/image_raw', rate=1.5, pose_topic='/hbvs_sim/camera_pose', last_image=False):
     import rosbag
     if not rate > 0:
         raise ValueError('rate must be > 0, got %s' % rate)
@@ -66,10 +68,8 @@ def extract(bag_path, out_dir, topic='/image_raw', rate=1.5, pose_topic='/hbvs_s
             poses.sort(key=lambda x: x[0])
         pose_stamps = [x[0] for x in poses]
         keyframes, last = [], None
-        for _, msg, _ in bag.read_messages(topics=[topic]):
-            stamp = msg.header.stamp.to_sec()
-            if last is not None and stamp < last + period - 1e-9:
-                continue
+
+        def add(msg, stamp):
             name = 'kf_%04d.png' % len(keyframes)
             write_png(os.path.join(out_dir, name), image_array(msg))
             kf = {'index': len(keyframes), 'file': name, 'stamp': stamp}
@@ -77,7 +77,20 @@ def extract(bag_path, out_dir, topic='/image_raw', rate=1.5, pose_topic='/hbvs_s
             if i >= 0:
                 kf['pose'] = poses[i][1]
             keyframes.append(kf)
+
+        final = None
+        for _, msg, _ in bag.read_messages(topics=[topic]):
+            stamp = msg.header.stamp.to_sec()
+            final = (msg, stamp)
+            if last is not None and stamp < last + period - 1e-9:
+                continue
+            add(msg, stamp)
             last = stamp
+            final = None
+        if last_image and final is not None:
+            if len(keyframes) > 1 and final[1] < keyframes[-1]['stamp'] + 0.5 * period:
+                os.remove(os.path.join(out_dir, keyframes.pop()['file']))
+            add(*final)
     if not keyframes:
         raise ValueError('no image on %s in %s' % (topic, bag_path))
     with open(os.path.join(out_dir, 'keyframes.yaml'), 'w') as f:
@@ -98,9 +111,10 @@ def main():
     ap.add_argument('--topic', default='/image_raw')
     ap.add_argument('--rate', type=float, default=1.5, help='key-frames per second of recording [Hz]')
     ap.add_argument('--pose-topic', default='/hbvs_sim/camera_pose')
+    ap.add_argument('--last', action='store_true', help='make the last image a key-frame too')
     a = ap.parse_args()
     try:
-        kfs = extract(a.bag, a.out_dir, a.topic, a.rate, a.pose_topic)
+        kfs = extract(a.bag, a.out_dir, a.topic, a.rate, a.pose_topic, a.last)
     except (IOError, ValueError) as e:
         print('hbvs_keyframes: %s' % e, file=sys.stderr)
         return 1

@@ -9,7 +9,9 @@
 
 Used as a node by launch/record_path.launch and launch/visual_path_demo.launch, and imported by the
 path-following rostest. Private parameters: ~mode (record | follow | both), ~bag, ~keyframes_dir,
-~speed [m/s], ~rate [Hz], ~start [x, y, yaw_deg], ~illumination, ~occluder, ~results_dir, ~time_limit."""
+~speed [m/s], ~rate [Hz], ~path [[length m, curvature 1/m], ...] (default: the corridor's L),
+~origin [x, y, yaw_deg] where the recording starts, ~start [x, y, yaw_deg] where following starts,
+~illumination, ~occluder, ~results_dir, ~time_limit."""
 import math
 import os
 import subprocess
@@ -39,8 +41,8 @@ def base_pose(x, y, yaw_deg):
     return p
 
 
-def curvature_at(s):
-    for length, k in PATH:
+def curvature_at(s, path=PATH):
+    for length, k in path:
         if s < length:
             return k
         s -= length
@@ -99,41 +101,56 @@ class VisualPath:
                 raise RuntimeError('no images from hbvs_sim')
             time.sleep(0.002)
 
-    def record(self, bag_path, speed=0.3, rate=10.0):
-        """Drives the scripted path at `speed`, one reply per frame, and writes the bag."""
+    def record(self, bag_path, speed=0.3, rate=10.0, path=PATH, origin=(0.0, 0.0, 0.0)):
+        """Drives the scripted `path` (length, curvature) from `origin` (x, y, yaw_deg) at `speed`,
+        one reply per frame, and writes the bag."""
         self.set_illum(scale=1.0, ramp_per_second=0.0, occluder=0)
-        self.set_pose(pose=base_pose(0.0, 0.0, 0.0), set_reference=True)
+        self.set_pose(pose=base_pose(*origin), set_reference=True)
         self.wait_frames(4)
         os.makedirs(os.path.dirname(os.path.abspath(bag_path)), exist_ok=True)
         bag = rosbag.Bag(bag_path, 'w')
         state = {'s': 0.0, 'done': False, 'n': 0}
+        stamps = []
 
         def reply(img):
             if state['done']:
                 return
-            k = curvature_at(state['s'])
+            k = curvature_at(state['s'], path)
             t = Twist()
             if k is None:
                 state['done'] = True
             else:
                 t.linear.x, t.angular.z = speed, speed * k
-            with self.lock:
-                pose = self.pose_msgs.get(img.header.stamp.to_nsec())
             bag.write('/image_raw', img, img.header.stamp)
-            if pose is not None:
-                bag.write('/hbvs_sim/camera_pose', pose, img.header.stamp)
+            stamps.append(img.header.stamp)
             state['n'] += 1
             self.cmd.publish(t)
             state['s'] += speed / rate
         self.on_image = reply
-        total = sum(l for l, _ in PATH)
+        total = sum(l for l, _ in path)
         t0 = time.time()
         while not state['done'] and not rospy.is_shutdown():
             if time.time() - t0 > 600:
                 raise RuntimeError('recording did not finish')
             time.sleep(0.01)
         self.on_image = None  # the last reply was already a zero twist; another message would be
-        bag.close()           # taken by the lockstep simulator as the reply to a later frame
+        # taken by the lockstep simulator as the reply to a later frame.
+        # The ground-truth pose of a frame may arrive after its image: wait for all of them, then
+        # write them (rosbag indexes by time, so the order of writing does not matter).
+        t0 = time.time()
+        while time.time() - t0 < 5.0:
+            with self.lock:
+                missing = [t for t in stamps if t.to_nsec() not in self.pose_msgs]
+            if not missing:
+                break
+            time.sleep(0.01)
+        if missing:
+            bag.close()
+            raise RuntimeError('no ground-truth pose for %d recorded frames' % len(missing))
+        with self.lock:
+            for t in stamps:
+                bag.write('/hbvs_sim/camera_pose', self.pose_msgs[t.to_nsec()], t)
+        bag.close()
         return {'frames': state['n'], 'length_m': total}
 
     def follow(self, keyframes_dir, start=(0.0, 0.05, 3.0), illumination=0.6, occluder=True, time_limit=200.0):
@@ -237,7 +254,8 @@ def max_deviation(track, recorded):
 
 
 def extract_keyframes(bag, out_dir, rate=1.5):
-    r = subprocess.run([sys.executable, os.path.join(HERE, 'hbvs_keyframes.py'), bag, out_dir, '--rate', str(rate)],
+    r = subprocess.run([sys.executable, os.path.join(HERE, 'hbvs_keyframes.py'), bag, out_dir, '--rate', str(rate),
+                        '--last'],
                        capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(r.stderr.strip())
@@ -252,9 +270,11 @@ def main():
     kdir = rospy.get_param('~keyframes_dir', os.path.join(results, 'visual_path_keyframes'))
     speed = float(rospy.get_param('~speed', 0.3))
     rate = float(rospy.get_param('~rate', 10.0))
+    path = [tuple(x) for x in rospy.get_param('~path', [list(x) for x in PATH])]
+    origin = rospy.get_param('~origin', [0.0, 0.0, 0.0])
     vp = VisualPath()
     if mode in ('record', 'both'):
-        r = vp.record(bag, speed=speed, rate=rate)
+        r = vp.record(bag, speed=speed, rate=rate, path=path, origin=origin)
         print('recorded %d frames along %.1f m into %s' % (r['frames'], r['length_m'], bag), flush=True)
         print(extract_keyframes(bag, kdir), flush=True)
     if mode in ('follow', 'both'):

@@ -4,9 +4,11 @@
 
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
+#include "hbvs/path_follower.h"
 #include "hbvs/scene.h"
 #include "hbvs/se3.h"
 
+#include <string>
 #include <vector>
 
 namespace hbvs
@@ -40,4 +42,62 @@ struct PositioningResult
 PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam, Feature& feature,
                                  const ControlParams& control, const Pose& desired, const Pose& start,
                                  const PositioningParams& params);
+/// A stretch of a scripted unicycle path: `length` [m] of arc at constant `curvature` [1/m]
+/// (positive: turning left).
+struct PathSegment
+{
+  double length = 0.0;
+  double curvature = 0.0;
+};
+
+/// Base pose on the ground plane: x, y [m], yaw [rad].
+using BasePose2 = Eigen::Vector3d;
+
+/// What driving a scripted path records.
+struct RecordedPath
+{
+  std::vector<cv::Mat> keyframes;          ///< images sampled at the key-frame rate
+  std::vector<double> keyframe_stamps;     ///< [s] since the start
+  std::vector<BasePose2> keyframe_poses;   ///< base poses at the key-frames
+  std::vector<BasePose2> trajectory;       ///< base pose at every frame
+};
+
+/// Drives a UnicycleRobot from `start` along `segments` at `speed` [m/s], rendering at `rate` [Hz]
+/// (type as Renderer::render), and samples key-frames as scripts/hbvs_keyframes.py does: the
+/// first image, then each first image at least 1/keyframe_rate after the previous key-frame.
+RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_base_cam,
+                        const std::vector<PathSegment>& segments, const BasePose2& start, double speed, double rate,
+                        double keyframe_rate, int image_type);
+
+struct PathFollowingParams
+{
+  double rate = 10.0;     ///< control rate [Hz]
+  int image_type = CV_8UC1;
+  ImageEffects effects;   ///< applied to the followed images (the key-frames are clean)
+  unsigned seed = 1;
+  int max_steps = 5000;
+};
+
+struct PathFollowingResult
+{
+  std::vector<BasePose2> trajectory;  ///< base pose at every frame
+  std::vector<int> keyframes;         ///< current key-frame after every frame
+  std::vector<double> angular;        ///< commanded yaw rate at every frame [rad/s]
+  std::vector<double> costs;          ///< decision cost against the current key-frame at every frame
+  std::vector<double> next_costs;     ///< decision cost against the next key-frame at every frame (0 at the last)
+  bool finished = false;              ///< the follower reached the last key-frame and stopped
+  bool in_order = true;               ///< the key-frame index never skipped or went back
+  int reached = 0;                    ///< highest key-frame index reached + 1
+  double final_position_error = 0.0;  ///< [m] base position at the end vs the recorded end
+  double max_lateral_deviation = 0.0; ///< [m] largest distance from the recorded trajectory
+  std::string error;                  ///< why the follower stopped early (it threw), else empty
+};
+
+/// Follows the key-frames of `recorded` from `start` (the follower's key-frames must be set).
+PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics& cam, PathFollower& follower,
+                                     const Pose& T_base_cam, const RecordedPath& recorded, const BasePose2& start,
+                                     const PathFollowingParams& params);
+
+/// Largest distance [m] from the points of `track` to the polyline `recorded` (x, y only).
+double maxDeviationFromPolyline(const std::vector<BasePose2>& track, const std::vector<BasePose2>& recorded);
 }  // namespace hbvs

@@ -2,6 +2,10 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
 namespace hbvs
 {
 PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam, Feature& feature,
@@ -53,6 +57,124 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     }
   }
   res.final_error = poseError(desired, camera.pose());
+  return res;
+}
+namespace
+{
+BasePose2 basePose(const UnicycleRobot& r)
+{
+  return BasePose2(r.x(), r.y(), r.yaw());
+}
+}  // namespace
+
+RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_base_cam,
+                        const std::vector<PathSegment>& segments, const BasePose2& start, double speed, double rate,
+                        double keyframe_rate, int image_type)
+{
+  if (!(speed > 0.0 && rate > 0.0 && keyframe_rate > 0.0))
+    throw std::invalid_argument("recordPath: speed, rate and keyframe_rate must be > 0");
+  double total = 0.0;
+  for (const auto& s : segments)
+    total += s.length;
+  UnicycleRobot robot(start[0], start[1], start[2], T_base_cam);
+  Renderer renderer;
+  RecordedPath out;
+  cv::Mat img;
+  const double dt = 1.0 / rate, period = 1.0 / keyframe_rate;
+  double s = 0.0, last = -1e9;
+  for (int k = 0;; ++k)
+  {
+    const double t = k * dt;
+    out.trajectory.push_back(basePose(robot));
+    if (t >= last + period - 1e-9)
+    {
+      renderer.render(scene, cam, robot.cameraPose(), image_type, img);
+      out.keyframes.push_back(img.clone());
+      out.keyframe_stamps.push_back(t);
+      out.keyframe_poses.push_back(basePose(robot));
+      last = t;
+    }
+    if (s >= total)
+      break;
+    double curvature = 0.0, rest = s;
+    for (const auto& seg : segments)
+    {
+      curvature = seg.curvature;
+      if (rest < seg.length)
+        break;
+      rest -= seg.length;
+    }
+    robot.step(speed, speed * curvature, dt);
+    s += speed * dt;
+  }
+  return out;
+}
+
+double maxDeviationFromPolyline(const std::vector<BasePose2>& track, const std::vector<BasePose2>& recorded)
+{
+  if (recorded.empty())
+    return 0.0;
+  double worst = 0.0;
+  for (const auto& p : track)
+  {
+    const Eigen::Vector2d q = p.head<2>();
+    double best = (q - recorded.front().head<2>()).norm();
+    for (size_t i = 1; i < recorded.size(); ++i)
+    {
+      const Eigen::Vector2d a = recorded[i - 1].head<2>(), ab = recorded[i].head<2>() - a;
+      const double L2 = ab.squaredNorm();
+      const double t = L2 > 0.0 ? std::clamp((q - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
+      best = std::min(best, (a + t * ab - q).norm());
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics& cam, PathFollower& follower,
+                                     const Pose& T_base_cam, const RecordedPath& recorded, const BasePose2& start,
+                                     const PathFollowingParams& params)
+{
+  UnicycleRobot robot(start[0], start[1], start[2], T_base_cam);
+  Renderer renderer;
+  std::mt19937 rng(params.seed);
+  cv::Mat img;
+  PathFollowingResult res;
+  const double dt = 1.0 / params.rate;
+  follower.reset();
+  int last = 0;
+  for (int k = 0; k < params.max_steps; ++k)
+  {
+    res.trajectory.push_back(basePose(robot));
+    renderer.render(scene, cam, robot.cameraPose(), params.image_type, img, params.effects, k * dt, rng);
+    PathCommand c;
+    try
+    {
+      c = follower.step(img);
+    }
+    catch (const std::invalid_argument& e)
+    {
+      res.error = e.what();
+      break;
+    }
+    res.keyframes.push_back(c.keyframe);
+    res.angular.push_back(c.angular);
+    res.costs.push_back(follower.decisionCost());
+    res.next_costs.push_back(follower.nextCost());
+    if (c.keyframe != last && c.keyframe != last + 1)
+      res.in_order = false;
+    last = c.keyframe;
+    res.reached = std::max(res.reached, c.keyframe + 1);
+    if (c.finished)
+    {
+      res.finished = true;
+      break;
+    }
+    robot.step(c.linear, c.angular, dt);
+  }
+  if (!recorded.trajectory.empty())
+    res.final_position_error = (res.trajectory.back().head<2>() - recorded.trajectory.back().head<2>()).norm();
+  res.max_lateral_deviation = maxDeviationFromPolyline(res.trajectory, recorded.trajectory);
   return res;
 }
 }  // namespace hbvs

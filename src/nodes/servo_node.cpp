@@ -117,17 +117,29 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   if (!desired.empty())
     loadDesiredFile(desired);  // throws: a goal that cannot be read must not start silently
   const std::string keyframes = param<std::string>(pnh, "keyframes", "");
-  keyframe_min_frames_ = param(pnh, "keyframe_min_frames", 3);
-  keyframe_max_frames_ = param(pnh, "keyframe_max_frames", 0);
-  requireRange("keyframe_max_frames", keyframe_max_frames_, 0, 1000000);
-  keyframe_switch_ratio_ = param(pnh, "keyframe_switch_ratio", 1.0);
-  keyframe_end_frames_ = param(pnh, "keyframe_end_frames", 10);
-  requireRange("keyframe_min_frames", keyframe_min_frames_, 1, 10000);
-  requireRange("keyframe_switch_ratio", keyframe_switch_ratio_, 0.01, 100.0);
-  requireRange("keyframe_end_frames", keyframe_end_frames_, 1, 10000);
+  pparams_.forward_speed = forward_speed_;
+  pparams_.min_frames = param(pnh, "keyframe_min_frames", 3);
+  pparams_.max_frames = param(pnh, "keyframe_max_frames", 10);
+  pparams_.switch_ratio = param(pnh, "keyframe_switch_ratio", 0.9);
+  pparams_.end_frames = param(pnh, "keyframe_end_frames", 3);
+  pparams_.lookahead = param(pnh, "keyframe_lookahead", 1.0);
+  pparams_.decision_cells = param(pnh, "keyframe_decision_cells", 0.75);
+  pparams_.feedforward = param(pnh, "keyframe_feedforward", true);
+  pparams_.compensate_forward = param(pnh, "keyframe_compensate_forward", true);
+  pparams_.recording_speed = param(pnh, "recording_speed", 0.0);
+  try
+  {
+    pparams_.validate();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    throw std::invalid_argument(std::string("path mode (keyframe_* / recording_speed / forward_speed): ") + e.what());
+  }
   if (!keyframes.empty())
   {
     path_mode_ = true;
+    if (!pioneer_)
+      throw std::invalid_argument("parameter ~keyframes: path mode drives a unicycle, set ~robot to pioneer");
     try
     {
       loadKeyframes(keyframes);
@@ -178,81 +190,78 @@ void ServoNode::loadKeyframes(const std::string& index)
   if (!list || !list.IsSequence() || list.size() == 0)
     throw std::invalid_argument("'" + index + "' has no 'keyframes' list, or it is empty");
   const std::string dir = index.find('/') == std::string::npos ? "." : index.substr(0, index.rfind('/'));
-  keyframes_.clear();
+  std::vector<cv::Mat> images;
+  std::vector<double> stamps;
   for (const auto& k : list)
   {
+    const std::string which = "'" + index + "': key-frame " + std::to_string(images.size());
     if (!k["file"])
-      throw std::invalid_argument("'" + index + "': key-frame " + std::to_string(keyframes_.size()) + " has no 'file'");
+      throw std::invalid_argument(which + " has no 'file'");
     const std::string f = k["file"].as<std::string>();
     const std::string path = (!f.empty() && f[0] == '/') ? f : dir + "/" + f;
     cv::Mat img = cv::imread(path, colour_input_ ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
     if (img.empty())
       throw std::invalid_argument("cannot read key-frame image '" + path + "'");
-    if (!keyframes_.empty() && img.size() != keyframes_.front().size())
+    if (!images.empty() && img.size() != images.front().size())
       throw std::invalid_argument("key-frame '" + path + "' has another size than the first one");
-    keyframes_.push_back(img);
+    if (pparams_.feedforward)
+    {
+      try
+      {
+        stamps.push_back(k["stamp"].as<double>());
+      }
+      catch (const std::exception&)
+      {
+        throw std::invalid_argument(which + " has no numeric 'stamp' (needed by ~keyframe_feedforward)");
+      }
+      if (stamps.size() > 1 && !(stamps.back() > stamps[stamps.size() - 2]))
+        throw std::invalid_argument(which + ": stamps must increase");
+    }
+    images.push_back(img);
   }
-  keyframe_ = 0;
-  frames_on_keyframe_ = 0;
-  setDesired(keyframes_.front());
+  keyframes_ = std::move(images);
+  keyframe_stamps_ = std::move(stamps);
+  follower_.reset();  // built on the next image, with the camera's intrinsics and mount
+  desired_ = keyframes_.front();
   ROS_INFO("hbvs_servo: path mode, %zu key-frames from %s", keyframes_.size(), index.c_str());
 }
 
-bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v)
+bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geometry_msgs::Twist& cmd)
 {
-  const int n = static_cast<int>(keyframes_.size());
   try
   {
-    if (keyframe_ + 1 < n)
+    if (!follower_)
     {
-      if (!next_feature_)
+      geometry_msgs::TransformStamped t;
+      try
       {
-        next_feature_ = hbvs::Feature::create(fparams_, intrinsics_);
-        next_feature_->setDesired(keyframes_[keyframe_ + 1]);
+        t = tf_buffer_.lookupTransform(base_frame_, header.frame_id, ros::Time(0));
       }
-      next_feature_->compute(img, next_result_);
+      catch (const std::exception& e)
+      {
+        throw std::invalid_argument("no transform " + header.frame_id + " -> " + base_frame_ + " (" + e.what() + ")");
+      }
+      geometry_msgs::Pose p;
+      p.position.x = t.transform.translation.x;
+      p.position.y = t.transform.translation.y;
+      p.position.z = t.transform.translation.z;
+      p.orientation = t.transform.rotation;
+      auto f = std::make_unique<hbvs::PathFollower>(fparams_, intrinsics_, cparams_, pparams_, fromMsg(p));
+      f->setKeyframes(keyframes_, keyframe_stamps_);  // throws when they do not fit the camera
+      follower_ = std::move(f);
     }
-    feature_->compute(img, result_);
-    ++frames_on_keyframe_;
-    // Move on when the next key-frame matches better than the current one (one step at a time,
-    // after at least keyframe_min_frames frames on the current one, so that a passing occluder
-    // cannot make the robot skip ahead), or after keyframe_max_frames frames in any case (> 0): the
-    // forward speed is fixed, so key-frames recorded at a fixed rate come at a fixed pace, and a
-    // view that keeps matching the current key-frame (an occluder, a textureless stretch) must not
-    // stall the robot on it.
-    const bool better = next_result_.cost < keyframe_switch_ratio_ * result_.cost;
-    const bool overdue = keyframe_max_frames_ > 0 && frames_on_keyframe_ >= keyframe_max_frames_;
-    if (keyframe_ + 1 < n && frames_on_keyframe_ >= keyframe_min_frames_ && (better || overdue))
+    const hbvs::PathCommand c = follower_->step(img);
+    result_ = follower_->result();
+    desired_ = follower_->currentKeyframe();
+    if (c.finished)
     {
-      ++keyframe_;
-      frames_on_keyframe_ = 0;
-      std::swap(feature_, next_feature_);  // it already holds key-frame k+1 as its desired image
-      std::swap(result_, next_result_);
-      desired_ = keyframes_[keyframe_];
-      if (keyframe_ + 1 < n)
-        next_feature_->setDesired(keyframes_[keyframe_ + 1]);
-      best_last_cost_ = result_.cost;
-      last_worse_ = 0;
+      state_ = CONVERGED;
+      ROS_INFO("hbvs_servo: reached the last key-frame (%d of %d)", c.keyframe + 1, follower_->size());
+      return false;
     }
-    if (keyframe_ + 1 == n)
-    {
-      // Last key-frame: done when its cost has stopped decreasing for keyframe_end_frames frames.
-      if (frames_on_keyframe_ <= 1 || result_.cost < best_last_cost_)
-      {
-        best_last_cost_ = result_.cost;
-        last_worse_ = 0;
-      }
-      else if (++last_worse_ >= keyframe_end_frames_)
-      {
-        state_ = CONVERGED;
-        ROS_INFO("hbvs_servo: reached the last key-frame (%d of %d)", keyframe_ + 1, n);
-        return false;
-      }
-    }
-    bool solved = false;
-    v = hbvs::computeVelocity(result_.H, result_.g, cparams_, &solved);
-    if (!solved || !v.allFinite())
-      throw std::invalid_argument("the control law has no solution for this image (no texture in view?)");
+    cmd = geometry_msgs::Twist();
+    cmd.linear.x = c.linear;
+    cmd.angular.z = c.angular;
   }
   catch (const std::exception& e)
   {
@@ -266,6 +275,8 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
 {
   cparams_.lambda = cfg.gain;
   cparams_.mu = cfg.mu;
+  if (follower_)
+    follower_->setControl(cparams_);
   if (cfg.depth != fparams_.depth)
   {
     fparams_.depth = cfg.depth;
@@ -317,7 +328,7 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
 void ServoNode::rebuildFeature()
 {
   feature_ = hbvs::Feature::create(fparams_, intrinsics_);
-  next_feature_.reset();  // path mode: rebuilt with the same intrinsics on the next image
+  follower_.reset();  // path mode: rebuilt with the new intrinsics / parameters on the next image
   feature_dirty_ = false;
   if (!desired_.empty())
     feature_->setDesired(desired_);  // throws on a size mismatch: the caller reports it
@@ -418,12 +429,17 @@ bool ServoNode::onLoadDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Resp
 
 bool ServoNode::onLoadKeyframes(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res)
 {
+  if (!pioneer_)
+  {
+    res.success = false;
+    res.message = "path mode drives a unicycle: start hbvs_servo with ~robot pioneer";
+    return true;
+  }
   path_mode_ = true;
   try
   {
     loadKeyframes(req.path);
     path_error_.clear();
-    next_feature_.reset();
     if (state_ == CONVERGED || state_ == FAULT)
       state_ = IDLE;
     res.success = true;
@@ -446,11 +462,8 @@ bool ServoNode::onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Resp
   if (req.data && path_mode_ && state_ == CONVERGED)
   {
     // A finished path starts over from its first key-frame.
-    keyframe_ = 0;
-    frames_on_keyframe_ = 0;
-    if (!keyframes_.empty())
-      setDesired(keyframes_.front());
-    next_feature_.reset();
+    if (follower_)
+      follower_->reset();
   }
   iteration_ = 0;
   if (!req.data)
@@ -564,10 +577,10 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     publishZero();
     return publishStatus(msg->header, "");
   }
-  hbvs::Twist v;
   if (path_mode_)
   {
-    if (!pathStep(img, msg->header, v))
+    geometry_msgs::Twist cmd;
+    if (!pathStep(img, msg->header, cmd))
     {
       if (state_ == CONVERGED)
       {
@@ -576,9 +589,19 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
       }
       return;
     }
+    ++iteration_;
+    state_ = SERVOING;
+    last_v_.setZero();
+    last_cmd_ = cmd;
+    cmd_pub_.publish(cmd);
+    last_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    publishStatus(msg->header, "");
+    if (error_pub_.getNumSubscribers() > 0)
+      publishErrorImage(msg->header, img);
+    return;
   }
-  else
-    try
+  hbvs::Twist v;
+  try
   {
     feature_->compute(img, result_);
     bool solved = false;
@@ -596,7 +619,7 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     return fault(why, msg->header);
   ++iteration_;
   state_ = SERVOING;
-  if (!pioneer_ && !path_mode_)
+  if (!pioneer_)
   {
     // Converged: cost small and the mean velocity of the last converged_frames_ frames small
     // (the mean, because image noise makes single-frame velocities jitter around zero).
@@ -660,7 +683,7 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.camera_velocity = toMsg(last_v_);
   s.command = last_cmd_;
   s.converged = state_ == CONVERGED;
-  s.keyframe_index = path_mode_ ? keyframe_ : -1;
+  s.keyframe_index = path_mode_ ? (follower_ ? follower_->keyframe() : 0) : -1;
   s.keyframe_count = static_cast<int>(keyframes_.size());
   status_pub_.publish(s);
 }

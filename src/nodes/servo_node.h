@@ -3,6 +3,7 @@
 
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
+#include "hbvs/path_follower.h"
 
 #include <boost/thread/recursive_mutex.hpp>
 #include <dynamic_reconfigure/server.h>
@@ -64,9 +65,9 @@ private:
   /// Path mode: loads the key-frame set (keyframes.yaml written by hbvs_keyframes.py); throws
   /// std::invalid_argument naming the file and the problem.
   void loadKeyframes(const std::string& index);
-  /// Path mode, one image: servo on the current key-frame, move on when the next one matches
-  /// better. Returns false (after reporting a fault) on an error.
-  bool pathStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v);
+  /// Path mode, one image: the follower's command into `cmd`. Returns false when nothing is to be
+  /// published (a fault was reported, or the path is finished).
+  bool pathStep(const cv::Mat& img, const std_msgs::Header& header, geometry_msgs::Twist& cmd);
   void publishZero();
   void publishStatus(const std_msgs::Header& header, const std::string& message);
   void publishErrorImage(const std_msgs::Header& header, const cv::Mat& current);
@@ -114,19 +115,13 @@ private:
   double last_time_ = 0.0;
   bool colour_input_ = false;  // the feature needs colour
 
-  // Path mode (key-frame navigation)
+  // Path mode (key-frame navigation): the core's PathFollower, built once intrinsics and the
+  // camera -> base transform are known.
   bool path_mode_ = false;
   std::string path_error_;  // non-empty: the key-frame set is unusable, permanent fault
   std::vector<cv::Mat> keyframes_;
-  int keyframe_ = 0;
-  int frames_on_keyframe_ = 0;
-  int keyframe_min_frames_ = 3;
-  int keyframe_max_frames_ = 0;
-  double keyframe_switch_ratio_ = 1.0;
-  int keyframe_end_frames_ = 10;
-  double best_last_cost_ = 0.0;
-  int last_worse_ = 0;
-  std::unique_ptr<hbvs::Feature> next_feature_;
-  hbvs::FeatureResult next_result_;
+  std::vector<double> keyframe_stamps_;
+  hbvs::PathParams pparams_;
+  std::unique_ptr<hbvs::PathFollower> follower_;
 };
 }  // namespace hbvs_ros

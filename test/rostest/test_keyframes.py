@@ -54,6 +54,27 @@ class TestKeyframes(unittest.TestCase):
         # other rates
         r = subprocess.run([sys.executable, TOOL, bag, out + '3', '--rate', '3'], capture_output=True, text=True)
         self.assertEqual(len(yaml.safe_load(open(os.path.join(out + '3', 'keyframes.yaml')))['keyframes']), 12)
+        # --last: the same six, and the bag's last image (t = 10 + 119/30 s, 0.63 s after the sixth) as a
+        # seventh
+        r = subprocess.run([sys.executable, TOOL, bag, out + 'L', '--rate', '1.5', '--last'], capture_output=True,
+                           text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        kl = yaml.safe_load(open(os.path.join(out + 'L', 'keyframes.yaml')))['keyframes']
+        self.assertEqual(len(kl), 7)
+        np.testing.assert_allclose([k['stamp'] for k in kl[:6]], stamps, atol=1e-9)
+        self.assertAlmostEqual(kl[6]['stamp'], 10.0 + 119 / 30.0, places=6)
+        self.assertTrue(os.path.exists(os.path.join(out + 'L', kl[6]['file'])))
+        # ... but when the last image comes less than half a period after the last sampled key-frame,
+        # it replaces that one: 122 frames at 30 fps have key-frames at 0, 0.667, ..., 3.333, 4.0 s and end at 4.033 s
+        make_bag(os.path.join(d, 'p2.bag'), seconds=4.1)
+        r = subprocess.run([sys.executable, TOOL, os.path.join(d, 'p2.bag'), out + 'R', '--rate', '1.5', '--last'],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        kr = yaml.safe_load(open(os.path.join(out + 'R', 'keyframes.yaml')))['keyframes']
+        self.assertEqual(len(kr), 7)
+        self.assertAlmostEqual(kr[5]['stamp'], 10.0 + 100 / 30.0, places=6)
+        self.assertAlmostEqual(kr[6]["stamp"], 10.0 + 121 / 30.0, places=6)
+        self.assertEqual(sorted(f for f in os.listdir(out + 'R') if f.endswith('.png')), [k['file'] for k in kr])
 
     def test_errors(self):
         d = tempfile.mkdtemp()
