@@ -80,9 +80,11 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_scene.cpp
     test/unit/test_features.cpp
     test/unit/test_control.cpp
-    test/unit/test_closed_loop.cpp)
+    test/unit/test_closed_loop.cpp
+    test/unit/test_path.cpp)
   target_link_libraries(hbvs_unit_tests hbvs_core)
-  target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                                 HBVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catkin_add_gtest(hbvs_study_test test/unit/test_main.cpp test/unit/test_study.cpp)
   add_dependencies(hbvs_study_test hbvs_study)
   target_compile_definitions(hbvs_study_test PRIVATE HBVS_STUDY_EXE="$<TARGET_FILE:hbvs_study>")

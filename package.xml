@@ -33,6 +33,7 @@
   <depend>yaml-cpp</depend>
 
   <exec_depend>rospy</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>roslaunch</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

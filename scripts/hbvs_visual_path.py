@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Visual-path navigation with hbvs_sim (pioneer, lockstep) and hbvs_servo (path mode).
 
-    record: drive the scripted corridor path and write the camera images and ground-truth camera
-            poses to a rosbag (what a user records while driving a real robot by hand);
+    record: drive the scripted corridor path and write the camera images, camera_info, tf and the
+            ground-truth camera poses to a rosbag (what a user records while driving a real robot by
+            hand: `rosbag record /image_raw /camera_info /tf /tf_static`);
     follow: from a start offset, under changed illumination and a moving occluder, let hbvs_servo
             follow the key-frames extracted from that bag (scripts/hbvs_keyframes.py), and measure
             key-frames reached, final position error and lateral deviation from the recorded path.
@@ -23,7 +24,8 @@ import numpy as np
 import rosbag
 import rospy
 from geometry_msgs.msg import PoseStamped, Twist
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import CameraInfo, Image
+from tf2_msgs.msg import TFMessage
 from std_srvs.srv import SetBool
 
 from hbvs.msg import ServoStatus
@@ -59,6 +61,9 @@ class VisualPath:
         self.cmd = rospy.Publisher('cmd_vel', Twist, queue_size=10)
         rospy.Subscriber('/hbvs_sim/camera_pose', PoseStamped, self._pose, queue_size=50)
         rospy.Subscriber('image_raw', Image, self._image, queue_size=5)
+        self.infos, self.tfs = {}, {}  # stamp ns -> CameraInfo / TFMessage, kept for the bag
+        rospy.Subscriber('camera_info', CameraInfo, self._info, queue_size=50)
+        rospy.Subscriber('/tf', TFMessage, self._tf, queue_size=50)
         rospy.Subscriber('/hbvs_servo/status', ServoStatus, self._status, queue_size=50)
         # The servo's cmd_vel is remapped to servo_cmd_vel and relayed only while following, so
         # that its zero twists while idle do not fight the recording drive in lockstep.
@@ -77,6 +82,15 @@ class VisualPath:
             p = m.pose.position
             self.poses[m.header.stamp.to_nsec()] = (p.x, p.y, p.z)
             self.pose_msgs[m.header.stamp.to_nsec()] = m
+
+    def _info(self, m):
+        with self.lock:
+            self.infos[m.header.stamp.to_nsec()] = m
+
+    def _tf(self, m):
+        if m.transforms:
+            with self.lock:
+                self.tfs[m.transforms[0].header.stamp.to_nsec()] = m
 
     def _image(self, m):
         self.last_image = m
@@ -135,21 +149,23 @@ class VisualPath:
             time.sleep(0.01)
         self.on_image = None  # the last reply was already a zero twist; another message would be
         # taken by the lockstep simulator as the reply to a later frame.
-        # The ground-truth pose of a frame may arrive after its image: wait for all of them, then
-        # write them (rosbag indexes by time, so the order of writing does not matter).
+        # camera_info, tf and the ground-truth pose of a frame may arrive after its image: wait for
+        # all of them, then write them (rosbag indexes by time, so the order of writing does not matter).
         t0 = time.time()
         while time.time() - t0 < 5.0:
             with self.lock:
-                missing = [t for t in stamps if t.to_nsec() not in self.pose_msgs]
+                missing = [t for t in stamps if any(t.to_nsec() not in d for d in (self.pose_msgs, self.infos, self.tfs))]
             if not missing:
                 break
             time.sleep(0.01)
         if missing:
             bag.close()
-            raise RuntimeError('no ground-truth pose for %d recorded frames' % len(missing))
+            raise RuntimeError('no ground-truth pose, camera_info or tf for %d recorded frames' % len(missing))
         with self.lock:
             for t in stamps:
                 bag.write('/hbvs_sim/camera_pose', self.pose_msgs[t.to_nsec()], t)
+                bag.write('/camera_info', self.infos[t.to_nsec()], t)
+                bag.write('/tf', self.tfs[t.to_nsec()], t)
         bag.close()
         return {'frames': state['n'], 'length_m': total}
 

@@ -64,10 +64,12 @@ struct RecordedPath
 
 /// Drives a UnicycleRobot from `start` along `segments` at `speed` [m/s], rendering at `rate` [Hz]
 /// (type as Renderer::render), and samples key-frames as scripts/hbvs_keyframes.py does: the
-/// first image, then each first image at least 1/keyframe_rate after the previous key-frame.
+/// first image, then each first image at least 1/keyframe_rate after the previous key-frame, and
+/// with `include_last` (hbvs_keyframes.py --last) the last image, replacing the last sampled
+/// key-frame when that one is less than half a period before it.
 RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_base_cam,
                         const std::vector<PathSegment>& segments, const BasePose2& start, double speed, double rate,
-                        double keyframe_rate, int image_type);
+                        double keyframe_rate, int image_type, bool include_last = false);
 
 struct PathFollowingParams
 {

@@ -69,7 +69,7 @@ BasePose2 basePose(const UnicycleRobot& r)
 
 RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_base_cam,
                         const std::vector<PathSegment>& segments, const BasePose2& start, double speed, double rate,
-                        double keyframe_rate, int image_type)
+                        double keyframe_rate, int image_type, bool include_last)
 {
   if (!(speed > 0.0 && rate > 0.0 && keyframe_rate > 0.0))
     throw std::invalid_argument("recordPath: speed, rate and keyframe_rate must be > 0");
@@ -95,7 +95,22 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
       last = t;
     }
     if (s >= total)
+    {
+      if (include_last && out.keyframe_stamps.back() < t)
+      {
+        if (out.keyframes.size() > 1 && t < out.keyframe_stamps.back() + 0.5 * period)
+        {
+          out.keyframes.pop_back();
+          out.keyframe_stamps.pop_back();
+          out.keyframe_poses.pop_back();
+        }
+        renderer.render(scene, cam, robot.cameraPose(), image_type, img);
+        out.keyframes.push_back(img.clone());
+        out.keyframe_stamps.push_back(t);
+        out.keyframe_poses.push_back(basePose(robot));
+      }
       break;
+    }
     double curvature = 0.0, rest = s;
     for (const auto& seg : segments)
     {

@@ -4,6 +4,7 @@
 //   hbvs_benchmark [--benchmark_filter=...]
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
+#include "hbvs/path_follower.h"
 #include "hbvs/scene.h"
 #include "hbvs/se3.h"
 
@@ -12,6 +13,7 @@
 
 #include <cstdlib>
 #include <string>
+#include <vector>
 
 namespace
 {
@@ -71,8 +73,57 @@ void render(benchmark::State& state)
   }
   state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + (type == CV_8UC1 ? " mono8" : " bgr8"));
 }
+// One path-following step as config/visual_path_servo.yaml sets it (HOG, 320x240, look-ahead):
+// two features (key-frames k and k+1) and the yaw law; and loading a key-frame set (the yaw
+// feed-forward estimate), per key-frame.
+void pathStep(benchmark::State& state)
+{
+  const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(320, 240, 60.0);
+  const hbvs::Scene s = hbvs::loadScene(dataDir() + "/../config/scenes/corridor.yaml", dataDir());
+  const hbvs::Pose mount = hbvs::forwardCameraMount(0.1, 0.3);
+  hbvs::Renderer r;
+  std::vector<cv::Mat> kfs(2);
+  cv::Mat current;
+  r.render(s, cam, hbvs::UnicycleRobot(2.0, 0.0, 0.0, mount).cameraPose(), CV_8UC1, kfs[0]);
+  r.render(s, cam, hbvs::UnicycleRobot(2.2, 0.0, 0.0, mount).cameraPose(), CV_8UC1, kfs[1]);
+  r.render(s, cam, hbvs::UnicycleRobot(2.05, 0.02, 0.03, mount).cameraPose(), CV_8UC1, current);
+  hbvs::FeatureParams fp;
+  fp.type = hbvs::FeatureType::Hog;
+  fp.depth = 2.0;
+  hbvs::PathParams pp;
+  pp.min_frames = 10000;  // stay on key-frame 0
+  pp.max_frames = 0;
+  pp.lookahead = 1.0;
+  hbvs::PathFollower f(fp, cam, hbvs::ControlParams(), pp, mount);
+  f.setKeyframes(kfs, {0.0, 0.7});
+  for (auto _ : state)
+  {
+    hbvs::PathCommand c = f.step(current);
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetLabel("hog 320x240, 2 key-frames");
+}
+
+void keyframeYaw(benchmark::State& state)
+{
+  const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(320, 240, 60.0);
+  const hbvs::Scene s = hbvs::loadScene(dataDir() + "/../config/scenes/corridor.yaml", dataDir());
+  const hbvs::Pose mount = hbvs::forwardCameraMount(0.1, 0.3);
+  hbvs::Renderer r;
+  cv::Mat a, b;
+  r.render(s, cam, hbvs::UnicycleRobot(2.0, 0.0, 0.0, mount).cameraPose(), CV_8UC1, a);
+  r.render(s, cam, hbvs::UnicycleRobot(2.2, 0.0, 0.2, mount).cameraPose(), CV_8UC1, b);
+  for (auto _ : state)
+  {
+    double y = hbvs::estimateYaw(a, b, cam);
+    benchmark::DoNotOptimize(y);
+  }
+  state.SetLabel("320x240, per key-frame pair");
+}
 }  // namespace
 
+BENCHMARK(pathStep)->Unit(benchmark::kMillisecond);
+BENCHMARK(keyframeYaw)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(servoIteration, intensity, hbvs::FeatureType::Intensity)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(servoIteration, hs_synth, hbvs::FeatureType::HsSynth)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(servoIteration, hs, hbvs::FeatureType::Hs)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);

@@ -2,6 +2,7 @@
 // use) around a warmed-up servo iteration: there must be none.
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
+#include "hbvs/path_follower.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
@@ -65,6 +66,36 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     EXPECT_EQ(g_allocs.load() - before, 0) << toString(t) << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);
   }
+}
+
+TEST(NoAllocation, WarmPathStepsDoNotAllocateEvenWhenSwitching)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  std::vector<cv::Mat> kfs(4);
+  for (int k = 0; k < 4; ++k)
+    r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0, 0, 0.02 * k, 0, 0.01 * k, 0), CV_8UC1, kfs[k]);
+  FeatureParams fp;
+  fp.type = FeatureType::Hog;
+  ControlParams cp;
+  PathParams pp;
+  pp.lookahead = 1.0;
+  PathFollower f(fp, cam, cp, pp, forwardCameraMount(0.1, 0.3));
+  f.setKeyframes(kfs, {0.0, 0.7, 1.4, 2.1});
+  auto run = [&] {
+    int switches = 0;
+    for (int k = 0; k < 4; ++k)
+      for (int i = 0; i < 4; ++i)
+        switches += f.step(kfs[k]).switched;
+    return switches;
+  };
+  run();  // warm-up: buffers get their size
+  f.reset();
+  const long before = g_allocs.load();
+  const int switches = run();
+  EXPECT_EQ(g_allocs.load() - before, 0) << "heap allocations in warm path steps";
+  EXPECT_EQ(switches, 3);
 }
 
 TEST(NoAllocation, CounterSeesAllocations)

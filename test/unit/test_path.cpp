@@ -1,0 +1,260 @@
+// Visual-path following in the core: the key-frame yaw estimate, the feed-forward, the switch
+// rules, bad input, and the corridor's turn followed in process under 60 % light and an occluder.
+#include "hbvs/path_follower.h"
+#include "hbvs/simulation.h"
+#include "test_helpers.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <stdexcept>
+
+using namespace hbvs;
+using hbvs_test::kDeg;
+
+namespace
+{
+const Scene& corridor()
+{
+  static const Scene s = loadScene(std::string(HBVS_SOURCE_DIR) + "/config/scenes/corridor.yaml", hbvs_test::dataDir());
+  return s;
+}
+
+// The settings of config/visual_path_servo.yaml and config/visual_path_sim.yaml.
+const CameraIntrinsics kCam = CameraIntrinsics::fromFov(320, 240, 60.0);
+const Pose kMount = forwardCameraMount(0.1, 0.3);
+constexpr double kSpeed = 0.3;
+
+FeatureParams hogParams()
+{
+  FeatureParams fp;
+  fp.type = FeatureType::Hog;
+  fp.depth = 2.0;
+  fp.blur_sigma = 2.0;
+  return fp;
+}
+
+ControlParams yawControl()
+{
+  ControlParams cp;
+  cp.lambda = 5.0;
+  cp.mu = 0.1;
+  cp.max_angular = 1.0;
+  return cp;
+}
+
+PathParams pathParams()
+{
+  PathParams pp;
+  pp.forward_speed = kSpeed;
+  pp.switch_ratio = 0.9;
+  pp.min_frames = 3;
+  pp.max_frames = 10;
+  pp.end_frames = 3;
+  pp.lookahead = 1.0;
+  return pp;
+}
+
+// 4 m along leg A from x = 5, the left quarter turn of radius 1 m, 3 m up leg B; 10 Hz, key-frames at 1.5 Hz.
+const RecordedPath& turnPath()
+{
+  static const RecordedPath p = recordPath(corridor(), kCam, kMount, {{4.0, 0.0}, {0.5 * M_PI, 1.0}, {3.0, 0.0}},
+                                           BasePose2(5.0, 0.0, 0.0), kSpeed, 10.0, 1.5, CV_8UC1, true);
+  return p;
+}
+
+cv::Mat view(double x, double y, double yaw)
+{
+  Renderer r;
+  cv::Mat img;
+  r.render(corridor(), kCam, UnicycleRobot(x, y, yaw, kMount).cameraPose(), CV_8UC1, img);
+  return img;
+}
+}  // namespace
+
+TEST(PathFollower, EstimateYawOfRenderedRotations)
+{
+  // Pure rotations about the vertical axis, and rotations combined with a 0.2 m step forward
+  // (a key-frame interval): within 0.3 deg and 0.5 deg.
+  const cv::Mat from = view(2.0, 0.1, 0.0);
+  for (double deg : {-15.0, -8.0, -3.0, 0.0, 4.0, 10.0, 15.0})
+  {
+    EXPECT_NEAR(estimateYaw(from, view(2.0, 0.1, deg * kDeg), kCam) / kDeg, deg, 0.3) << deg;
+    EXPECT_NEAR(estimateYaw(from, view(2.2, 0.1, deg * kDeg), kCam) / kDeg, deg, 0.5) << deg;
+  }
+  EXPECT_THROW(estimateYaw(from, cv::Mat(), kCam), std::invalid_argument);
+  EXPECT_THROW(estimateYaw(from, cv::Mat(120, 160, CV_8UC1, cv::Scalar(0)), kCam), std::invalid_argument);
+}
+
+TEST(PathFollower, FeedforwardIsTheRecordedTurnRate)
+{
+  const RecordedPath& rec = turnPath();
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  int in_turn = 0, straight = 0;
+  for (int k = 1; k + 1 < f.size(); ++k)
+  {
+    // the recorded yaw rate around key-frame k, from the ground truth
+    const double truth = (rec.keyframe_poses[k + 1][2] - rec.keyframe_poses[k - 1][2]) /
+                         (rec.keyframe_stamps[k + 1] - rec.keyframe_stamps[k - 1]);
+    EXPECT_NEAR(f.feedforwardRate(k), truth, 0.02) << "key-frame " << k;
+    in_turn += truth > 0.25;
+    straight += std::abs(truth) < 1e-9;
+  }
+  EXPECT_GE(in_turn, 5);  // the turn (0.3 rad/s) spans several key-frames
+  EXPECT_GE(straight, 20);
+}
+
+TEST(PathFollower, CommandOnAKeyframeAndYawFeedbackSign)
+{
+  const RecordedPath& rec = turnPath();
+  PathParams pp = pathParams();
+  pp.feedforward = false;
+  pp.compensate_forward = false;
+  PathFollower f(hogParams(), kCam, yawControl(), pp, kMount);
+  const int k = 10;  // on leg A, heading +x
+  f.setKeyframes({rec.keyframes[k]});
+  const BasePose2 b = rec.keyframe_poses[k];
+  // the key-frame itself: nothing to correct, the forward speed as configured
+  PathCommand c = f.step(rec.keyframes[k]);
+  EXPECT_EQ(c.linear, kSpeed);
+  EXPECT_EQ(c.angular, 0.0);
+  // yawed left (counter-clockwise) of the key-frame: turn right, and vice versa
+  for (double deg : {2.0, 5.0})
+  {
+    f.reset();
+    EXPECT_LT(f.step(view(b[0], b[1], b[2] + deg * kDeg)).angular, -0.01) << deg;
+    f.reset();
+    EXPECT_GT(f.step(view(b[0], b[1], b[2] - deg * kDeg)).angular, 0.01) << deg;
+  }
+  // with the feed-forward (and no look-ahead), the key-frame itself commands exactly the recorded turn rate
+  pp.feedforward = true;
+  pp.lookahead = 0.0;
+  PathFollower g(hogParams(), kCam, yawControl(), pp, kMount);
+  g.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  EXPECT_EQ(g.step(rec.keyframes[0]).angular, g.feedforwardRate(0));
+}
+
+TEST(PathFollower, SwitchesOneKeyframeAtATimeAndNeverBeforeMinFrames)
+{
+  const RecordedPath& rec = turnPath();
+  PathParams pp = pathParams();
+  pp.max_frames = 0;
+  pp.min_frames = 3;
+  PathFollower f(hogParams(), kCam, yawControl(), pp, kMount);
+  f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  // The camera shows key-frame 1 for 5 frames: the follower moves on to it once min_frames frames
+  // have passed, and stays (nothing matches better than an exact match). Then it shows key-frame 3:
+  // the index may only grow one at a time, min_frames frames apart, up to 3 and not beyond.
+  std::vector<int> seq;
+  for (int i = 0; i < 5; ++i)
+    seq.push_back(f.step(rec.keyframes[1]).keyframe);
+  EXPECT_EQ(seq, (std::vector<int>{0, 0, 1, 1, 1}));
+  int last_switch = 2;
+  for (int i = 5; i < 40; ++i)
+  {
+    seq.push_back(f.step(rec.keyframes[3]).keyframe);
+    const int step = seq[i] - seq[i - 1];
+    EXPECT_TRUE(step == 0 || step == 1) << "frame " << i;
+    if (step == 1)
+    {
+      EXPECT_GE(i - last_switch, pp.min_frames) << "frame " << i;
+      last_switch = i;
+    }
+    EXPECT_LE(seq[i], 3);
+  }
+  EXPECT_EQ(seq.back(), 3);  // it did walk up to key-frame 3
+  // With max_frames, a view that keeps matching the current key-frame does not stall the robot.
+  pp.max_frames = 10;
+  PathFollower g(hogParams(), kCam, yawControl(), pp, kMount);
+  g.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  int k = 0;
+  for (int i = 0; i < 30; ++i)
+    k = g.step(rec.keyframes[0]).keyframe;
+  EXPECT_EQ(k, 3);
+}
+
+TEST(PathFollower, FinishesAtTheLastKeyframe)
+{
+  const RecordedPath& rec = turnPath();
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  f.setKeyframes({rec.keyframes.end() - 2, rec.keyframes.end()},
+                 {rec.keyframe_stamps.end() - 2, rec.keyframe_stamps.end()});
+  const BasePose2 b = rec.keyframe_poses.back();
+  // approaching the last key-frame and driving past it: finished end_frames frames after the best view
+  bool finished = false;
+  double at = 0.0;
+  for (double d = -0.3; d < 0.5 && !finished; d += 0.03)
+  {
+    const PathCommand c = f.step(view(b[0] + d * std::cos(b[2]), b[1] + d * std::sin(b[2]), b[2]));
+    finished = c.finished;
+    at = d;
+    if (finished)
+    {
+      EXPECT_EQ(c.angular, 0.0);
+      EXPECT_EQ(c.linear, 0.0);
+    }
+  }
+  EXPECT_TRUE(finished);
+  EXPECT_NEAR(at, 3 * 0.03, 0.035);
+  EXPECT_TRUE(f.finished());
+  EXPECT_TRUE(f.step(rec.keyframes.back()).finished);  // and stays so until reset()
+  f.reset();
+  EXPECT_FALSE(f.step(rec.keyframes.back()).finished);
+}
+
+TEST(PathFollower, RejectsBadInput)
+{
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  const cv::Mat good = view(2.0, 0.0, 0.0);
+  EXPECT_THROW(f.step(good), std::invalid_argument);  // no key-frames yet
+  EXPECT_THROW(f.setKeyframes({}), std::invalid_argument);
+  EXPECT_THROW(f.setKeyframes({good, good}, {0.0}), std::invalid_argument);        // a stamp per key-frame
+  EXPECT_THROW(f.setKeyframes({good, good}, {1.0, 1.0}), std::invalid_argument);   // increasing
+  EXPECT_THROW(f.setKeyframes({good, cv::Mat(120, 160, CV_8UC1)}, {0.0, 1.0}), std::invalid_argument);
+  try
+  {
+    f.setKeyframes({good, cv::Mat(120, 160, CV_8UC1)}, {0.0, 1.0});
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("key-frame 1"), std::string::npos) << e.what();
+  }
+  f.setKeyframes({good, good}, {0.0, 1.0});
+  EXPECT_THROW(f.step(cv::Mat()), std::invalid_argument);
+  cv::Mat nan(kCam.height, kCam.width, CV_32FC1, cv::Scalar(std::nan("")));
+  EXPECT_THROW(f.step(nan), std::invalid_argument);
+  // parameters
+  for (auto bad : {+[](PathParams& p) { p.switch_ratio = 0.0; }, +[](PathParams& p) { p.min_frames = 0; },
+                   +[](PathParams& p) { p.max_frames = -1; }, +[](PathParams& p) { p.end_frames = 0; },
+                   +[](PathParams& p) { p.lookahead = -1.0; }, +[](PathParams& p) { p.decision_cells = 0.0; },
+                   +[](PathParams& p) { p.decision_cells = 1.5; }, +[](PathParams& p) { p.forward_speed = 1e9; },
+                   +[](PathParams& p) { p.forward_speed = std::nan(""); }})
+  {
+    PathParams p = pathParams();
+    bad(p);
+    EXPECT_THROW(p.validate(), std::invalid_argument);
+    EXPECT_THROW(PathFollower(hogParams(), kCam, yawControl(), p, kMount), std::invalid_argument);
+  }
+}
+
+TEST(PathFollower, FollowsTheCorridorTurnUnderDimLightAndAnOccluder)
+{
+  const RecordedPath& rec = turnPath();
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  PathFollowingParams q;
+  q.effects.illumination = 0.6;
+  q.effects.occluder = true;
+  q.effects.occluder_speed = 0.15;
+  const PathFollowingResult r =
+      runPathFollowing(corridor(), kCam, f, kMount, rec, BasePose2(5.0, 0.05, 3.0 * kDeg), q);
+  std::printf("[ path ] %d/%zu key-frames, %zu frames, final %.3f m, max lateral deviation %.3f m\n", r.reached,
+              rec.keyframes.size(), r.trajectory.size(), r.final_position_error, r.max_lateral_deviation);
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_TRUE(r.finished);
+  EXPECT_TRUE(r.in_order);
+  EXPECT_EQ(r.reached, static_cast<int>(rec.keyframes.size()));
+  EXPECT_LT(r.final_position_error, 0.15);
+  EXPECT_LT(r.max_lateral_deviation, 0.2);
+}
