@@ -27,3 +27,14 @@ converged_angular: 0.0001 # ... and the mean |w| likewise <= this [rad/s]
 converged_frames: 10     # the averaging window [frames]
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)
+# Path mode (key-frame navigation, robot: pioneer): ~keyframes or the ~load_keyframes service
+keyframes: ""            # keyframes.yaml written by scripts/hbvs_keyframes.py ("" : no path mode at start)
+keyframe_switch_ratio: 0.9   # move on to key-frame k+1 when cost(k+1) < this x cost(k) ...
+keyframe_min_frames: 3   # ... but not before this many frames on key-frame k (no skipping ahead) ...
+keyframe_max_frames: 10  # ... and after this many in any case (0: never); ~1.5 x the frames per key-frame
+keyframe_end_frames: 3   # last key-frame: finished when its cost has not decreased for this many frames
+keyframe_decision_cells: 0.75  # switch/end decisions on the best-matching fraction of the cells (occluders)
+keyframe_lookahead: 1.0  # yaw law on cost(k) + this x cost(k+1) (0: the current key-frame only)
+keyframe_feedforward: true   # add the key-frames' own yaw change / stamp interval (needs 'stamp' per key-frame)
+keyframe_compensate_forward: true  # solve the yaw for the image change the forward motion does not explain
+recording_speed: 0.0     # forward speed of the recording [m/s] (0: forward_speed); scales the feed-forward

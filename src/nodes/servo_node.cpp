@@ -88,12 +88,9 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   pioneer_ = robot == "pioneer";
   if (pioneer_)
   {
-    // Only the rotation about the camera's vertical axis is commanded. With pioneer_solve_forward
-    // the forward translation (camera z) is also solved for -- estimated, never commanded -- so that
-    // the image change due to the robot's own forward motion is not read as a heading error.
+    // Only the rotation about the camera's vertical axis is commanded (path mode has its own law,
+    // hbvs::PathFollower).
     cparams_.dof_mask = {false, false, false, false, true, false};
-    if (param(pnh, "pioneer_solve_forward", false))
-      cparams_.dof_mask[2] = true;
   }
   cparams_.validate();
   output_frame_ = param<std::string>(pnh, "output_frame", "");

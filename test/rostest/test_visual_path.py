@@ -1,11 +1,14 @@
 #!/usr/bin/python3
 """rostest: following a recorded path reaches every key-frame in order, ends within 0.15 m of the
 recorded end with a lateral deviation of at most 0.2 m, under 60 % illumination and an occluder,
-and the servo reports the key-frame index in its status."""
+and the servo reports the key-frame index in its status. Replayed open loop into a second servo,
+the recorded bag walks that servo through every key-frame in order and turns it left in the turn."""
 import math
 import os
+import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 import rospy
@@ -14,6 +17,8 @@ import yaml
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'scripts'))
 from hbvs_visual_path import VisualPath, extract_keyframes  # noqa: E402
+from hbvs.msg import ServoStatus  # noqa: E402
+from hbvs.srv import SavePath  # noqa: E402
 
 SPEED = 0.3
 PATH = [(4.0, 0.0), (0.5 * math.pi, 1.0), (3.0, 0.0)]  # the corridor's turn, from x = 5
@@ -45,6 +50,29 @@ class TestVisualPath(unittest.TestCase):
         self.assertEqual(vp.kf_seq, list(range(n)))  # every key-frame, one after the other
         self.assertLess(res['final_position_error_m'], 0.15)
         self.assertLess(res['max_lateral_deviation_m'], 0.2)
+
+        # Replay: the bag's camera stream into /replay/hbvs_servo (path mode, autostart), open loop.
+        statuses = []
+        rospy.Subscriber('/replay/hbvs_servo/status', ServoStatus, statuses.append, queue_size=1000)
+        rospy.wait_for_service('/replay/hbvs_servo/load_keyframes', 30)
+        r = rospy.ServiceProxy('/replay/hbvs_servo/load_keyframes', SavePath)(
+            path=os.path.join(d, 'kf', 'keyframes.yaml'))
+        self.assertTrue(r.success, r.message)
+        play = subprocess.run(['rosbag', 'play', '--rate', '2', '--delay', '1', os.path.join(d, 'path.bag'),
+                               '--topics', '/image_raw', '/camera_info',
+                               '/image_raw:=/replay/image_raw', '/camera_info:=/replay/camera_info'],
+                              capture_output=True, text=True, timeout=120)
+        self.assertEqual(play.returncode, 0, play.stderr)
+        time.sleep(0.5)
+        servoing = [s for s in statuses if s.state == ServoStatus.SERVOING]
+        self.assertGreater(len(servoing), 0.8 * rec['frames'])  # frames dropped by the replay are few
+        kf = [s.keyframe_index for s in servoing]
+        self.assertTrue(all(b - a in (0, 1) for a, b in zip(kf, kf[1:])), kf)
+        self.assertGreaterEqual(kf[-1], n - 2)
+        turn = [s.command.angular.z for s in servoing if 20 <= s.keyframe_index <= 25]  # s = 4.2 .. 5.25 m
+        print("replay: %d servoing frames of %d, last key-frame %d of %d, mean yaw rate in the turn %.3f rad/s" % (
+            len(servoing), rec["frames"], kf[-1], n, sum(turn) / len(turn)))
+        self.assertGreater(sum(turn) / len(turn), 0.15)  # the recorded turn: 0.3 rad/s
 
 
 if __name__ == '__main__':
