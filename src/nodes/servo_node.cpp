@@ -229,6 +229,12 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
   {
     if (!follower_)
     {
+      const cv::Mat& k0 = keyframes_.front();
+      if (k0.cols != intrinsics_.width || k0.rows != intrinsics_.height)
+        throw std::invalid_argument("key-frame set unusable: key-frame 0 is " + std::to_string(k0.cols) + "x" +
+                                    std::to_string(k0.rows) + " but the camera's images are " +
+                                    std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
+                                    ": record the key-frames with this camera and resolution");
       geometry_msgs::TransformStamped t;
       try
       {

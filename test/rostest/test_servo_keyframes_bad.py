@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""rostest: a missing, empty or corrupt key-frame set leaves hbvs_servo up, in FAULT, commanding
-zero twist, with a message naming the problem."""
+"""rostest: a missing, empty or corrupt key-frame set, one without stamps, or one of another size
+than the camera's images leaves hbvs_servo up, in FAULT, commanding zero twist, with a message
+naming the problem."""
 import math
 import time
 import unittest
@@ -16,7 +17,9 @@ from hbvs.msg import ServoStatus
 class TestBadKeyframes(unittest.TestCase):
     def test_faults(self):
         rospy.init_node('test_servo_keyframes_bad')
-        cases = {'/missing': 'cannot read', '/empty': 'empty', '/corrupt': 'cannot read key-frame image'}
+        # namespace: words in the message
+        cases = {'/missing': 'cannot read', '/empty': 'empty', '/corrupt': 'cannot read key-frame image',
+                 '/nostamp': "has no numeric 'stamp'", '/wrongsize': 'key-frame 0 is 80x60 but the camera'}
         status, cmds, pubs = {}, {}, {}
         for ns in cases:
             rospy.Subscriber(ns + '/hbvs_servo/status', ServoStatus, lambda m, ns=ns: status.__setitem__(ns, m))
@@ -28,7 +31,9 @@ class TestBadKeyframes(unittest.TestCase):
         info = CameraInfo(width=160, height=120, K=[f, 0, 79.5, 0, f, 59.5, 0, 0, 1])
         img = Image(width=160, height=120, encoding='mono8', step=160, data=bytes(range(160)) * 120)
         t0 = time.time()
-        while time.time() - t0 < 20 and len(status) < len(cases):
+        def settled():  # every node has said what is wrong (the watchdog may speak first)
+            return all(ns in status and cases[ns] in status[ns].message for ns in cases)
+        while time.time() - t0 < 20 and not settled():
             for ns, (pi, pc) in pubs.items():
                 pc.publish(info)
                 pi.publish(img)
