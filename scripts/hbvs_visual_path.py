@@ -8,7 +8,7 @@
             follow the key-frames extracted from that bag (scripts/hbvs_keyframes.py), and measure
             key-frames reached, final position error and lateral deviation from the recorded path.
 
-Used as a node by launch/record_path.launch and launch/visual_path_demo.launch, and imported by the
+Used as a node by launch/visual_path_demo.launch (mode:=record only records), and imported by the
 path-following rostest. Private parameters: ~mode (record | follow | both), ~bag, ~keyframes_dir,
 ~speed [m/s], ~rate [Hz], ~path [[length m, curvature 1/m], ...] (default: the corridor's L),
 ~origin [x, y, yaw_deg] where the recording starts, ~start [x, y, yaw_deg] where following starts,
