@@ -320,6 +320,31 @@ struct HsModel
   }
 };
 
+/// atan(t) for t in [0, 1], within 3e-9 rad: t > tan(pi/12) is reduced by
+/// atan(t) = pi/6 + atan((sqrt(3) t - 1) / (sqrt(3) + t)) to |u| <= tan(pi/12), then the odd series
+/// to u^11 (remainder < u^13 / 13). Several times faster than std::atan2, which dominated HOG.
+inline double atanUnit(double t)
+{
+  constexpr double kTan15 = 0.26794919243112270, kSqrt3 = 1.7320508075688772;
+  double base = 0.0;
+  if (t > kTan15)
+  {
+    t = (kSqrt3 * t - 1.0) / (kSqrt3 + t);
+    base = M_PI / 6.0;
+  }
+  const double u2 = t * t;
+  return base + t * (1.0 + u2 * (-1.0 / 3 + u2 * (1.0 / 5 + u2 * (-1.0 / 7 + u2 * (1.0 / 9 - u2 / 11)))));
+}
+
+/// Unsigned orientation of the vector (x, y) in [0, pi): atan2(y, x) folded by pi. (x, y) != 0.
+inline double unsignedOrientation(double y, double x)
+{
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double a = ay <= ax ? atanUnit(ay / ax) : M_PI_2 - atanUnit(ax / ay);  // angle of (|x|, |y|)
+  const double th = (x >= 0.0) == (y >= 0.0) ? a : M_PI - a;
+  return th >= M_PI ? th - M_PI : th;
+}
+
 /// HOG: v = theta Nc / pi with theta the unsigned orientation of the gradient, w = |grad I|.
 struct HogModel
 {
@@ -332,9 +357,7 @@ struct HogModel
     if (gu * gu + gv * gv <= gmin2)
       return false;
     const double ix = fx * gu, iy = fy * gv;
-    double th = std::atan2(iy, ix);  // eq. (24), on the full circle, then folded to [0, pi)
-    if (th < 0.0)
-      th += M_PI;
+    const double th = unsignedOrientation(iy, ix);  // eq. (24), folded to [0, pi)
     v1 = kth * th;
     if (v1 >= n)
       v1 -= n;
