@@ -89,6 +89,9 @@ public:
   PathCommand step(const cv::Mat& image);
 
   void setControl(const ControlParams& control);
+  /// New feature parameters (e.g. the depth, live-tuned): the features are rebuilt, the follower
+  /// keeps its key-frame and counters. Throws std::invalid_argument on bad parameters.
+  void setFeatureParams(const FeatureParams& feature);
   const ControlParams& control() const { return control_; }
   const PathParams& params() const { return path_; }
   int keyframe() const { return keyframe_; }

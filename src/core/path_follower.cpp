@@ -109,6 +109,20 @@ void PathFollower::setControl(const ControlParams& control)
   control_ = control;
 }
 
+void PathFollower::setFeatureParams(const FeatureParams& feature)
+{
+  auto a = Feature::create(feature, camera_), b = Feature::create(feature, camera_);
+  if (!keyframes_.empty())
+  {
+    a->setDesired(keyframes_[keyframe_]);
+    if (keyframe_ + 1 < size())
+      b->setDesired(keyframes_[keyframe_ + 1]);
+  }
+  fparams_ = feature;
+  feature_ = std::move(a);
+  next_feature_ = std::move(b);
+}
+
 void PathFollower::setKeyframes(const std::vector<cv::Mat>& keyframes, const std::vector<double>& stamps)
 {
   if (keyframes.empty())

@@ -284,6 +284,15 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
   {
     fparams_.depth = cfg.depth;
     feature_dirty_ = true;
+    try
+    {
+      if (follower_)
+        follower_->setFeatureParams(fparams_);  // keeps its place on the path
+    }
+    catch (const std::exception& e)
+    {
+      ROS_ERROR("hbvs_servo: depth %.3g refused: %s", cfg.depth, e.what());
+    }
   }
 }
 
@@ -324,6 +333,7 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
   {
     intrinsics_ = c;
     feature_dirty_ = true;
+    follower_.reset();  // path mode: rebuilt for the new camera on the next image (from key-frame 0)
   }
   have_info_ = true;
 }
@@ -331,7 +341,6 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
 void ServoNode::rebuildFeature()
 {
   feature_ = hbvs::Feature::create(fparams_, intrinsics_);
-  follower_.reset();  // path mode: rebuilt with the new intrinsics / parameters on the next image
   feature_dirty_ = false;
   if (!desired_.empty())
     feature_->setDesired(desired_);  // throws on a size mismatch: the caller reports it

@@ -174,6 +174,26 @@ TEST(PathFollower, SwitchesOneKeyframeAtATimeAndNeverBeforeMinFrames)
   EXPECT_EQ(k, 3);
 }
 
+TEST(PathFollower, NewFeatureParamsKeepThePlaceOnThePath)
+{
+  const RecordedPath& rec = turnPath();
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  for (int i = 0; i < 5; ++i)
+    f.step(rec.keyframes[1]);
+  ASSERT_EQ(f.keyframe(), 1);
+  FeatureParams fp = hogParams();
+  fp.depth = 3.0;
+  f.setFeatureParams(fp);
+  EXPECT_EQ(f.keyframe(), 1);
+  const PathCommand c = f.step(rec.keyframes[1]);
+  EXPECT_EQ(c.keyframe, 1);
+  EXPECT_NEAR(f.result().cost, 0.0, 1e-12);  // still compared with key-frame 1
+  fp.depth = -1.0;
+  EXPECT_THROW(f.setFeatureParams(fp), std::invalid_argument);
+  EXPECT_EQ(f.step(rec.keyframes[1]).keyframe, 1);  // unchanged by the refused parameters
+}
+
 TEST(PathFollower, FinishesAtTheLastKeyframe)
 {
   const RecordedPath& rec = turnPath();
