@@ -9,7 +9,7 @@
 <launch>
   <arg name="bag"/>
   <arg name="keyframes"/>
-  <arg name="out" default="$(dirname)/../results/replay.bag"/>
+  <arg name="out" default="/tmp/hbvs_replay.bag"/>  <!-- its directory must exist -->
   <arg name="servo_config" default="$(find hbvs)/config/visual_path_servo.yaml"/>
   <arg name="rate" default="1.0"/>  <!-- playback speed factor -->
   <param name="/use_sim_time" value="true"/>
