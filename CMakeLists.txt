@@ -57,6 +57,10 @@ add_executable(hbvs_study src/tools/hbvs_study.cpp)
 target_link_libraries(hbvs_study hbvs_core Threads::Threads)
 target_compile_definitions(hbvs_study PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
+add_executable(hbvs_path_study src/tools/hbvs_path_study.cpp)
+target_link_libraries(hbvs_path_study hbvs_core)
+target_compile_definitions(hbvs_path_study PRIVATE HBVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # ---- Benchmark (not a test) ----
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
@@ -65,7 +69,7 @@ if(benchmark_FOUND)
   target_compile_definitions(hbvs_benchmark PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
-install(TARGETS hbvs_core hbvs_sim hbvs_servo hbvs_study
+install(TARGETS hbvs_core hbvs_sim hbvs_servo hbvs_study hbvs_path_study
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -21,7 +21,9 @@ struct PathParams
   /// fixed rate come at a fixed pace when the forward speed is fixed; a view that keeps matching the
   /// current key-frame (an occluder, a textureless stretch) must not stall the robot on it.
   int max_frames = 0;
-  int end_frames = 10;  ///< at the last key-frame: finished when its cost has not decreased for this many frames. >= 1
+  /// At the last key-frame: finished when its cost has not decreased for this many frames (or after
+  /// max_frames frames on it). >= 1
+  int end_frames = 10;
   /// Feed-forward of the forward motion: the yaw rate is solved for the image change that remains
   /// once the change predicted for the known forward speed is accounted for (see PathFollower::step).
   bool compensate_forward = true;

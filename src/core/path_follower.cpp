@@ -248,13 +248,18 @@ PathCommand PathFollower::step(const cv::Mat& image)
   cmd.keyframe = keyframe_;
   if (keyframe_ + 1 == n)
   {
-    // Last key-frame: done when its cost has stopped decreasing for end_frames frames.
+    // Last key-frame: done when its cost has stopped decreasing for end_frames frames, or, like
+    // any key-frame, after max_frames frames on it (a cost that keeps creeping down on noise must
+    // not let the robot drive on).
+    bool done = path_.max_frames > 0 && frames_on_keyframe_ >= path_.max_frames;
     if (frames_on_keyframe_ <= 1 || current_cost_ < best_last_cost_)
     {
       best_last_cost_ = current_cost_;
       last_worse_ = 0;
     }
     else if (++last_worse_ >= path_.end_frames)
+      done = true;
+    if (done)
     {
       finished_ = true;
       cmd.finished = true;
