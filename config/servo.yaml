@@ -32,7 +32,7 @@ keyframes: ""            # keyframes.yaml written by scripts/hbvs_keyframes.py (
 keyframe_switch_ratio: 0.9   # move on to key-frame k+1 when cost(k+1) < this x cost(k) ...
 keyframe_min_frames: 3   # ... but not before this many frames on key-frame k (no skipping ahead) ...
 keyframe_max_frames: 10  # ... and after this many in any case (0: never); ~1.5 x the frames per key-frame
-keyframe_end_frames: 3   # last key-frame: finished when its cost has not decreased for this many frames
+keyframe_end_frames: 3   # last key-frame: finished when its cost has not decreased for this many frames (or after keyframe_max_frames)
 keyframe_decision_cells: 0.75  # switch/end decisions on the best-matching fraction of the cells (occluders)
 keyframe_lookahead: 1.0  # yaw law on cost(k) + this x cost(k+1) (0: the current key-frame only)
 keyframe_feedforward: true   # add the key-frames' own yaw change / stamp interval (needs 'stamp' per key-frame)
