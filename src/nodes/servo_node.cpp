@@ -235,21 +235,11 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
                                     std::to_string(k0.rows) + " but the camera's images are " +
                                     std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
                                     ": record the key-frames with this camera and resolution");
-      geometry_msgs::TransformStamped t;
-      try
-      {
-        t = tf_buffer_.lookupTransform(base_frame_, header.frame_id, ros::Time(0));
-      }
-      catch (const std::exception& e)
-      {
-        throw std::invalid_argument("no transform " + header.frame_id + " -> " + base_frame_ + " (" + e.what() + ")");
-      }
-      geometry_msgs::Pose p;
-      p.position.x = t.transform.translation.x;
-      p.position.y = t.transform.translation.y;
-      p.position.z = t.transform.translation.z;
-      p.orientation = t.transform.rotation;
-      auto f = std::make_unique<hbvs::PathFollower>(fparams_, intrinsics_, cparams_, pparams_, fromMsg(p));
+      hbvs::Pose T_base_cam;
+      std::string why;
+      if (!lookupPose(base_frame_, header.frame_id, T_base_cam, why))
+        throw std::invalid_argument(why);
+      auto f = std::make_unique<hbvs::PathFollower>(fparams_, intrinsics_, cparams_, pparams_, T_base_cam);
       f->setKeyframes(keyframes_, keyframe_stamps_);  // throws when they do not fit the camera
       follower_ = std::move(f);
     }
@@ -510,6 +500,27 @@ void ServoNode::fault(const std::string& why, const std_msgs::Header& header)
   publishStatus(header, why);
 }
 
+bool ServoNode::lookupPose(const std::string& target, const std::string& source, hbvs::Pose& T_target_source,
+                           std::string& why)
+{
+  try
+  {
+    const geometry_msgs::TransformStamped t = tf_buffer_.lookupTransform(target, source, ros::Time(0));
+    geometry_msgs::Pose p;
+    p.position.x = t.transform.translation.x;
+    p.position.y = t.transform.translation.y;
+    p.position.z = t.transform.translation.z;
+    p.orientation = t.transform.rotation;
+    T_target_source = fromMsg(p);
+    return true;
+  }
+  catch (const std::exception& e)
+  {
+    why = "no transform " + source + " -> " + target + " (" + e.what() + ")";
+    return false;
+  }
+}
+
 bool ServoNode::toRobotCommand(const hbvs::Twist& v, const std::string& camera_frame, geometry_msgs::Twist& cmd,
                                std::string& why)
 {
@@ -519,22 +530,9 @@ bool ServoNode::toRobotCommand(const hbvs::Twist& v, const std::string& camera_f
     cmd = toMsg(v);
     return true;
   }
-  hbvs::Pose T = hbvs::Pose::Identity();
-  try
-  {
-    const geometry_msgs::TransformStamped t = tf_buffer_.lookupTransform(target, camera_frame, ros::Time(0));
-    geometry_msgs::Pose p;
-    p.position.x = t.transform.translation.x;
-    p.position.y = t.transform.translation.y;
-    p.position.z = t.transform.translation.z;
-    p.orientation = t.transform.rotation;
-    T = fromMsg(p);
-  }
-  catch (const std::exception& e)
-  {
-    why = "no transform " + camera_frame + " -> " + target + " (" + e.what() + ")";
+  hbvs::Pose T;
+  if (!lookupPose(target, camera_frame, T, why))
     return false;
-  }
   const hbvs::Twist vb = hbvs::transformTwist(T, v);
   if (pioneer_)
   {
@@ -589,9 +587,10 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     publishZero();
     return publishStatus(msg->header, "");
   }
+  hbvs::Twist v = hbvs::Twist::Zero();  // camera twist (path mode commands the base directly)
+  geometry_msgs::Twist cmd;
   if (path_mode_)
   {
-    geometry_msgs::Twist cmd;
     if (!pathStep(img, msg->header, cmd))
     {
       if (state_ == CONVERGED)
@@ -601,37 +600,28 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
       }
       return;
     }
-    ++iteration_;
-    state_ = SERVOING;
-    last_v_.setZero();
-    last_cmd_ = cmd;
-    cmd_pub_.publish(cmd);
-    last_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    publishStatus(msg->header, "");
-    if (error_pub_.getNumSubscribers() > 0)
-      publishErrorImage(msg->header, img);
-    return;
   }
-  hbvs::Twist v;
-  try
+  else
   {
-    feature_->compute(img, result_);
-    bool solved = false;
-    v = hbvs::computeVelocity(result_.H, result_.g, cparams_, &solved);
-    if (!solved || !v.allFinite())
-      throw std::invalid_argument("the control law has no solution for this image (no texture in view?)");
+    try
+    {
+      feature_->compute(img, result_);
+      bool solved = false;
+      v = hbvs::computeVelocity(result_.H, result_.g, cparams_, &solved);
+      if (!solved || !v.allFinite())
+        throw std::invalid_argument("the control law has no solution for this image (no texture in view?)");
+    }
+    catch (const std::exception& e)
+    {
+      return fault(e.what(), msg->header);
+    }
+    std::string why;
+    if (!toRobotCommand(v, msg->header.frame_id, cmd, why))
+      return fault(why, msg->header);
   }
-  catch (const std::exception& e)
-  {
-    return fault(e.what(), msg->header);
-  }
-  geometry_msgs::Twist cmd;
-  std::string why;
-  if (!toRobotCommand(v, msg->header.frame_id, cmd, why))
-    return fault(why, msg->header);
   ++iteration_;
   state_ = SERVOING;
-  if (!pioneer_)
+  if (!pioneer_)  // path mode is pioneer-only: it ends at its last key-frame instead
   {
     // Converged: cost small and the mean velocity of the last converged_frames_ frames small
     // (the mean, because image noise makes single-frame velocities jitter around zero).

@@ -58,6 +58,9 @@ private:
   void loadDesiredFile(const std::string& path);
   /// (Re)builds the feature for the current intrinsics and parameters; re-applies the desired image.
   void rebuildFeature();
+  /// T_target_source from tf2 (latest); false (and `why`, naming both frames) when it is missing.
+  bool lookupPose(const std::string& target, const std::string& source, hbvs::Pose& T_target_source,
+                  std::string& why);
   /// Robot command from the camera twist; false (and `why`) when tf is missing.
   bool toRobotCommand(const hbvs::Twist& v_cam, const std::string& camera_frame, geometry_msgs::Twist& cmd,
                       std::string& why);
