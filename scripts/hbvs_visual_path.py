@@ -218,6 +218,13 @@ class VisualPath:
                 'max_lateral_deviation_m': max_deviation(trk, rec),
                 'wall_time_s': time.time() - w0}
 
+    def write_log(self, path):
+        """The per-frame log of the last follow() as CSV."""
+        with open(path, 'w') as f:
+            f.write('stamp,keyframe,state,cost,angular_z,x,y,message\n')
+            for r in self.status_log:
+                f.write('%.3f,%d,%d,%.6g,%.5f,%.4f,%.4f,"%s"\n' % r)
+
     def figure(self, path, keyframes_dir, title):
         import matplotlib
         matplotlib.use('Agg')
@@ -301,10 +308,7 @@ def main():
         line = 'keyframes_reached=%d/%d final_position_error_m=%.3f max_lateral_deviation_m=%.3f' % (
             res['keyframes_reached'], res['keyframes'], res['final_position_error_m'], res['max_lateral_deviation_m'])
         os.makedirs(results, exist_ok=True)
-        with open(os.path.join(results, 'visual_path.csv'), 'w') as f:
-            f.write('stamp,keyframe,state,cost,angular_z,x,y,message\n')
-            for r in vp.status_log:
-                f.write('%.3f,%d,%d,%.6g,%.5f,%.4f,%.4f,"%s"\n' % r)
+        vp.write_log(os.path.join(results, 'visual_path.csv'))
         png = os.path.join(results, 'visual_path.png')
         vp.figure(png, kdir, 'hbvs visual path (hog, illumination 60 %%, occluder): %s' % line)
         print('figure: %s' % png, flush=True)

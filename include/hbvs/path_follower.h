@@ -49,6 +49,9 @@ struct PathParams
 /// 30 % of the width (about 19 deg for a 60 deg field of view). Gray or BGR images of the camera's size.
 double estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsics& camera);
 
+/// Throws std::invalid_argument, naming the first bad one, unless the stamps are finite and increase.
+void checkKeyframeStamps(const std::vector<double>& stamps);
+
 /// estimateYaw between consecutive key-frames (n - 1 values).
 std::vector<double> keyframeYaws(const std::vector<cv::Mat>& keyframes, const CameraIntrinsics& camera);
 

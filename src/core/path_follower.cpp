@@ -76,6 +76,15 @@ double estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsic
   return std::atan2(x0 - p, camera.fx);
 }
 
+void checkKeyframeStamps(const std::vector<double>& stamps)
+{
+  for (size_t i = 0; i < stamps.size(); ++i)
+    if (!std::isfinite(stamps[i]) || (i > 0 && !(stamps[i] > stamps[i - 1])))
+      throw std::invalid_argument("key-frame stamps must be finite and increase: stamp " + std::to_string(i) + " = " +
+                                  std::to_string(stamps[i]) + " s" +
+                                  (i > 0 ? " after " + std::to_string(stamps[i - 1]) + " s" : std::string()));
+}
+
 std::vector<double> keyframeYaws(const std::vector<cv::Mat>& keyframes, const CameraIntrinsics& camera)
 {
   std::vector<double> out;
@@ -130,10 +139,7 @@ void PathFollower::setKeyframes(const std::vector<cv::Mat>& keyframes, const std
   if (path_.feedforward && keyframes.size() > 1 && stamps.size() != keyframes.size())
     throw std::invalid_argument("the feed-forward needs a stamp per key-frame (" + std::to_string(keyframes.size()) +
                                 " key-frames, " + std::to_string(stamps.size()) + " stamps)");
-  for (size_t i = 1; i < stamps.size(); ++i)
-    if (!(stamps[i] > stamps[i - 1]))
-      throw std::invalid_argument("key-frame stamps must increase: stamp " + std::to_string(i) + " = " +
-                                  std::to_string(stamps[i]) + " s after " + std::to_string(stamps[i - 1]) + " s");
+  checkKeyframeStamps(stamps);
   for (size_t i = 0; i < keyframes.size(); ++i)
   {
     try

@@ -82,16 +82,19 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
   cv::Mat img;
   const double dt = 1.0 / rate, period = 1.0 / keyframe_rate;
   double s = 0.0, last = -1e9;
+  auto keyframe = [&](double t) {
+    renderer.render(scene, cam, robot.cameraPose(), image_type, img);
+    out.keyframes.push_back(img.clone());
+    out.keyframe_stamps.push_back(t);
+    out.keyframe_poses.push_back(basePose(robot));
+  };
   for (int k = 0;; ++k)
   {
     const double t = k * dt;
     out.trajectory.push_back(basePose(robot));
     if (t >= last + period - 1e-9)
     {
-      renderer.render(scene, cam, robot.cameraPose(), image_type, img);
-      out.keyframes.push_back(img.clone());
-      out.keyframe_stamps.push_back(t);
-      out.keyframe_poses.push_back(basePose(robot));
+      keyframe(t);
       last = t;
     }
     if (s >= total)
@@ -104,10 +107,7 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
           out.keyframe_stamps.pop_back();
           out.keyframe_poses.pop_back();
         }
-        renderer.render(scene, cam, robot.cameraPose(), image_type, img);
-        out.keyframes.push_back(img.clone());
-        out.keyframe_stamps.push_back(t);
-        out.keyframe_poses.push_back(basePose(robot));
+        keyframe(t);
       }
       break;
     }

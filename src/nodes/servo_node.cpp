@@ -211,10 +211,16 @@ void ServoNode::loadKeyframes(const std::string& index)
       {
         throw std::invalid_argument(which + " has no numeric 'stamp' (needed by ~keyframe_feedforward)");
       }
-      if (stamps.size() > 1 && !(stamps.back() > stamps[stamps.size() - 2]))
-        throw std::invalid_argument(which + ": stamps must increase");
     }
     images.push_back(img);
+  }
+  try
+  {
+    hbvs::checkKeyframeStamps(stamps);
+  }
+  catch (const std::invalid_argument& e)
+  {
+    throw std::invalid_argument("'" + index + "': " + e.what());
   }
   keyframes_ = std::move(images);
   keyframe_stamps_ = std::move(stamps);

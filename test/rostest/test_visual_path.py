@@ -39,10 +39,7 @@ class TestVisualPath(unittest.TestCase):
         res = vp.follow(os.path.join(d, 'kf'), start=(5.0, 0.05, 3.0), illumination=0.6, occluder=True,
                         time_limit=120.0)
         log = os.path.join(d, 'follow.csv')
-        with open(log, 'w') as f:  # kept for a failure's post-mortem
-            f.write('stamp,keyframe,state,cost,angular_z,x,y,message\n')
-            for r in vp.status_log:
-                f.write('%.3f,%d,%d,%.6g,%.5f,%.4f,%.4f,"%s"\n' % r)
+        vp.write_log(log)  # kept for a failure's post-mortem
         print(res, log)
         self.assertEqual(res['keyframes'], n)
         self.assertEqual(res['keyframes_reached'], n)
