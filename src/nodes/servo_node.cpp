@@ -575,8 +575,8 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
       ROS_INFO("hbvs_servo: desired image taken from the camera (frame %s, stamp %.3f)", msg->header.frame_id.c_str(),
                msg->header.stamp.toSec());
     }
-    if (feature_dirty_ || !feature_)
-      rebuildFeature();
+    if (!path_mode_ && (feature_dirty_ || !feature_))
+      rebuildFeature();  // path mode has its own features, in follower_
   }
   catch (const std::exception& e)
   {
