@@ -25,28 +25,40 @@ generate_dynamic_reconfigure_options(cfg/Servo.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES hbvs_core
+  LIBRARIES hbvs_core hbvs_sim_core
   CATKIN_DEPENDS message_runtime std_msgs sensor_msgs geometry_msgs dynamic_reconfigure
   DEPENDS OpenCV)
 
-# ---- ROS-free core: histograms, features, control law, renderer, kinematics ----
+# ---- ROS-free core: histograms, features (one file each, src/core/features/), control law ----
 add_library(hbvs_core
   src/core/image_ops.cpp
-  src/core/feature.cpp
+  src/core/features/feature.cpp
+  src/core/features/registry.cpp
+  src/core/features/intensity.cpp
+  src/core/features/hs_synth.cpp
+  src/core/features/hue_saturation.cpp
+  src/core/features/hog.cpp
+  src/core/features/photometric.cpp
   src/core/control_law.cpp
   src/core/se3.cpp
-  src/core/scene.cpp
-  src/core/simulation.cpp
   src/core/path_follower.cpp)
 target_include_directories(hbvs_core PUBLIC include)
 target_include_directories(hbvs_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(hbvs_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
 
+# ---- ROS-free planar-scene simulator: scenes, renderer, kinematics, in-process loops ----
+add_library(hbvs_sim_core
+  src/sim/scene.cpp
+  src/sim/renderer.cpp
+  src/sim/kinematics.cpp
+  src/sim/simulation.cpp)
+target_link_libraries(hbvs_sim_core PUBLIC hbvs_core)
+
 # ---- ROS nodes (thin wrappers) ----
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 add_executable(hbvs_sim src/nodes/hbvs_sim_node.cpp src/nodes/sim_node.cpp)
-target_link_libraries(hbvs_sim hbvs_core ${catkin_LIBRARIES})
+target_link_libraries(hbvs_sim hbvs_sim_core ${catkin_LIBRARIES})
 add_dependencies(hbvs_sim ${PROJECT_NAME}_generate_messages_cpp)
 add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp src/nodes/servo_node.cpp)
 target_link_libraries(hbvs_servo hbvs_core ${catkin_LIBRARIES})
@@ -54,22 +66,22 @@ add_dependencies(hbvs_servo ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME
 
 # ---- Convergence study (no ROS) ----
 add_executable(hbvs_study src/tools/hbvs_study.cpp)
-target_link_libraries(hbvs_study hbvs_core Threads::Threads)
+target_link_libraries(hbvs_study hbvs_sim_core Threads::Threads)
 target_compile_definitions(hbvs_study PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 add_executable(hbvs_path_study src/tools/hbvs_path_study.cpp)
-target_link_libraries(hbvs_path_study hbvs_core)
+target_link_libraries(hbvs_path_study hbvs_sim_core)
 target_compile_definitions(hbvs_path_study PRIVATE HBVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # ---- Benchmark (not a test) ----
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(hbvs_benchmark src/tools/hbvs_benchmark.cpp)
-  target_link_libraries(hbvs_benchmark hbvs_core benchmark::benchmark)
+  target_link_libraries(hbvs_benchmark hbvs_sim_core benchmark::benchmark)
   target_compile_definitions(hbvs_benchmark PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
-install(TARGETS hbvs_core hbvs_sim hbvs_servo hbvs_study hbvs_path_study
+install(TARGETS hbvs_core hbvs_sim_core hbvs_sim hbvs_servo hbvs_study hbvs_path_study
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -86,14 +98,14 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_control.cpp
     test/unit/test_closed_loop.cpp
     test/unit/test_path.cpp)
-  target_link_libraries(hbvs_unit_tests hbvs_core)
+  target_link_libraries(hbvs_unit_tests hbvs_sim_core)
   target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                  HBVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catkin_add_gtest(hbvs_study_test test/unit/test_main.cpp test/unit/test_study.cpp)
   add_dependencies(hbvs_study_test hbvs_study)
   target_compile_definitions(hbvs_study_test PRIVATE HBVS_STUDY_EXE="$<TARGET_FILE:hbvs_study>")
   catkin_add_gtest(hbvs_no_alloc_test test/unit/test_main.cpp test/unit/test_no_alloc.cpp)
-  target_link_libraries(hbvs_no_alloc_test hbvs_core)
+  target_link_libraries(hbvs_no_alloc_test hbvs_sim_core)
   target_compile_definitions(hbvs_no_alloc_test PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
   find_package(rostest REQUIRED)

@@ -13,28 +13,38 @@
 
 namespace hbvs
 {
-enum class FeatureType
+class Feature;
+struct FeatureParams;
+
+/// One row of the feature registry (src/core/features/registry.cpp): a new feature is one file
+/// in src/core/features/ plus one row there. Tests, the study, the benchmark and the scripts
+/// iterate the registry instead of spelling names.
+struct FeatureInfo
 {
-  Intensity,    ///< gray-level histogram, eqs. (7), (14)-(17)
-  HsSynth,      ///< gray image synthesised from hue and saturation, then the intensity pipeline (IV-A3)
-  Hs,           ///< joint hue-saturation histogram, eqs. (18)-(23)
-  Hog,          ///< histogram of (unsigned) gradient orientations weighted by gradient norm, eqs. (24)-(32)
-  Photometric,  ///< baseline: the image itself, SSD, L_I = -grad(I) L_x, eqs. (4)-(6)
+  const char* name;       ///< "intensity", "hs_synth", "hs", "hog", "photometric"
+  bool colour;            ///< needs a colour (BGR) image
+  bool histogram;         ///< a histogram feature (false: the photometric baseline)
+  int default_bins;       ///< the paper's bins per axis (0: no bins)
+  const char* summary;    ///< one line, with the paper's section or equations
+  std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
 
-/// "intensity", "hs_synth", "hs", "hog", "photometric"; throws std::invalid_argument otherwise.
-FeatureType featureTypeFromString(const std::string& name);
-std::string toString(FeatureType type);
-/// True for the features that need a colour (BGR) image.
-bool needsColour(FeatureType type);
-/// The paper's number of bins: 32 (intensity, hs_synth), 8 per channel (hs), 10 (hog); 0 for photometric.
-int defaultBins(FeatureType type);
+/// Every feature, in the order the documentation lists them.
+const std::vector<FeatureInfo>& featureRegistry();
+/// The row of `name`; throws std::invalid_argument naming the valid names otherwise.
+const FeatureInfo& featureInfo(const std::string& name);
+/// The registry's names, in order.
+std::vector<std::string> featureNames();
+/// The registry's histogram features (all but the photometric baseline), in order.
+std::vector<std::string> histogramFeatureNames();
+/// True for the features that need a colour (BGR) image; throws on an unknown name.
+bool needsColour(const std::string& type);
 
 /// Parameters of a feature. Defaults are the paper's where it gives them.
 struct FeatureParams
 {
-  FeatureType type = FeatureType::Intensity;
-  int bins = 0;              ///< bins per axis; 0 picks defaultBins(type). Range [2, 256].
+  std::string type = "intensity";  ///< a name of featureRegistry()
+  int bins = 0;              ///< bins per axis; 0 picks the registry's default_bins. Range [2, 256].
   int grid_rows = 6;         ///< cells along the image height, section III-D. Range [1, 64].
   int grid_cols = 6;         ///< cells along the image width. Range [1, 64].
   double cell_overlap = 0.0; ///< each cell grows by this fraction of its size on every side. Range [0, 0.5].
@@ -61,7 +71,7 @@ struct FeatureParams
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
-  int effectiveBins() const { return bins > 0 ? bins : defaultBins(type); }
+  int effectiveBins() const;
 };
 
 /// What a feature computes from one image (against the desired one).
@@ -76,6 +86,7 @@ struct FeatureResult
   Eigen::MatrixXd L;
   Matrix6 H = Matrix6::Zero();  ///< L^T L: Gauss-Newton Hessian of eq. (15) (or of eq. (5))
   Vector6 g = Vector6::Zero();  ///< L^T e: gradient term of eq. (15) (or of eq. (5))
+  double residual = 0.0;        ///< e^T e of the residual that H and g are made of (H = L^T L, g = L^T e)
   double cost = 0.0;            ///< sum of the cells' Matusita distances (histograms) or mean squared difference (photometric)
   int valid_cells = 0;          ///< cells with a defined histogram in both images
 };
@@ -117,6 +128,7 @@ public:
 protected:
   Feature(const FeatureParams& params, const CameraIntrinsics& camera);
   FeatureParams params_;
+  bool colour_ = false;  ///< the registry's colour flag of params_.type
   CameraIntrinsics camera_;
   bool has_desired_ = false;
 };

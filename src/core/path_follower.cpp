@@ -1,4 +1,5 @@
 #include "hbvs/path_follower.h"
+#include "hbvs/check.h"
 
 #include "hbvs/se3.h"
 
@@ -11,27 +12,16 @@
 
 namespace hbvs
 {
-namespace
-{
-void requireIn(const char* name, double v, double lo, double hi)
-{
-  if (!(std::isfinite(v) && v >= lo && v <= hi))
-    throw std::invalid_argument(std::string(name) + " = " + std::to_string(v) + ": valid range [" +
-                                std::to_string(lo) + ", " + std::to_string(hi) + "]");
-}
-}  // namespace
-
 void PathParams::validate() const
 {
-  requireIn("forward_speed", forward_speed, -5.0, 5.0);
-  requireIn("switch_ratio", switch_ratio, 0.01, 100.0);
-  requireIn("min_frames", min_frames, 1, 10000);
-  requireIn("max_frames", max_frames, 0, 1000000);
-  requireIn("end_frames", end_frames, 1, 10000);
-  requireIn("lookahead", lookahead, 0.0, 10.0);
-  requireIn("recording_speed", recording_speed, -5.0, 5.0);
-  if (!(decision_cells > 0.0 && decision_cells <= 1.0))
-    throw std::invalid_argument("decision_cells = " + std::to_string(decision_cells) + ": valid range (0, 1]");
+  requireRange("forward_speed", forward_speed, -5.0, 5.0);
+  requireRange("switch_ratio", switch_ratio, 0.01, 100.0);
+  requireRange("min_frames", min_frames, 1, 10000);
+  requireRange("max_frames", max_frames, 0, 1000000);
+  requireRange("end_frames", end_frames, 1, 10000);
+  requireRange("lookahead", lookahead, 0.0, 10.0);
+  requireRange("recording_speed", recording_speed, -5.0, 5.0);
+  requireAbove("decision_cells", decision_cells, 0.0, 1.0);
 }
 
 double estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsics& camera)

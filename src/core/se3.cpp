@@ -1,4 +1,5 @@
 #include "hbvs/se3.h"
+#include "hbvs/check.h"
 
 #include <cmath>
 #include <stdexcept>
@@ -8,14 +9,12 @@ namespace hbvs
 {
 void CameraIntrinsics::validate() const
 {
-  auto bad = [](const std::string& what) { throw std::invalid_argument("camera intrinsics: " + what); };
-  if (!(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy)))
-    bad("fx, fy, cx, cy must be finite (is camera_info calibrated?)");
-  if (!(fx > 0.0 && fy > 0.0))
-    bad("fx = " + std::to_string(fx) + ", fy = " + std::to_string(fy) +
-        " px: both must be > 0 (an all-zero K means an uncalibrated camera)");
-  if (width < 8 || height < 8)
-    bad("image size " + std::to_string(width) + "x" + std::to_string(height) + " px: both must be >= 8");
+  require(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy),
+          "camera intrinsics: fx, fy, cx, cy must be finite (is camera_info calibrated?)");
+  require(fx > 0.0 && fy > 0.0, "camera intrinsics: fx = " + showNumber(fx) + ", fy = " + showNumber(fy) +
+                                    " px: both must be > 0 (an all-zero K means an uncalibrated camera)");
+  require(width >= 8 && height >= 8, "camera intrinsics: image size " + std::to_string(width) + "x" +
+                                         std::to_string(height) + " px: both must be >= 8");
 }
 
 Eigen::Matrix3d CameraIntrinsics::K() const

@@ -1,6 +1,7 @@
 // Small helpers shared by the hbvs nodes (parameters, conversions). ROS side only.
 #pragma once
 
+#include "hbvs/check.h"
 #include "hbvs/se3.h"
 #include "hbvs/types.h"
 
@@ -38,11 +39,10 @@ inline std::vector<double> paramVector(const ros::NodeHandle& pnh, const std::st
   return v;
 }
 
+/// hbvs::requireRange for the private parameter ~name.
 inline void requireRange(const std::string& name, double v, double lo, double hi)
 {
-  if (!(std::isfinite(v) && v >= lo && v <= hi))
-    throw std::invalid_argument("parameter ~" + name + " = " + std::to_string(v) + ": valid range [" + std::to_string(lo) +
-                                ", " + std::to_string(hi) + "]");
+  hbvs::requireRange(("parameter ~" + name).c_str(), v, lo, hi);
 }
 
 inline geometry_msgs::Pose toMsg(const hbvs::Pose& T)

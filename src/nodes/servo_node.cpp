@@ -62,7 +62,7 @@ cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
 
 ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_)
 {
-  fparams_.type = hbvs::featureTypeFromString(param<std::string>(pnh, "feature", "intensity"));
+  fparams_.type = param<std::string>(pnh, "feature", "intensity");
   fparams_.bins = param(pnh, "bins", 0);
   fparams_.grid_rows = param(pnh, "grid_rows", 6);
   fparams_.grid_cols = param(pnh, "grid_cols", 6);
@@ -168,7 +168,7 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(
   reconfigure_->updateConfig(cfg);
   reconfigure_->setCallback([this](hbvs::ServoConfig& c, uint32_t l) { onReconfigure(c, l); });
   ROS_INFO("hbvs_servo: feature %s (%d bins, %dx%d cells), robot %s, gain %.3g, mu %.3g, Z %.3g m%s",
-           hbvs::toString(fparams_.type).c_str(), fparams_.effectiveBins(), fparams_.grid_cols, fparams_.grid_rows,
+           fparams_.type.c_str(), fparams_.effectiveBins(), fparams_.grid_cols, fparams_.grid_rows,
            robot.c_str(), cparams_.lambda, cparams_.mu, fparams_.depth, autostart_ ? ", autostart" : "");
 }
 
@@ -349,7 +349,7 @@ void ServoNode::setDesired(const cv::Mat& image)
                                 " but the camera's images are " + std::to_string(intrinsics_.width) + "x" +
                                 std::to_string(intrinsics_.height));
   if (colour_input_ && image.channels() != 3)
-    throw std::invalid_argument("feature " + hbvs::toString(fparams_.type) + " needs a colour desired image");
+    throw std::invalid_argument("feature " + fparams_.type + " needs a colour desired image");
   desired_ = image.clone();
   feature_dirty_ = true;
   settled_ = 0;
@@ -681,7 +681,7 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.header = header;
   s.state = state_;
   s.state_name = names[state_];
-  s.feature = hbvs::toString(fparams_.type);
+  s.feature = fparams_.type;
   s.message = message;
   s.cost = result_.cost;
   s.cell_errors.assign(result_.error.data(), result_.error.data() + result_.error.size());

@@ -1,7 +1,8 @@
 // hbvs_sim: closes the servo loop without a robot by warping textured planes (core renderer).
 #pragma once
 
-#include "hbvs/scene.h"
+#include "hbvs/sim/kinematics.h"
+#include "hbvs/sim/renderer.h"
 #include "hbvs/se3.h"
 
 #include <geometry_msgs/Twist.h>

@@ -5,7 +5,8 @@
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 #include "hbvs/path_follower.h"
-#include "hbvs/scene.h"
+#include "hbvs/sim/kinematics.h"
+#include "hbvs/sim/renderer.h"
 #include "hbvs/se3.h"
 
 #include <benchmark/benchmark.h>
@@ -29,7 +30,7 @@ const hbvs::Scene& scene()
   return s;
 }
 
-void servoIteration(benchmark::State& state, hbvs::FeatureType type)
+void servoIteration(benchmark::State& state, const std::string& type)
 {
   const int w = static_cast<int>(state.range(0)), h = w * 3 / 4;
   const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(w, h, 60.0);
@@ -88,7 +89,7 @@ void pathStep(benchmark::State& state)
   r.render(s, cam, hbvs::UnicycleRobot(2.2, 0.0, 0.0, mount).cameraPose(), CV_8UC1, kfs[1]);
   r.render(s, cam, hbvs::UnicycleRobot(2.05, 0.02, 0.03, mount).cameraPose(), CV_8UC1, current);
   hbvs::FeatureParams fp;
-  fp.type = hbvs::FeatureType::Hog;
+  fp.type = "hog";
   fp.depth = 2.0;
   hbvs::PathParams pp;
   pp.min_frames = 10000;  // stay on key-frame 0
@@ -124,16 +125,16 @@ void keyframeYaw(benchmark::State& state)
 
 BENCHMARK(pathStep)->Unit(benchmark::kMillisecond);
 BENCHMARK(keyframeYaw)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(servoIteration, intensity, hbvs::FeatureType::Intensity)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(servoIteration, hs_synth, hbvs::FeatureType::HsSynth)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(servoIteration, hs, hbvs::FeatureType::Hs)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(servoIteration, hog, hbvs::FeatureType::Hog)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(servoIteration, photometric, hbvs::FeatureType::Photometric)->Arg(320)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK(render)->Args({640, CV_8UC1})->Args({640, CV_8UC3})->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv)
 {
   cv::setNumThreads(1);  // single core, as the numbers in the README
+  for (const std::string& name : hbvs::featureNames())
+    benchmark::RegisterBenchmark(("servoIteration/" + name).c_str(), servoIteration, name)
+        ->Arg(320)
+        ->Arg(640)
+        ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   return 0;

@@ -12,7 +12,7 @@
 //     illumination 0.6 occluder 1
 //     gain 5 mu 0.1 max_angular 1 switch_ratio 0.9 min_frames 3 max_frames 10 end_frames 3
 //     lookahead 1 decision_cells 0.75 feedforward 1 compensate_forward 1 depth 2 blur 2
-#include "hbvs/simulation.h"
+#include "hbvs/sim/simulation.h"
 
 #include <algorithm>
 #include <cmath>
@@ -66,7 +66,7 @@ int main(int argc, char** argv)
     const RecordedPath rec =
         recordPath(scene, cam, mount, segs, BasePose2(x0, 0, 0), a["speed"], 10.0, 1.5, CV_8UC1, true);
     FeatureParams fp;
-    fp.type = FeatureType::Hog;
+    fp.type = "hog";
     fp.depth = a["depth"];
     fp.blur_sigma = a["blur"];
     ControlParams cp;

@@ -7,7 +7,7 @@
 //   hbvs_study [options] > summary.txt          (CSV with --csv FILE)
 //   hbvs_study --merge out.csv shard0.csv shard1.csv ...
 // Run with --help for the options.
-#include "hbvs/simulation.h"
+#include "hbvs/sim/simulation.h"
 
 #include <opencv2/core.hpp>
 
@@ -34,7 +34,7 @@ namespace
 {
 struct Options
 {
-  std::vector<std::string> methods{"intensity", "hs_synth", "hs", "hog", "photometric"};
+  std::vector<std::string> methods = featureNames();
   int steps = 10, runs = 40;
   double depth = 0.10;                                      // desired distance to the plane [m]
   double sigma_xy = 0.01, sigma_z = 0.05;                   // std of the last step [m]
@@ -48,6 +48,7 @@ struct Options
   double success_t = 1e-3, success_r = 0.5;                 // [m], [deg]
   int max_iterations = 400;
   double gain = 10.0, mu = 1e-3, blur = 1.5;
+  double goal_tolerance = 1e-3;                             // ConvergenceParams::goal_tolerance [m]
   unsigned seed = 1;
   int threads = 0;
   int shard = 0, shards = 1;
@@ -59,7 +60,8 @@ void usage()
 {
   std::cout << R"(hbvs_study: convergence area of the HBVS methods (paper, section V-B, Fig. 5).
 Options (defaults are the paper's where it gives them):
-  --methods a,b,..     intensity,hs_synth,hs,hog,photometric
+  --methods a,b,..     features to study (all of --list-methods)
+  --list-methods       print the feature registry (name, colour, summary) and exit
   --steps N            noise steps, from 0 to the maximum (10)
   --runs N             runs per step (40)
   --depth M            desired distance to the plane [m] (0.10)
@@ -77,6 +79,7 @@ Options (defaults are the paper's where it gives them):
   --success-r DEG      ... and rotation error [deg] (0.5)
   --max-iterations N   (400; a run also stops when its mean velocity settles)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
+  --goal-tolerance M   the monitor's goal tolerance [m] (0.001)
   --seed S             (1)
   --threads N          (0: all cores)
   --shard I/N          run only the I-th of N disjoint slices of the runs (0-based)
@@ -113,26 +116,28 @@ struct Result
   double final_t = 0, final_r = 0;  // [mm], [deg]
   double seconds = 0;
   double visible = 0;  // fraction of the initial image that sees the plane
+  std::string outcome = "running";  // the ConvergenceMonitor's verdict at the end
+  double goal_mm = 0;  // its residualDistance at the end [mm]
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s";
+    "final_translation_mm,final_rotation_deg,time_s,outcome,goal_distance_mm";
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds);
+                r.seconds, r.outcome.c_str(), r.goal_mm);
   return buf;
 }
 
 bool fromCsv(const std::string& line, Result& r)
 {
   const std::vector<std::string> f = split(line, ',');
-  if (f.size() != 16 || f[0] == "method")
+  if (f.size() != 18 || f[0] == "method")
     return false;
   r.method = f[0];
   r.step = std::stoi(f[1]);
@@ -146,6 +151,8 @@ bool fromCsv(const std::string& line, Result& r)
   r.final_t = std::stod(f[13]);
   r.final_r = std::stod(f[14]);
   r.seconds = std::stod(f[15]);
+  r.outcome = f[16];
+  r.goal_mm = std::stod(f[17]);
   return true;
 }
 
@@ -180,6 +187,38 @@ void summary(const std::vector<Result>& results, std::ostream& os)
       os << cell;
     }
     os << "\n";
+  }
+  // Per method over all steps: speed and precision of the converged runs, and the monitor's
+  // honesty: a false success is a run it called converged more than 1 mm / 0.1 deg from the goal.
+  os << "method       converged  median_iterations  median_final_mm  median_final_deg  stalled  false_successes\n";
+  for (const auto& m : table)
+  {
+    std::vector<double> it, ft, fr;
+    int ok = 0, n = 0, stalled = 0, false_ok = 0;
+    for (const Result& r : results)
+    {
+      if (r.method != m.first)
+        continue;
+      ++n;
+      stalled += r.outcome == "stalled";
+      false_ok += r.outcome == "converged" && (r.final_t > 1.0 || r.final_r > 0.1);
+      if (!r.converged)
+        continue;
+      ++ok;
+      it.push_back(r.iterations);
+      ft.push_back(r.final_t);
+      fr.push_back(r.final_r);
+    }
+    auto median = [](std::vector<double> v) {
+      if (v.empty())
+        return std::nan("");
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    char line[200];
+    std::snprintf(line, sizeof(line), "%-12s %5.1f %%  %17.0f  %15.4f  %16.4f  %7d  %15d\n", m.first.c_str(),
+                  100.0 * ok / std::max(n, 1), median(it), median(ft), median(fr), stalled, false_ok);
+    os << line;
   }
 }
 
@@ -220,7 +259,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
       break;
   }
   FeatureParams fp;
-  fp.type = featureTypeFromString(r.method);
+  fp.type = r.method;
   fp.depth = o.depth;
   fp.blur_sigma = o.blur;
   auto feature = Feature::create(fp, cam);
@@ -229,9 +268,10 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   cp.mu = o.mu;
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
-  pp.stop_linear = 1e-5;
-  pp.stop_angular = 1e-4;
-  pp.settle_iterations = 10;
+  pp.convergence.settled_linear = 1e-5;
+  pp.convergence.settled_angular = 1e-4;
+  pp.convergence.goal_tolerance = o.goal_tolerance;
+  pp.stop_when_settled = true;
   r.illumination =
       o.illumination ? 1.0 - (1.0 - o.illumination_last) * (o.steps > 1 ? double(j.step) / (o.steps - 1) : 1.0) : 1.0;
   pp.effects.illumination = r.illumination;
@@ -240,6 +280,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.final_t = 1e3 * res.final_error.translation;
   r.final_r = res.final_error.rotation / d;
   r.converged = !res.diverged && res.final_error.translation <= o.success_t && r.final_r <= o.success_r;
+  r.outcome = res.diverged ? "diverged" : toString(res.outcome);
+  r.goal_mm = 1e3 * res.goal_distance;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -307,6 +349,14 @@ int main(int argc, char** argv)
         usage();
         return 0;
       }
+      else if (a == "--list-methods")
+      {
+        for (const auto& f : featureRegistry())
+          std::printf("%-12s %-7s %s\n", f.name, f.colour ? "colour" : "gray", f.summary);
+        return 0;
+      }
+      else if (a == "--goal-tolerance")
+        o.goal_tolerance = num(next(), "--goal-tolerance");
       else if (a == "--merge")
         return merge(argc, argv, i);
       else if (a == "--methods")
@@ -379,7 +429,7 @@ int main(int argc, char** argv)
     if (!(o.depth > 0) || !(o.plane_width > 0) || o.width < 32 || o.height < 32)
       throw std::invalid_argument("--depth and --plane-width must be > 0, images at least 32x32");
     for (const auto& m : o.methods)
-      featureTypeFromString(m);  // throws on an unknown method
+      featureInfo(m);  // throws on an unknown method
     if (o.data_dir.empty())
       o.data_dir = HBVS_DATA_DIR;
     if (o.texture.empty())

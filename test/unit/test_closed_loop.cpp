@@ -1,6 +1,6 @@
 // Closed loop in process: renderer + feature + LM law + free-flying camera. Every feature must
 // bring the camera from a moderate offset back to the desired pose within 1 mm and 0.1 deg.
-#include "hbvs/simulation.h"
+#include "hbvs/sim/simulation.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
@@ -10,13 +10,13 @@
 using namespace hbvs;
 using hbvs_test::kDeg;
 
-class ClosedLoop : public ::testing::TestWithParam<FeatureType>
+class ClosedLoop : public ::testing::TestWithParam<std::string>
 {
 };
 
 TEST_P(ClosedLoop, ConvergesFromModerateOffset)
 {
-  const FeatureType t = GetParam();
+  const std::string t = GetParam();
   const CameraIntrinsics cam = hbvs_test::camera();
   const Scene s = hbvs_test::planeScene();
   const Pose desired = hbvs_test::desiredPose();
@@ -30,7 +30,7 @@ TEST_P(ClosedLoop, ConvergesFromModerateOffset)
   PositioningParams pp;
   pp.max_iterations = 600;
   const PositioningResult r = runPositioning(s, cam, *f, cp, desired, start, pp);
-  std::printf("[ %-11s ] start %.1f mm %.2f deg -> final %.4f mm %.4f deg after %d iterations\n", toString(t).c_str(),
+  std::printf("[ %-11s ] start %.1f mm %.2f deg -> final %.4f mm %.4f deg after %d iterations\n", t.c_str(),
               1e3 * r.initial_error.translation, r.initial_error.rotation / kDeg, 1e3 * r.final_error.translation,
               r.final_error.rotation / kDeg, r.iterations);
   EXPECT_FALSE(r.diverged);
@@ -39,6 +39,5 @@ TEST_P(ClosedLoop, ConvergesFromModerateOffset)
 }
 
 INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
-                         ::testing::Values(FeatureType::Intensity, FeatureType::HsSynth, FeatureType::Hs,
-                                           FeatureType::Hog, FeatureType::Photometric),
-                         [](const ::testing::TestParamInfo<FeatureType>& i) { return toString(i.param); });
+                         ::testing::ValuesIn(featureNames()),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });

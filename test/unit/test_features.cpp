@@ -13,11 +13,10 @@ using hbvs_test::kDeg;
 
 namespace
 {
-const FeatureType kAll[] = {FeatureType::Intensity, FeatureType::HsSynth, FeatureType::Hs, FeatureType::Hog,
-                            FeatureType::Photometric};
-const FeatureType kHistograms[] = {FeatureType::Intensity, FeatureType::HsSynth, FeatureType::Hs, FeatureType::Hog};
+const std::vector<std::string> kAll = featureNames();
+const std::vector<std::string> kHistograms = histogramFeatureNames();
 
-FeatureParams paramsFor(FeatureType t)
+FeatureParams paramsFor(const std::string& t)
 {
   FeatureParams p;
   p.type = t;
@@ -31,7 +30,7 @@ Eigen::VectorXd errorAt(Feature& f, const Scene& s, const CameraIntrinsics& cam,
   Renderer r;
   cv::Mat img;
   r.render(s, cam, T, CV_32FC3, img);
-  if (f.params().type == FeatureType::Photometric)
+  if (f.params().type == "photometric")
   {
     Eigen::VectorXd e;
     Eigen::MatrixXd L;
@@ -51,7 +50,7 @@ TEST(Histograms, NormalisedInEveryCell)
   Renderer r;
   cv::Mat img;
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, img);
-  for (FeatureType t : kHistograms)
+  for (const std::string& t : kHistograms)
   {
     auto f = Feature::create(paramsFor(t), cam);
     f->setDesired(img);
@@ -59,8 +58,8 @@ TEST(Histograms, NormalisedInEveryCell)
     for (int c = 0; c < f->size(); ++c)
     {
       const std::vector<double> p = f->desiredHistogram(c);
-      ASSERT_EQ(static_cast<int>(p.size()), t == FeatureType::Hs ? 64 : defaultBins(t));
-      EXPECT_NEAR(std::accumulate(p.begin(), p.end(), 0.0), 1.0, 1e-9) << toString(t) << " cell " << c;
+      ASSERT_EQ(static_cast<int>(p.size()), t == "hs" ? 64 : featureInfo(t).default_bins);
+      EXPECT_NEAR(std::accumulate(p.begin(), p.end(), 0.0), 1.0, 1e-9) << t << " cell " << c;
       for (double v : p)
         EXPECT_GE(v, 0.0);
     }
@@ -71,7 +70,7 @@ TEST(Histograms, ClampedAxisKeepsMassAtTheEnds)
 {
   // A black and a white image: all mass in the first / last intensity bin, nothing lost.
   const CameraIntrinsics cam = hbvs_test::camera(96, 72);
-  FeatureParams p = paramsFor(FeatureType::Intensity);
+  FeatureParams p = paramsFor("intensity");
   for (int level : {0, 255})
   {
     auto f = Feature::create(p, cam);
@@ -87,7 +86,7 @@ TEST(Histograms, CyclicOrientationAxisIsContinuousAcrossPi)
 {
   // Ramps whose gradient orientation is just below and just above pi (unsigned: just above 0).
   const CameraIntrinsics cam = hbvs_test::camera(96, 72);
-  FeatureParams p = paramsFor(FeatureType::Hog);
+  FeatureParams p = paramsFor("hog");
   p.grid_rows = p.grid_cols = 1;
   p.blur_sigma = 0.0;
   auto hist = [&](double theta) {
@@ -123,18 +122,18 @@ TEST(Features, ZeroErrorAtTheDesiredImage)
   cv::Mat img;
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, img);
   ControlParams cp;
-  for (FeatureType t : kAll)
+  for (const std::string& t : kAll)
   {
     auto f = Feature::create(paramsFor(t), cam);
     f->setDesired(img);
     FeatureResult res;
     f->compute(img, res);
-    EXPECT_EQ(res.cost, 0.0) << toString(t);
-    EXPECT_EQ(res.g.squaredNorm(), 0.0) << toString(t);
+    EXPECT_EQ(res.cost, 0.0) << t;
+    EXPECT_EQ(res.g.squaredNorm(), 0.0) << t;
     bool ok = false;
     const Twist v = computeVelocity(res.H, res.g, cp, &ok);
     EXPECT_TRUE(ok);
-    EXPECT_EQ(v.squaredNorm(), 0.0) << toString(t);
+    EXPECT_EQ(v.squaredNorm(), 0.0) << t;
   }
 }
 
@@ -152,7 +151,7 @@ TEST(Features, BadImagesAreRefusedWithClearErrors)
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
   };
-  auto f = Feature::create(paramsFor(FeatureType::Hs), cam);
+  auto f = Feature::create(paramsFor("hs"), cam);
   expectThrow([&] { f->setDesired(cv::Mat()); }, "empty");
   expectThrow([&] { f->setDesired(cv::Mat(240, 320, CV_8UC1, cv::Scalar(3))); }, "colour");
   expectThrow([&] { f->setDesired(cv::Mat(100, 320, CV_8UC3)); }, "320x240");
@@ -174,7 +173,7 @@ TEST(Features, BadImagesAreRefusedWithClearErrors)
   CameraIntrinsics bad = cam;
   bad.fx = 0;
   expectThrow([&] { Feature::create(FeatureParams(), bad); }, "uncalibrated");
-  expectThrow([&] { featureTypeFromString("sift"); }, "valid are");
+  expectThrow([&] { featureInfo("sift"); }, "valid are");
 }
 
 // The analytic interaction matrix of every feature against central finite differences of the
@@ -182,13 +181,13 @@ TEST(Features, BadImagesAreRefusedWithClearErrors)
 // the analytic and numeric columns over all cells (all pixels for photometric) and the ratio of
 // their norms. The model's approximations (constant depth Z, the OFCE on a discretely filtered
 // image) keep them from being identical; a wrong sign, axis or factor would fail by far.
-class InteractionMatrix : public ::testing::TestWithParam<FeatureType>
+class InteractionMatrix : public ::testing::TestWithParam<std::string>
 {
 };
 
 TEST_P(InteractionMatrix, MatchesFiniteDifferences)
 {
-  const FeatureType t = GetParam();
+  const std::string t = GetParam();
   const CameraIntrinsics cam = hbvs_test::camera();
   const Scene s = hbvs_test::planeScene();
   const Pose desired = hbvs_test::desiredPose();
@@ -200,7 +199,7 @@ TEST_P(InteractionMatrix, MatchesFiniteDifferences)
   auto f = Feature::create(paramsFor(t), cam);
   f->setDesired(dimg);
   Eigen::MatrixXd L;
-  if (t == FeatureType::Photometric)
+  if (t == "photometric")
   {
     Eigen::VectorXd e;
     photometricFull(f->params(), cam, cimg, dimg, e, L);
@@ -224,16 +223,16 @@ TEST_P(InteractionMatrix, MatchesFiniteDifferences)
     const Eigen::VectorXd an = L.col(k);
     const double cosine = an.dot(fd) / (an.norm() * fd.norm());
     const double ratio = an.norm() / fd.norm();
-    std::printf("[ %-11s ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", toString(t).c_str(), names[k], cosine,
+    std::printf("[ %-11s ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", t.c_str(), names[k], cosine,
                 ratio);
-    EXPECT_GE(cosine, 0.9) << toString(t) << " " << names[k];
-    EXPECT_GT(ratio, 0.75) << toString(t) << " " << names[k];
-    EXPECT_LT(ratio, 1.33) << toString(t) << " " << names[k];
+    EXPECT_GE(cosine, 0.9) << t << " " << names[k];
+    EXPECT_GT(ratio, 0.75) << t << " " << names[k];
+    EXPECT_LT(ratio, 1.33) << t << " " << names[k];
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(AllFeatures, InteractionMatrix, ::testing::ValuesIn(kAll),
-                         [](const ::testing::TestParamInfo<FeatureType>& i) { return toString(i.param); });
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(Features, IlluminationGainInvarianceOfHogAndHs)
 {
@@ -245,15 +244,15 @@ TEST(Features, IlluminationGainInvarianceOfHogAndHs)
   cv::Mat img;
   r.render(s, cam, hbvs_test::desiredPose(), CV_32FC3, img);
   const cv::Mat dark = img * 0.4;
-  for (FeatureType t : {FeatureType::Hog, FeatureType::Hs, FeatureType::Intensity})
+  for (const std::string t : {"hog", "hs", "intensity"})
   {
     auto f = Feature::create(paramsFor(t), cam);
     f->setDesired(img);
     FeatureResult res;
     f->compute(dark, res);
-    if (t == FeatureType::Intensity)
+    if (t == "intensity")
       EXPECT_GT(res.cost, 1.0) << "intensity histograms must see a 60 % darker image";
     else
-      EXPECT_LT(res.cost, 1e-6) << toString(t) << " is not invariant to a global gain";
+      EXPECT_LT(res.cost, 1e-6) << t << " is not invariant to a global gain";
   }
 }

@@ -1,7 +1,8 @@
 // Shared fixtures of the unit tests: a textured plane 80 cm in front of the desired camera.
 #pragma once
 
-#include "hbvs/scene.h"
+#include "hbvs/sim/kinematics.h"
+#include "hbvs/sim/renderer.h"
 #include "hbvs/se3.h"
 
 #include <string>

@@ -45,8 +45,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   cv::Mat desired, current;
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
   r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
-  for (FeatureType t : {FeatureType::Intensity, FeatureType::HsSynth, FeatureType::Hs, FeatureType::Hog,
-                        FeatureType::Photometric})
+  for (const std::string& t : featureNames())
   {
     FeatureParams p;
     p.type = t;
@@ -63,7 +62,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
       const Twist v = computeVelocity(res.H, res.g, cp);
       ASSERT_TRUE(v.allFinite());
     }
-    EXPECT_EQ(g_allocs.load() - before, 0) << toString(t) << ": heap allocations in a warm iteration";
+    EXPECT_EQ(g_allocs.load() - before, 0) << t << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);
   }
 }
@@ -77,7 +76,7 @@ TEST(NoAllocation, WarmPathStepsDoNotAllocateEvenWhenSwitching)
   for (int k = 0; k < 4; ++k)
     r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0, 0, 0.02 * k, 0, 0.01 * k, 0), CV_8UC1, kfs[k]);
   FeatureParams fp;
-  fp.type = FeatureType::Hog;
+  fp.type = "hog";
   ControlParams cp;
   PathParams pp;
   pp.lookahead = 1.0;

@@ -1,7 +1,7 @@
 // Visual-path following in the core: the key-frame yaw estimate, the feed-forward, the switch
 // rules, bad input, and the corridor's turn followed in process under 60 % light and an occluder.
 #include "hbvs/path_follower.h"
-#include "hbvs/simulation.h"
+#include "hbvs/sim/simulation.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
@@ -28,7 +28,7 @@ constexpr double kSpeed = 0.3;
 FeatureParams hogParams()
 {
   FeatureParams fp;
-  fp.type = FeatureType::Hog;
+  fp.type = "hog";
   fp.depth = 2.0;
   fp.blur_sigma = 2.0;
   return fp;

@@ -1,4 +1,5 @@
-#include "hbvs/scene.h"
+#include "hbvs/sim/kinematics.h"
+#include "hbvs/sim/renderer.h"
 #include "hbvs/se3.h"
 #include "test_helpers.h"
 

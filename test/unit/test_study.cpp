@@ -55,25 +55,31 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
   ASSERT_NE(out.find("convergence [%]"), std::string::npos) << out;
   const auto rows = readCsv(dir + "/a.csv");
   ASSERT_EQ(rows.size(), 1u + 5 * 2 * 3) << "header + methods x steps x runs";
-  ASSERT_EQ(rows[0].size(), 16u);
+  ASSERT_EQ(rows[0].size(), 18u);
   EXPECT_EQ(rows[0][0], "method");
   for (size_t k = 1; k < rows.size(); ++k)
   {
-    ASSERT_EQ(rows[k].size(), 16u);
+    ASSERT_EQ(rows[k].size(), 18u);
     if (rows[k][1] == "0")  // step 0: no noise at all, the start is the goal
     {
       EXPECT_EQ(rows[k][11], "1") << rows[k][0] << " run " << rows[k][2] << " did not converge from zero noise";
+      EXPECT_EQ(rows[k][16], "converged") << rows[k][0] << " run " << rows[k][2] << ": the monitor disagrees";
       for (int c = 3; c < 9; ++c)
         EXPECT_EQ(std::stod(rows[k][c]), 0.0);
     }
   }
-  // Reproducible: the same seed, other thread count, same CSV (up to the timing column).
+  // Reproducible: the same seed, other thread count, same CSV (up to the timing column, 15).
   run(kTiny + "--seed 5 --threads 1 --csv " + dir + "/b.csv");
   const auto again = readCsv(dir + "/b.csv");
   ASSERT_EQ(again.size(), rows.size());
   for (size_t k = 0; k < rows.size(); ++k)
-    for (size_t c = 0; c + 1 < rows[k].size(); ++c)
-      EXPECT_EQ(rows[k][c], again[k][c]) << "row " << k << " column " << c;
+    for (size_t c = 0; c < rows[k].size(); ++c)
+    {
+      if (c != 15)
+      {
+        EXPECT_EQ(rows[k][c], again[k][c]) << "row " << k << " column " << c;
+      }
+    }
   // Another seed draws other starts.
   run(kTiny + "--seed 6 --csv " + dir + "/c.csv");
   EXPECT_NE(readCsv(dir + "/c.csv")[5][3], rows[5][3]);
@@ -87,6 +93,13 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
   ASSERT_EQ(m.size(), rows.size());
   for (size_t k = 1; k < m.size(); ++k)
     EXPECT_EQ(m[k][3], rows[k][3]);
+}
+
+TEST(Study, ListsTheFeatureRegistry)
+{
+  const std::string out = run("--list-methods");
+  for (const char* name : {"intensity", "hs_synth", "hs", "hog", "photometric"})
+    EXPECT_NE(out.find(name), std::string::npos) << out;
 }
 
 TEST(Study, BadOptionsAreRefused)

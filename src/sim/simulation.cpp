@@ -1,4 +1,4 @@
-#include "hbvs/simulation.h"
+#include "hbvs/sim/simulation.h"
 
 #include <opencv2/core.hpp>
 
@@ -14,6 +14,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
 {
   const int type = params.image_type >= 0 ? params.image_type
                                           : (needsColour(feature.params().type) ? CV_8UC3 : CV_8UC1);
+  ConvergenceMonitor monitor(params.convergence);
   Renderer renderer;
   cv::Mat img;
   renderer.render(scene, cam, desired, type, img);
@@ -23,7 +24,6 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   FeatureResult fr;
   PositioningResult res;
   res.initial_error = poseError(desired, start);
-  int settled = 0;
   for (int k = 0; k < params.max_iterations; ++k)
   {
     renderer.render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
@@ -41,14 +41,14 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       res.velocities.push_back(v);
       res.errors.push_back(poseError(desired, camera.pose()));
     }
-    camera.step(v, params.dt);
+    res.outcome = monitor.update(fr, v, control.dof_mask, feature.params().depth);
+    res.goal_distance = monitor.goalDistance();
     res.iterations = k + 1;
-    if (params.settle_iterations > 0 && (params.stop_linear > 0.0 || params.stop_angular > 0.0))
-    {
-      settled = (v.head<3>().norm() < params.stop_linear && v.tail<3>().norm() < params.stop_angular) ? settled + 1 : 0;
-      if (settled >= params.settle_iterations)
-        break;
-    }
+    if (res.outcome == ServoOutcome::Fault)
+      break;  // the node commands zero here
+    camera.step(v, params.dt);
+    if (params.stop_when_settled && res.outcome != ServoOutcome::Running)
+      break;
     // The plane must stay in view: more than half of the image seeing the background means lost.
     if (cv::countNonZero(renderer.depth() > 0.f) < cam.width * cam.height / 2)
     {
@@ -57,6 +57,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     }
   }
   res.final_error = poseError(desired, camera.pose());
+  res.reason = monitor.reason();
   return res;
 }
 namespace

@@ -5,7 +5,8 @@
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 #include "hbvs/path_follower.h"
-#include "hbvs/scene.h"
+#include "hbvs/sim/kinematics.h"
+#include "hbvs/sim/renderer.h"
 #include "hbvs/se3.h"
 
 #include <string>
@@ -20,10 +21,10 @@ struct PositioningParams
   int image_type = -1;     ///< render type; -1: CV_8UC3 for colour features, CV_8UC1 otherwise
   ImageEffects effects;    ///< applied to the current images only (the desired image is clean)
   unsigned seed = 1;       ///< noise seed
-  /// Early stop when |v| stays below these for `settle_iterations` iterations (0: never stop early).
-  double stop_linear = 0.0;   ///< [m/s]
-  double stop_angular = 0.0;  ///< [rad/s]
-  int settle_iterations = 10;
+  /// The convergence rule (the node's, ConvergenceMonitor); it decides `outcome` at every iteration.
+  ConvergenceParams convergence;
+  /// Stop as soon as the monitor says converged, stalled or fault (false: run max_iterations).
+  bool stop_when_settled = false;
   bool record = false;  ///< keep per-iteration velocity, cost and pose error
 };
 
@@ -33,6 +34,9 @@ struct PositioningResult
   PoseError final_error;
   PoseError initial_error;
   bool diverged = false;            ///< non-finite velocity or the plane left the view
+  ServoOutcome outcome = ServoOutcome::Running;  ///< the monitor's verdict at the last iteration
+  std::string reason;               ///< the monitor's reason for stalled / fault
+  double goal_distance = 0.0;       ///< residualDistance at the last iteration [m]
   std::vector<double> costs;        ///< per iteration (record)
   std::vector<Twist> velocities;    ///< per iteration (record)
   std::vector<PoseError> errors;    ///< per iteration (record)

@@ -1,0 +1,47 @@
+// Renders a Scene through the plane-induced homographies of its planes, with image effects.
+// Hand-written (see renderer.cpp for why not cv::warpPerspective). No ROS.
+#pragma once
+
+#include "hbvs/sim/scene.h"
+
+#include <random>
+
+namespace hbvs
+{
+/// Image effects, applied in order: illumination scale, occluder, Gaussian noise.
+struct ImageEffects
+{
+  double illumination = 1.0;  ///< global gain on the rendered radiance (1: unchanged), >= 0
+  double noise_sigma = 0.0;   ///< additive Gaussian noise [gray levels]
+  bool occluder = false;      ///< draw a textured rectangle moving across the view
+  cv::Mat occluder_texture;   ///< CV_32FC3; a flat gray box if empty
+  cv::Rect2d occluder_rect{0, 0, 0.2, 0.6};  ///< at t = 0, in fractions of the image size
+  double occluder_speed = 0.1;               ///< horizontal speed [image widths / s]
+};
+
+/// Renders scenes into images; keeps its buffers between calls (no allocation once warm).
+class Renderer
+{
+public:
+  /// Renders the scene seen by a camera at T_world_cam (optical frame). `type`: CV_8UC1,
+  /// CV_8UC3, CV_32FC1 or CV_32FC3 (0..255, BGR). The nearest plane wins at every pixel; pixels
+  /// that see no plane get the background. Bilinear texture sampling.
+  void render(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam, int type, cv::Mat& out);
+  /// As render, with effects at time t [s]; `rng` drives the noise (seed it for determinism).
+  void render(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam, int type, cv::Mat& out,
+              const ImageEffects& fx, double t, std::mt19937& rng);
+  /// The depth of the last render [m] per pixel (0 where no plane), CV_32FC1.
+  const cv::Mat& depth() const { return zbuf_; }
+
+private:
+  void renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam);
+  void convert(int type, cv::Mat& out) const;
+  cv::Mat rad_;   // CV_32FC3
+  cv::Mat zbuf_;  // CV_32FC1, depth
+};
+
+/// Projects a world point [m] into the image [px]; false if behind the camera.
+bool projectPoint(const CameraIntrinsics& cam, const Pose& T_world_cam, const Eigen::Vector3d& p_world,
+                  Eigen::Vector2d& uv);
+
+}  // namespace hbvs

@@ -1,0 +1,91 @@
+// What every feature shares: its parameters, the cell grid and the input checks.
+#include "hbvs/check.h"
+#include "hbvs/feature.h"
+#include "hbvs/image_ops.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace hbvs
+{
+void FeatureParams::validate() const
+{
+  const FeatureInfo& info = featureInfo(type);  // throws naming the valid features
+  if (info.histogram)
+    require(bins == 0 || (bins >= 2 && bins <= 256), "bins = " + std::to_string(bins) + ": valid range [2, 256] (0: paper default)");
+  requireRange("grid_rows", grid_rows, 1, 64);
+  requireRange("grid_cols", grid_cols, 1, 64);
+  requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
+  requireAbove("depth", depth, 0.0, 1e6, "m");
+  requireRange("blur_sigma", blur_sigma, 0.0, 10.0, "px");
+  requireRange("hs_saturation_low", hs_saturation_low, 0.0, 1.0);
+  requireRange("hs_saturation_high", hs_saturation_high, 0.0, 1.0);
+  require(hs_saturation_low < hs_saturation_high, "hs_saturation_low/high = " + showNumber(hs_saturation_low) + "/" +
+                                                      showNumber(hs_saturation_high) + ": need low < high");
+  requireRange("hellinger_epsilon", hellinger_epsilon, 0.0, 1.0);
+  requireRange("hog_min_gradient", hog_min_gradient, 0.0, 255.0, "gray levels/px");
+  requireRange("hog_relative_gradient", hog_relative_gradient, 0.0, 10.0);
+}
+
+int FeatureParams::effectiveBins() const
+{
+  return bins > 0 ? bins : featureInfo(type).default_bins;
+}
+
+int featureBorder(const FeatureParams& params)
+{
+  // blur radius, +1 for first, +1 for second derivatives, +1 so that no cell touches a zeroed edge.
+  return blurRadius(params.blur_sigma) + 3;
+}
+std::vector<cv::Rect> cellGrid(int width, int height, int rows, int cols, double overlap, int border)
+{
+  const int uw = width - 2 * border, uh = height - 2 * border;
+  require(uw >= 3 * cols && uh >= 3 * rows,
+          "image " + std::to_string(width) + "x" + std::to_string(height) + " is too small for a " +
+              std::to_string(cols) + "x" + std::to_string(rows) + " grid (each cell needs >= 3x3 px inside a " +
+              std::to_string(border) + " px border)");
+  std::vector<cv::Rect> cells;
+  cells.reserve(rows * cols);
+  for (int r = 0; r < rows; ++r)
+  {
+    const double y0 = border + static_cast<double>(uh) * r / rows, y1 = border + static_cast<double>(uh) * (r + 1) / rows;
+    const double oy = overlap * (y1 - y0);
+    for (int c = 0; c < cols; ++c)
+    {
+      const double x0 = border + static_cast<double>(uw) * c / cols, x1 = border + static_cast<double>(uw) * (c + 1) / cols;
+      const double ox = overlap * (x1 - x0);
+      const int ix0 = std::max(border, static_cast<int>(std::lround(x0 - ox)));
+      const int ix1 = std::min(width - border, static_cast<int>(std::lround(x1 + ox)));
+      const int iy0 = std::max(border, static_cast<int>(std::lround(y0 - oy)));
+      const int iy1 = std::min(height - border, static_cast<int>(std::lround(y1 + oy)));
+      cells.emplace_back(ix0, iy0, ix1 - ix0, iy1 - iy0);
+    }
+  }
+  return cells;
+}
+Feature::Feature(const FeatureParams& params, const CameraIntrinsics& camera) : params_(params), camera_(camera)
+{
+  params_.validate();
+  camera_.validate();
+  colour_ = needsColour(params_.type);
+}
+void Feature::checkImage(const cv::Mat& image, const char* what) const
+{
+  if (image.empty())
+    throw std::invalid_argument(std::string(what) + " image is empty");
+  if (image.cols != camera_.width || image.rows != camera_.height)
+    throw std::invalid_argument(std::string(what) + " image is " + std::to_string(image.cols) + "x" +
+                                std::to_string(image.rows) + " but the camera is " + std::to_string(camera_.width) +
+                                "x" + std::to_string(camera_.height) + ": use images of the camera's size");
+  const int d = image.depth(), ch = image.channels();
+  if ((d != CV_8U && d != CV_32F) || (ch != 1 && ch != 3))
+    throw std::invalid_argument(std::string(what) + " image must be 8-bit or float with 1 or 3 channels (got depth " +
+                                std::to_string(d) + ", " + std::to_string(ch) + " channels)");
+  if (colour_ && ch != 3)
+    throw std::invalid_argument("feature '" + params_.type + "' needs a colour (BGR) " + what +
+                                " image, got a 1-channel image: use a colour camera stream or feature intensity/hog");
+  if (d == CV_32F && !cv::checkRange(image))
+    throw std::invalid_argument(std::string(what) + " image contains NaN or Inf");
+}
+}  // namespace hbvs

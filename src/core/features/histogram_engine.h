@@ -1,0 +1,384 @@
+// The generic smoothed-histogram engine behind every histogram feature (intensity.cpp,
+// hs_synth.cpp, hue_saturation.cpp, hog.cpp). A feature is a pixel model plugged into
+// HistogramFeature<Model>: static dispatch, because the two cell passes below are the hot loop.
+//
+// Every histogram here is p(i) = 1/W sum_x w(x) phi(v(x) - i)   (eq. 16 / 25, 2-D for hs)
+// with a per-pixel bin coordinate v(x), weight w(x) and W = sum_x w(x) (so sum_i p(i) = 1:
+// Matusita's distance compares probability distributions). Differentiating (chain rule,
+// eqs. 19 and 26, plus the derivative of the normaliser W):
+//   dp(i)/dr = 1/W sum_x [w phi'(v-i) dv/dr + phi(v-i) dw/dr] - p(i)/W dW/dr.
+// The distance of a cell, eq. (9), rho = sum_i (sqrt p(i) - sqrt p*(i))^2, has the exact derivative
+//   drho/dr = sum_i g(i) dp(i)/dr,   g(i) = 1 - sqrt(p*(i) / p(i))
+// which is eq. (14) without its constant factor N_c (a constant only rescales the gain).
+// Substituting, the 1x6 row of a cell never needs the Nc x 6 matrix dp/dr:
+//   L = 1/W sum_x [alpha(x) dv/dr + (beta(x) - gamma) dw/dr],
+//   alpha = w sum_i g(i) phi'(v-i),  beta = sum_i g(i) phi(v-i),  gamma = sum_i g(i) p(i).
+// So each cell costs two passes over its pixels: one for p, one for L.
+//
+// Per-pixel derivatives come from the optical flow constraint (OFCE): an image quantity q that
+// moves with the image has dq/dt = -grad(q) . xdot with xdot = L_x v (eq. 22, normalised
+// coordinates, constant depth Z). Quantities built from the image gradient (HOG) also rotate
+// and scale with the local flow: d(I_x)/dt = -(I_xx xdot + I_xy ydot) - (dxdot/dx I_x + dydot/dx I_y)
+// (and likewise for I_y). Eqs. (31)-(32) keep only the first bracket; we keep both, which is the
+// exact derivative (without the second term the rotation about the optical axis, which turns
+// every gradient, is invisible to HOG).
+// Every per-pixel derivative is thus  dq/dr = a Lx + b Ly + c1 M1 + c2 M2 + c3 M3 + c4 M4  with
+//   Lx, Ly the rows of eq. (22), M1 = dLx/dx, M2 = dLx/dy, M3 = dLy/dx, M4 = dLy/dy.
+// Along an image row (fixed y) these are polynomials in x, so a cell's row is accumulated from a
+// few scalar sums per row, folded with y at the end of the row.
+//
+// A pixel model M provides
+//   static constexpr bool kJoint (2-D histogram), kWeighted (w varies), kFlow (uses M1..M4),
+//   kCyclic1, kCyclic2 (axis wrap-around);
+//   void prepare(const cv::Mat& image, const FeatureParams&, const CameraIntrinsics&, int border):
+//     its planes of one image (allocation-free once warm);
+//   bool value(r, c, v1, v2, w): bin coordinate(s) and weight of pixel (r, c) (false: ignored);
+//   void coef(r, c, d1, d2, dw): the derivative coefficients (Coef) of v1, v2 and w.
+#pragma once
+
+#include "hbvs/bspline.h"
+#include "hbvs/feature.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace hbvs
+{
+namespace features
+{
+/// d q / dr = a Lx + b Ly + c1 M1 + c2 M2 + c3 M3 + c4 M4 (see the file comment).
+struct Coef
+{
+  double a = 0, b = 0, c1 = 0, c2 = 0, c3 = 0, c4 = 0;
+};
+
+/// Bin index maps for one histogram axis: clamped axes fold the B-spline mass falling outside
+/// [0, n) onto the end bins (so every pixel contributes exactly weight w); cyclic axes wrap.
+struct Axis
+{
+  int n = 0;
+  bool cyclic = false;
+  int lut[260];  // bins -1 .. n+1 -> index
+  void init(int bins, bool cyc)
+  {
+    n = bins;
+    cyclic = cyc;
+    for (int i = -1; i <= n + 1; ++i)
+      lut[i + 1] = cyclic ? ((i % n) + n) % n : std::min(std::max(i, 0), n - 1);
+  }
+  int operator()(int i) const { return lut[i + 1]; }
+};
+
+/// Per-row sums of a cell's derivative coefficients, folded into a 6-vector.
+struct RowSums
+{
+  double sa = 0, sax = 0, saxx = 0, sb = 0, sbx = 0;
+  double sc1 = 0, sc1x = 0, sc2 = 0, sc2x = 0, sc3 = 0, sc4 = 0, sc4x = 0;
+  inline void add(const Coef& c, double x)
+  {
+    sa += c.a;
+    sax += c.a * x;
+    saxx += c.a * x * x;
+    sb += c.b;
+    sbx += c.b * x;
+  }
+  inline void addFlow(const Coef& c, double x)
+  {
+    sc1 += c.c1;
+    sc1x += c.c1 * x;
+    sc2 += c.c2;
+    sc2x += c.c2 * x;
+    sc3 += c.c3;
+    sc4 += c.c4;
+    sc4x += c.c4 * x;
+  }
+  inline void fold(double y, double iz, Vector6& L) const
+  {
+    // Lx = [-iz, 0, x iz, x y, -(1 + x^2), y], Ly = [0, -iz, y iz, 1 + y^2, -x y, -x]      (eq. 22)
+    // M1 = [0, 0, iz, y, -2x, 0], M2 = [0, 0, 0, x, 0, 1], M3 = [0, 0, 0, 0, -y, -1], M4 = [0, 0, iz, 2y, -x, 0]
+    L[0] += -iz * sa;
+    L[1] += -iz * sb;
+    L[2] += iz * (sax + y * sb + sc1 + sc4);
+    L[3] += y * sax + (1.0 + y * y) * sb + y * sc1 + sc2x + 2.0 * y * sc4;
+    L[4] += -(sa + saxx) - y * sbx - 2.0 * sc1x - y * sc3 - sc4x;
+    L[5] += y * sa - sbx + sc2 - sc3;
+  }
+};
+
+/// C1 smoothstep from 0 at lo to 1 at hi; ds its derivative.
+inline double smoothstep(double s, double lo, double hi, double& ds)
+{
+  if (s <= lo)
+  {
+    ds = 0.0;
+    return 0.0;
+  }
+  if (s >= hi)
+  {
+    ds = 0.0;
+    return 1.0;
+  }
+  const double k = 1.0 / (hi - lo);
+  const double t = (s - lo) * k;
+  ds = 6.0 * t * (1.0 - t) * k;
+  return t * t * (3.0 - 2.0 * t);
+}
+
+template <class M>
+class HistogramFeature : public Feature
+{
+public:
+  HistogramFeature(const FeatureParams& p, const CameraIntrinsics& cam) : Feature(p, cam)
+  {
+    const int nb = params_.effectiveBins();
+    ax1_.init(nb, M::kCyclic1);
+    ax2_.init(M::kJoint ? nb : 1, M::kCyclic2);
+    nbins_ = M::kJoint ? nb * nb : nb;
+    border_ = featureBorder(params_);
+    cells_ = cellGrid(cam.width, cam.height, params_.grid_rows, params_.grid_cols, params_.cell_overlap, border_);
+    const int n = static_cast<int>(cells_.size());
+    pstar_.assign(static_cast<size_t>(n) * nbins_, 0.0);
+    wstar_.assign(n, 0.0);
+    p_.assign(nbins_, 0.0);
+    gcoef_.assign(nbins_, 0.0);
+    xs_.resize(cam.width);
+    ys_.resize(cam.height);
+    for (int u = 0; u < cam.width; ++u)
+      xs_[u] = (u - cam.cx) / cam.fx;
+    for (int v = 0; v < cam.height; ++v)
+      ys_[v] = (v - cam.cy) / cam.fy;
+  }
+
+  int size() const override { return static_cast<int>(cells_.size()); }
+  const std::vector<cv::Rect>& cells() const override { return cells_; }
+
+  void setDesired(const cv::Mat& image) override
+  {
+    checkImage(image, "desired");
+    model_.prepare(image, params_, camera_, border_);
+    fillValues();
+    for (size_t k = 0; k < cells_.size(); ++k)
+      wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_]);
+    has_desired_ = true;
+  }
+
+  void compute(const cv::Mat& image, FeatureResult& out) override
+  {
+    if (!has_desired_)
+      throw std::invalid_argument("no desired image set");
+    checkImage(image, "current");
+    model_.prepare(image, params_, camera_, border_);
+    const int n = size();
+    out.error.resize(n);
+    out.L.resize(n, 6);
+    out.valid_cells = 0;
+    out.cost = 0.0;
+    fillValues();
+    for (int k = 0; k < n; ++k)
+    {
+      Vector6 row;
+      double rho = cell(cells_[k], &pstar_[k * nbins_], wstar_[k], row, out.valid_cells);
+      out.cost += rho;
+      if (params_.hellinger)
+      {
+        // e = sqrt(rho + eps^2) - eps, de/dr = drho/dr / (2 sqrt(rho + eps^2)).
+        const double eps = params_.hellinger_epsilon;
+        const double s = std::sqrt(rho + eps * eps);
+        row = s > 1e-12 ? Vector6(row / (2.0 * s)) : Vector6::Zero();
+        rho = s - eps;
+      }
+      out.error[k] = rho;
+      out.L.row(k) = row.transpose();
+    }
+    out.H.noalias() = out.L.transpose() * out.L;
+    out.g.noalias() = out.L.transpose() * out.error;
+    out.residual = out.error.squaredNorm();
+  }
+
+  std::vector<double> desiredHistogram(int cell) const override
+  {
+    if (cell < 0 || cell >= size())
+      throw std::invalid_argument("cell " + std::to_string(cell) + " out of range [0, " + std::to_string(size()) + ")");
+    return std::vector<double>(pstar_.begin() + cell * nbins_, pstar_.begin() + (cell + 1) * nbins_);
+  }
+
+private:
+  /// Bin coordinates and weights of every pixel of the grid, computed once per image (the two
+  /// passes of every cell, and overlapping cells, read them): w = 0 marks an ignored pixel.
+  void fillValues()
+  {
+    vals_.create(camera_.height, camera_.width, CV_32FC3);
+    for (int r = border_; r < camera_.height - border_; ++r)
+    {
+      float* o = vals_.ptr<float>(r);
+      for (int c = border_; c < camera_.width - border_; ++c)
+      {
+        double v1 = 0, v2 = 0, w = 0;
+        if (!model_.value(r, c, v1, v2, w))
+          w = 0.0;
+        o[3 * c] = static_cast<float>(v1);
+        o[3 * c + 1] = static_cast<float>(v2);
+        o[3 * c + 2] = static_cast<float>(w);
+      }
+    }
+  }
+
+  /// Pass 1: p(i) = 1/W sum w phi(v - i). Returns W.
+  double histogram(const cv::Rect& rc, double* p) const
+  {
+    std::fill(p, p + nbins_, 0.0);
+    double W = 0.0;
+    const int n2 = ax2_.n;
+    for (int r = rc.y; r < rc.y + rc.height; ++r)
+    {
+      const float* vr = vals_.ptr<float>(r);
+      for (int c = rc.x; c < rc.x + rc.width; ++c)
+      {
+        const double w = vr[3 * c + 2];
+        if (!(w > 0.0))
+          continue;
+        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
+        W += w;
+        const SplineWeights s1 = splineWeights(v1);
+        if constexpr (M::kJoint)
+        {
+          const SplineWeights s2 = splineWeights(v2);
+          for (int a = 0; a < 3; ++a)
+          {
+            double* row = p + ax1_(s1.i0 + a) * n2;
+            const double wa = w * s1.w[a];
+            for (int b = 0; b < 3; ++b)
+              row[ax2_(s2.i0 + b)] += wa * s2.w[b];
+          }
+        }
+        else
+        {
+          p[ax1_(s1.i0)] += w * s1.w[0];
+          p[ax1_(s1.i0 + 1)] += w * s1.w[1];
+          p[ax1_(s1.i0 + 2)] += w * s1.w[2];
+        }
+      }
+    }
+    if (W > 0.0)
+    {
+      const double inv = 1.0 / W;
+      for (int i = 0; i < nbins_; ++i)
+        p[i] *= inv;
+    }
+    return W;
+  }
+
+  /// Distance of one cell, eq. (9), and its 1x6 interaction row.
+  double cell(const cv::Rect& rc, const double* pstar, double wstar, Vector6& L, int& valid)
+  {
+    L.setZero();
+    double* p = p_.data();
+    const double W = histogram(rc, p);
+    // A cell whose histogram is undefined in either image (hs: no saturated pixel; hog: no
+    // gradient) carries no information: zero error, zero row; counted out of valid_cells.
+    if (!(W > 1e-9) || !(wstar > 1e-9))
+      return 0.0;
+    ++valid;
+    double rho = 0.0, gamma = 0.0;
+    for (int i = 0; i < nbins_; ++i)
+    {
+      const double sp = std::sqrt(p[i]), sq = std::sqrt(pstar[i]);
+      rho += (sp - sq) * (sp - sq);
+      // Empty bin: p = 0 and every phi' = 0 with it, so the term vanishes; near-empty bins stay
+      // finite because dp/dr ~ sqrt(p) at the edge of the B-spline support.
+      gcoef_[i] = p[i] > 1e-14 ? 1.0 - sq / sp : 0.0;
+      gamma += gcoef_[i] * p[i];
+    }
+    const double* g = gcoef_.data();
+    const double iz = 1.0 / params_.depth;
+    const int n2 = ax2_.n;
+    for (int r = rc.y; r < rc.y + rc.height; ++r)
+    {
+      RowSums rs;
+      const float* vr = vals_.ptr<float>(r);
+      for (int c = rc.x; c < rc.x + rc.width; ++c)
+      {
+        const double w = vr[3 * c + 2];
+        if (!(w > 0.0))
+          continue;
+        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
+        Coef d1, d2, dw;
+        model_.coef(r, c, d1, d2, dw);
+        const SplineWeights s1 = splineWeights(v1);
+        double alpha1 = 0, alpha2 = 0, beta = 0;
+        if constexpr (M::kJoint)
+        {
+          const SplineWeights s2 = splineWeights(v2);
+          for (int a = 0; a < 3; ++a)
+          {
+            const double* grow = g + ax1_(s1.i0 + a) * n2;
+            for (int b = 0; b < 3; ++b)
+            {
+              const double gi = grow[ax2_(s2.i0 + b)];
+              alpha1 += gi * s1.dw[a] * s2.w[b];
+              alpha2 += gi * s1.w[a] * s2.dw[b];
+              beta += gi * s1.w[a] * s2.w[b];
+            }
+          }
+        }
+        else
+        {
+          const double g0 = g[ax1_(s1.i0)], g1 = g[ax1_(s1.i0 + 1)], g2 = g[ax1_(s1.i0 + 2)];
+          alpha1 = g0 * s1.dw[0] + g1 * s1.dw[1] + g2 * s1.dw[2];
+          if constexpr (M::kWeighted)
+            beta = g0 * s1.w[0] + g1 * s1.w[1] + g2 * s1.w[2];
+        }
+        alpha1 *= w;
+        alpha2 *= w;
+        Coef t;
+        const double bw = beta - gamma;
+        t.a = alpha1 * d1.a;
+        t.b = alpha1 * d1.b;
+        if constexpr (M::kJoint)
+        {
+          t.a += alpha2 * d2.a;
+          t.b += alpha2 * d2.b;
+        }
+        if constexpr (M::kWeighted)
+        {
+          t.a += bw * dw.a;
+          t.b += bw * dw.b;
+        }
+        const double x = xs_[c];
+        rs.add(t, x);
+        if constexpr (M::kFlow)
+        {
+          t.c1 = alpha1 * d1.c1 + bw * dw.c1;
+          t.c2 = alpha1 * d1.c2 + bw * dw.c2;
+          t.c3 = alpha1 * d1.c3 + bw * dw.c3;
+          t.c4 = alpha1 * d1.c4 + bw * dw.c4;
+          rs.addFlow(t, x);
+        }
+      }
+      rs.fold(ys_[r], iz, L);
+    }
+    L /= W;
+    return rho;
+  }
+
+  M model_;
+  Axis ax1_, ax2_;
+  int nbins_ = 0;
+  int border_ = 0;
+  std::vector<cv::Rect> cells_;
+  std::vector<double> pstar_, wstar_, p_, gcoef_, xs_, ys_;
+  cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
+};
+
+/// The factory of a registry row for pixel model M.
+template <class M>
+std::unique_ptr<Feature> makeHistogramFeature(const FeatureParams& params, const CameraIntrinsics& camera)
+{
+  return std::make_unique<HistogramFeature<M>>(params, camera);
+}
+}  // namespace features
+}  // namespace hbvs
