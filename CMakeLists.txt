@@ -12,7 +12,7 @@ add_compile_options(-Wall -Wextra -Werror)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp std_msgs std_srvs sensor_msgs geometry_msgs rosgraph_msgs image_transport cv_bridge
-  tf2 tf2_ros tf2_geometry_msgs rosbag message_generation dynamic_reconfigure)
+  tf2 tf2_ros tf2_eigen rosbag message_generation dynamic_reconfigure)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -41,7 +41,8 @@ add_library(hbvs_core
   src/core/features/photometric.cpp
   src/core/control_law.cpp
   src/core/se3.cpp
-  src/core/path_follower.cpp)
+  src/core/path_follower.cpp
+  src/core/keyframes.cpp)
 target_include_directories(hbvs_core PUBLIC include)
 target_include_directories(hbvs_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(hbvs_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
@@ -60,7 +61,8 @@ include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 add_executable(hbvs_sim src/nodes/hbvs_sim_node.cpp src/nodes/sim_node.cpp)
 target_link_libraries(hbvs_sim hbvs_sim_core ${catkin_LIBRARIES})
 add_dependencies(hbvs_sim ${PROJECT_NAME}_generate_messages_cpp)
-add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp src/nodes/servo_node.cpp)
+add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp src/nodes/servo_node.cpp src/nodes/servo_params.cpp
+  src/nodes/positioning_mode.cpp src/nodes/path_mode.cpp)
 target_link_libraries(hbvs_servo hbvs_core ${catkin_LIBRARIES})
 add_dependencies(hbvs_servo ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
@@ -96,6 +98,7 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_scene.cpp
     test/unit/test_features.cpp
     test/unit/test_control.cpp
+    test/unit/test_convergence.cpp
     test/unit/test_closed_loop.cpp
     test/unit/test_path.cpp)
   target_link_libraries(hbvs_unit_tests hbvs_sim_core)

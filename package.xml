@@ -25,7 +25,7 @@
   <depend>cv_bridge</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
-  <depend>tf2_geometry_msgs</depend>
+  <depend>tf2_eigen</depend>
   <depend>rosbag</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>libopencv-dev</depend>

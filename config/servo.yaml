@@ -1,5 +1,7 @@
-# hbvs_servo defaults (all private parameters, ~name). Units: m, s, rad.
-feature: intensity       # intensity | hs_synth | hs | hog | photometric
+# hbvs_servo parameters (private, ~name): the one source of their defaults. hbvs_servo has no
+# defaults in code; a key missing here (or in a file loaded over it) stops it with a message naming it.
+# Units: m, s, rad.
+feature: intensity       # a feature of the registry: intensity | hs_synth | hs | hog | photometric (hbvs_study --list-methods)
 bins: 0                  # bins per histogram axis; 0: the paper's (32 intensity/hs_synth, 8x8 hs, 10 hog)
 grid_rows: 6             # cells along the height (paper: 6 x 6)
 grid_cols: 6
@@ -14,6 +16,12 @@ hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)
 gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
 mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)
+damping: fixed           # fixed: mu stays as set (the paper's law); adaptive: mu follows the cost reached at the
+                         # next frame (x mu_decrease when it fell, x mu_increase when it rose, within [mu_min, mu_max])
+mu_min: 0.0001
+mu_max: 1.0
+mu_decrease: 0.7
+mu_increase: 4.0
 max_linear: 0.1          # saturation of the camera twist's linear part [m/s]
 max_angular: 0.3         # ... and angular part [rad/s]
 robot: gantry            # gantry: 6-DoF camera twist; pioneer: angular.z from the camera's rotation about its y axis
@@ -21,10 +29,13 @@ output_frame: ""         # gantry: "" publishes the camera twist; a frame name (
 base_frame: base_link    # pioneer: the robot's base frame (tf2 camera -> base)
 forward_speed: 0.2       # pioneer: constant linear.x while servoing [m/s]
 image_timeout: 1.0       # watchdog: no image for this long -> zero twist, fault [s]
-converged_cost: 1.0      # converged when cost <= this ...
-converged_linear: 0.00005 # ... and the mean |v| over the last converged_frames frames <= this [m/s] ...
+converged_linear: 0.00005 # settled when the mean |v| over the last converged_frames frames <= this [m/s] ...
 converged_angular: 0.0001 # ... and the mean |w| likewise <= this [rad/s]
-converged_frames: 10     # the averaging window [frames]
+converged_frames: 10     # the averaging window [frames], 1..64
+max_relative_residual: 0.001 # settled is converged when the residual has fallen to this fraction of its start ...
+noise_factor: 4.0        # ... or is below this x its frame-to-frame noise (histograms; 0: off) ...
+goal_tolerance: 0.001    # ... and the undamped Gauss-Newton step says at most this is left [m]; else: stalled
+min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)
 # Path mode (key-frame navigation, robot: pioneer): ~keyframes or the ~load_keyframes service

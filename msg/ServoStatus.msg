@@ -2,16 +2,20 @@
 uint8 IDLE=0       # no desired image, or servoing stopped
 uint8 SERVOING=1
 uint8 CONVERGED=2
-uint8 FAULT=3      # bad input or parameters; zero twist is commanded
+uint8 FAULT=3      # bad input or parameters, or the feature sees too little; zero twist is commanded
+uint8 STALLED=4    # the motion settled away from the goal (a local minimum); zero twist until ~start or a new goal
 
 Header header
 uint8 state
 string state_name
-string feature               # intensity | hs_synth | hs | hog | photometric
-string message               # what is wrong in FAULT, empty otherwise
+string feature               # a name of the feature registry (hbvs_study --list-methods)
+string message               # what is wrong in FAULT, why STALLED, empty otherwise
 float64 cost                 # sum of cell distances (histograms) / mean squared difference (photometric)
 float64[] cell_errors        # per-cell Matusita distances (histograms) / mean squared differences
 int32 valid_cells
+float64 unexplained_residual # fraction of the residual no camera motion explains (hbvs::unexplainedFraction)
+float64 noise_ratio          # mean residual / its frame-to-frame noise over the convergence window
+float64 goal_distance        # what the undamped Gauss-Newton step says is left to the goal [m] (hbvs::gaussNewtonDistance)
 uint32 iteration             # images processed since servoing started
 float64 computation_time     # feature + control law [s]
 geometry_msgs/Twist camera_velocity  # camera optical frame [m/s, rad/s]

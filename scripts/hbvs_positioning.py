@@ -136,13 +136,14 @@ class PositioningRun:
         r = self.start_srv(True)
         if not r.success:
             raise RuntimeError('start failed: ' + r.message)
-        converged = False
+        converged, state, iterations = False, 'timeout', 0
         while not rospy.is_shutdown():
             s = self.status
-            if s is not None and s.converged:
-                converged = True
+            if s is not None and s.state in (ServoStatus.CONVERGED, ServoStatus.STALLED):
+                converged, state, iterations = s.converged, s.state_name, s.iteration
                 break
             if rospy.get_time() - t0 > time_limit or time.time() - w0 > wall_limit:
+                iterations = s.iteration if s is not None else 0
                 break
             time.sleep(0.005)
         self.wait_frames(2)
@@ -150,7 +151,7 @@ class PositioningRun:
         self.final_image = self.last_image
         self.start_srv(False)
         e = self.error
-        return {'converged': converged, 'iterations': self.status.iteration if self.status else 0,
+        return {'converged': converged, 'state': state, 'iterations': iterations,
                 'translation_error_mm': 1e3 * e.translation if e else float('nan'),
                 'rotation_error_deg': math.degrees(e.rotation) if e else float('nan'),
                 'wall_time_s': time.time() - w0}
@@ -208,8 +209,8 @@ def main():
     run = PositioningRun()
     run.take_desired(reference)
     res = run.servo(start, time_limit=time_limit)
-    line = 'converged=%s iterations=%d translation_error_mm=%.3f rotation_error_deg=%.4f' % (
-        'true' if res['converged'] else 'false', res['iterations'], res['translation_error_mm'],
+    line = 'converged=%s state=%s iterations=%d translation_error_mm=%.3f rotation_error_deg=%.4f' % (
+        'true' if res['converged'] else 'false', res['state'], res['iterations'], res['translation_error_mm'],
         res['rotation_error_deg'])
     if results:
         os.makedirs(results, exist_ok=True)
@@ -236,5 +237,5 @@ if __name__ == '__main__':
         main()
     except (RuntimeError, rospy.ROSException) as e:
         print('positioning failed: %s' % e, file=sys.stderr)
-        print('converged=false iterations=0 translation_error_mm=nan rotation_error_deg=nan', flush=True)
+        print('converged=false state=error iterations=0 translation_error_mm=nan rotation_error_deg=nan', flush=True)
         sys.exit(1)

@@ -131,15 +131,15 @@ class VisualPath:
                 return
             k = curvature_at(state['s'], path)
             t = Twist()
-            if k is None:
-                state['done'] = True
-            else:
+            if k is not None:
                 t.linear.x, t.angular.z = speed, speed * k
             bag.write('/image_raw', img, img.header.stamp)
             stamps.append(img.header.stamp)
             state['n'] += 1
             self.cmd.publish(t)
             state['s'] += speed / rate
+            # Last: the main thread reads `stamps` as soon as it sees 'done'.
+            state['done'] = k is None
         self.on_image = reply
         total = sum(l for l, _ in path)
         t0 = time.time()

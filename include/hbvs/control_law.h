@@ -5,6 +5,20 @@
 
 namespace hbvs
 {
+/// Levenberg-Marquardt damping schedule for mu of eq. (15), driven by the residual the camera
+/// actually reached at the next frame (the classical LM update; a servo cannot take a step back,
+/// so a worse frame only raises the damping for the next one).
+struct DampingParams
+{
+  bool adaptive = false;  ///< false: mu stays ControlParams::mu (the paper's law)
+  double mu_min = 1e-4;   ///< lower bound of mu, >= 0
+  double mu_max = 1.0;    ///< upper bound of mu, >= mu_min
+  double decrease = 0.7;  ///< mu *= this after a frame whose residual e^T e fell, (0, 1]
+  double increase = 4.0;  ///< mu *= this after a frame whose residual rose, >= 1
+  /// Throws std::invalid_argument naming the bad value and its range.
+  void validate() const;
+};
+
 struct ControlParams
 {
   double lambda = 1.0;   ///< gain [1/s], > 0
@@ -12,6 +26,7 @@ struct ControlParams
   DofMask dof_mask{{true, true, true, true, true, true}};  ///< servoed DoF, Twist order; >= 1 true
   double max_linear = 0.0;   ///< norm limit of the linear part [m/s]; 0 = none
   double max_angular = 0.0;  ///< norm limit of the angular part [rad/s]; 0 = none
+  DampingParams damping;     ///< how mu evolves (AdaptiveDamping); default: fixed
   /// Throws std::invalid_argument naming the bad value and its valid range.
   void validate() const;
 };
@@ -25,6 +40,23 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
 
 /// Saturates a twist as computeVelocity does.
 Twist saturate(const Twist& v, double max_linear, double max_angular);
+
+class AdaptiveDamping
+{
+public:
+  explicit AdaptiveDamping(const DampingParams& params = DampingParams());
+  /// Starts over from mu0 (the configured ControlParams::mu).
+  void reset(double mu0);
+  /// The damping for a frame of residual e^T e = `residual`, given the previous frame's.
+  /// Returns mu0 when not adaptive.
+  double update(double residual);
+  double mu() const { return mu_; }
+  const DampingParams& params() const { return params_; }
+
+private:
+  DampingParams params_;
+  double mu0_ = 0.0, mu_ = 0.0, previous_ = -1.0;
+};
 }  // namespace hbvs
 
 namespace hbvs
@@ -35,8 +67,8 @@ struct FeatureResult;
 enum class ServoOutcome
 {
   Running,    ///< still moving
-  Converged,  ///< settled, and the residual cannot hide a pose error above the goal tolerance
-  Stalled,    ///< settled, but the residual is too large for the goal: a local minimum
+  Converged,  ///< settled, with a residual the interaction matrix explains (or image noise)
+  Stalled,    ///< settled, with a residual no camera motion explains: a local minimum
   Fault,      ///< the feature sees too little (too few cells with a defined histogram)
 };
 const char* toString(ServoOutcome outcome);
@@ -45,11 +77,19 @@ const char* toString(ServoOutcome outcome);
 /// all decide with it.
 struct ConvergenceParams
 {
-  int window = 10;                ///< frames over which the commanded velocity is averaged, [1, 64]
+  int window = 10;                ///< frames over which velocity and residual are averaged, [1, 64]
   double settled_linear = 5e-5;   ///< settled: mean |v| over the window below this [m/s] ...
   double settled_angular = 1e-4;  ///< ... and mean |w| below this [rad/s]
-  /// Converged only when the residual, read through the interaction matrix, cannot hide a pose
-  /// error larger than this (residualDistance) [m, rotations counted at the scene depth].
+  /// Settled is converged when the mean residual e^T e over the window has fallen to at most
+  /// this fraction of the residual of the first frame (relativeResidual) ... Range [0, 1].
+  double max_relative_residual = 1e-3;
+  /// ... or when it is at the image noise floor: below noise_factor x half the mean squared
+  /// change of e between consecutive frames (for independent noise, its variance; noiseRatio).
+  /// Only for features whose error vector is their residual (FeatureResult::error_is_residual).
+  /// 0 disables. Range [0, 1e6].
+  double noise_factor = 4.0;
+  /// ... and only when the undamped Gauss-Newton step (gaussNewtonDistance) says at most this
+  /// is left to the goal [m, rotations counted at the scene depth]. Range (0, 10].
   double goal_tolerance = 1e-3;
   /// Fewer valid cells than this fraction of the grid is a fault (a colour feature on a
   /// colourless view, a textureless view), never a small cost. Range [0, 1].
@@ -58,13 +98,20 @@ struct ConvergenceParams
   void validate() const;
 };
 
-/// The largest pose change [m; rotations times `depth`] that a residual of the size of e could
-/// come from along the weakest servoed direction, in the linear model e = L dr:
-///   ||S dr|| <= ||e|| / sqrt(lambda_min(S^-1 H S^-1)),   S = diag(1, 1, 1, Z, Z, Z),
-/// over the DoF of `mask`. At the goal it is the noise-equivalent pose error; at a local minimum
-/// the gradient L^T e vanishes but the residual does not, and this stays large. Infinite when a
-/// servoed DoF is unobservable (H singular there).
-double residualDistance(const FeatureResult& r, const DofMask& mask, double depth);
+/// The pose change [m; rotations times `depth`] that the undamped Gauss-Newton step
+/// dr = -H^-1 g says is left to the goal, over the DoF of `mask`: || S H^-1 g || with
+/// S = diag(1, 1, 1, Z, Z, Z). The Levenberg-Marquardt damping of eq. (15) shortens the steps
+/// along weak directions (the x-translation / y-rotation valley): a servo can settle there
+/// while this still says millimetres remain. Infinite when H is singular on the servoed DoF.
+double gaussNewtonDistance(const FeatureResult& r, const DofMask& mask, double depth);
+
+/// The fraction of the residual e^T e that no camera motion explains, in the linear model
+/// e = L dr over the DoF of `mask`:  u = (e^T e - g^T H^-1 g) / e^T e  in [0, 1], with H = L^T L,
+/// g = L^T e. Near the goal (noise-free) e lies in the span of L and u -> 0, also where e grows
+/// quadratically with the pose error (then e = L dr / 2); at a local minimum of the cost the
+/// gradient g vanishes while e does not, and u -> 1. 0 for a zero residual; 1 when H is singular
+/// on the servoed DoF.
+double unexplainedFraction(const FeatureResult& r, const DofMask& mask);
 
 class ConvergenceMonitor
 {
@@ -72,23 +119,34 @@ public:
   explicit ConvergenceMonitor(const ConvergenceParams& params = ConvergenceParams());
   /// Forgets the history (a new goal or a restart).
   void reset();
-  /// One control iteration: the feature's result, the commanded camera twist [m/s, rad/s], the
-  /// servoed DoF and the scene depth [m]. Allocation-free.
+  /// One control iteration: the feature's result and the commanded camera twist [m/s, rad/s]
+  /// over the servoed DoF. Allocation-free once it has seen an error vector of this size.
   ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask, double depth);
   ServoOutcome outcome() const { return outcome_; }
   /// Why the last update ended Stalled or Fault ("" otherwise).
   const char* reason() const { return reason_; }
-  /// residualDistance of the last update [m].
+  /// unexplainedFraction of the last update (reported, not part of the rule: near the goal the
+  /// interaction matrix's model error leaves 10-85 % unexplained, see docs/method.md).
+  double unexplained() const { return unexplained_; }
+  /// Mean residual e^T e over the window divided by the noise estimate (half the mean squared
+  /// frame-to-frame change of e); infinite for a residual that does not move at all.
+  double noiseRatio() const { return noise_ratio_; }
+  /// gaussNewtonDistance of the last update [m].
   double goalDistance() const { return goal_distance_; }
+  /// Mean residual e^T e over the window divided by that of the first update after a reset.
+  double relativeResidual() const { return relative_; }
   const ConvergenceParams& params() const { return params_; }
 
 private:
   ConvergenceParams params_;
-  Twist sum_ = Twist::Zero();
-  Twist ring_[64];
+  Twist v_sum_ = Twist::Zero();
+  Twist v_ring_[64];
+  double r_ring_[64] = {0}, d_ring_[64] = {0};
+  double r_sum_ = 0.0, d_sum_ = 0.0;
+  Eigen::VectorXd previous_;
   int count_ = 0, next_ = 0;
   ServoOutcome outcome_ = ServoOutcome::Running;
   char reason_[256] = "";
-  double goal_distance_ = 0.0;
+  double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_distance_ = 0.0;
 };
 }  // namespace hbvs

@@ -87,6 +87,7 @@ struct FeatureResult
   Matrix6 H = Matrix6::Zero();  ///< L^T L: Gauss-Newton Hessian of eq. (15) (or of eq. (5))
   Vector6 g = Vector6::Zero();  ///< L^T e: gradient term of eq. (15) (or of eq. (5))
   double residual = 0.0;        ///< e^T e of the residual that H and g are made of (H = L^T L, g = L^T e)
+  bool error_is_residual = true;  ///< `error` is that residual (false: photometric, whose error is per-cell MSE)
   double cost = 0.0;            ///< sum of the cells' Matusita distances (histograms) or mean squared difference (photometric)
   int valid_cells = 0;          ///< cells with a defined histogram in both images
 };

@@ -2,7 +2,6 @@
 #include "hbvs/check.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 
 #include <cmath>
 #include <stdexcept>
@@ -16,6 +15,7 @@ void ControlParams::validate() const
   requireRange("mu", mu, 0.0, 1e6);
   requireRange("max_linear", max_linear, 0.0, 1e3, "m/s (0: no limit)");
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
+  damping.validate();
   bool any = false;
   for (bool b : dof_mask)
     any = any || b;
@@ -32,6 +32,40 @@ Twist saturate(const Twist& v, double max_linear, double max_angular)
   if (max_angular > 0.0 && na > max_angular)
     out.tail<3>() *= max_angular / na;
   return out;
+}
+
+void DampingParams::validate() const
+{
+  requireRange("mu_min", mu_min, 0.0, 1e6);
+  requireRange("mu_max", mu_max, mu_min, 1e6);
+  requireAbove("mu_decrease", decrease, 0.0, 1.0);
+  requireRange("mu_increase", increase, 1.0, 1e3);
+}
+
+AdaptiveDamping::AdaptiveDamping(const DampingParams& params) : params_(params)
+{
+  params_.validate();
+}
+
+void AdaptiveDamping::reset(double mu0)
+{
+  mu0_ = mu_ = mu0;
+  previous_ = -1.0;
+}
+
+double AdaptiveDamping::update(double residual)
+{
+  if (!params_.adaptive)
+    return mu_ = mu0_;
+  if (previous_ >= 0.0 && std::isfinite(residual))
+  {
+    if (residual < previous_)
+      mu_ = std::max(params_.mu_min, mu_ * params_.decrease);
+    else if (residual > previous_)
+      mu_ = std::min(params_.mu_max, std::max(mu_, params_.mu_min) * params_.increase);
+  }
+  previous_ = residual;
+  return mu_;
 }
 
 Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved)
@@ -89,7 +123,6 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
 
 #include "hbvs/feature.h"
 
-#include <Eigen/Eigenvalues>
 
 #include <cstdio>
 #include <limits>
@@ -117,35 +150,73 @@ void ConvergenceParams::validate() const
   requireRange("converged_frames", window, 1, 64, "frames");
   requireRange("converged_linear", settled_linear, 0.0, 10.0, "m/s");
   requireRange("converged_angular", settled_angular, 0.0, 10.0, "rad/s");
+  requireRange("max_relative_residual", max_relative_residual, 0.0, 1.0);
+  requireRange("noise_factor", noise_factor, 0.0, 1e6);
   requireAbove("goal_tolerance", goal_tolerance, 0.0, 10.0, "m");
   requireRange("min_valid_fraction", min_valid_fraction, 0.0, 1.0);
 }
 
-double residualDistance(const FeatureResult& r, const DofMask& mask, double depth)
+namespace
 {
-  // S^-1 H S^-1 on the servoed DoF; the others get a huge diagonal so that they never hold the
-  // smallest eigenvalue.
-  Matrix6 Hs = r.H;
-  const double s[6] = {1.0, 1.0, 1.0, 1.0 / depth, 1.0 / depth, 1.0 / depth};
+using MatR = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+
+/// H and g on the DoF of `mask` (fixed capacity: no allocation); false when not finite.
+bool reduced(const FeatureResult& r, const DofMask& mask, MatR& Hr, VecR& gr, int idx[6], int& n)
+{
+  n = 0;
   for (int i = 0; i < 6; ++i)
-    for (int j = 0; j < 6; ++j)
-      Hs(i, j) *= s[i] * s[j];
-  const double big = 1e6 * (Hs.diagonal().cwiseAbs().maxCoeff() + 1.0);
-  for (int i = 0; i < 6; ++i)
-  {
     if (mask[i])
-      continue;
-    Hs.row(i).setZero();
-    Hs.col(i).setZero();
-    Hs(i, i) = big;
+      idx[n++] = i;
+  Hr.resize(n, n);
+  gr.resize(n);
+  for (int i = 0; i < n; ++i)
+  {
+    gr[i] = r.g[idx[i]];
+    for (int j = 0; j < n; ++j)
+      Hr(i, j) = r.H(idx[i], idx[j]);
   }
-  if (!Hs.allFinite() || !std::isfinite(r.residual))
+  return Hr.allFinite() && gr.allFinite();
+}
+}  // namespace
+
+double gaussNewtonDistance(const FeatureResult& r, const DofMask& mask, double depth)
+{
+  MatR Hr;
+  VecR gr;
+  int idx[6], n = 0;
+  if (!reduced(r, mask, Hr, gr, idx, n))
     return std::numeric_limits<double>::infinity();
-  Eigen::SelfAdjointEigenSolver<Matrix6> es(Hs, Eigen::EigenvaluesOnly);
-  const double lmin = es.eigenvalues()[0];
-  if (!(lmin > 0.0))
-    return r.residual > 0.0 ? std::numeric_limits<double>::infinity() : 0.0;
-  return std::sqrt(std::max(r.residual, 0.0) / lmin);
+  if (gr.squaredNorm() == 0.0)
+    return 0.0;
+  Eigen::LDLT<MatR> ldlt(Hr);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
+    return std::numeric_limits<double>::infinity();
+  VecR x = ldlt.solve(gr);
+  for (int i = 0; i < n; ++i)
+    if (idx[i] >= 3)
+      x[i] *= depth;
+  const double d = x.norm();
+  return std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
+}
+
+double unexplainedFraction(const FeatureResult& r, const DofMask& mask)
+{
+  const double ee = r.residual;
+  if (!(ee > 0.0))
+    return std::isfinite(ee) ? 0.0 : 1.0;
+  MatR Hr;
+  VecR gr;
+  int idx[6], n = 0;
+  if (!reduced(r, mask, Hr, gr, idx, n))
+    return 1.0;
+  Eigen::LDLT<MatR> ldlt(Hr);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
+    return 1.0;
+  const double explained = gr.dot(ldlt.solve(gr));
+  if (!std::isfinite(explained))
+    return 1.0;
+  return std::min(1.0, std::max(0.0, (ee - explained) / ee));
 }
 
 ConvergenceMonitor::ConvergenceMonitor(const ConvergenceParams& params) : params_(params)
@@ -155,11 +226,13 @@ ConvergenceMonitor::ConvergenceMonitor(const ConvergenceParams& params) : params
 
 void ConvergenceMonitor::reset()
 {
-  sum_.setZero();
+  v_sum_.setZero();
+  r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
   reason_[0] = '\0';
-  goal_distance_ = 0.0;
+  unexplained_ = noise_ratio_ = first_ = goal_distance_ = 0.0;
+  relative_ = 1.0;
 }
 
 ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask, double depth)
@@ -168,35 +241,63 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   const int cells = static_cast<int>(r.error.size());
   if (cells == 0 || r.valid_cells < params_.min_valid_fraction * cells)
   {
+    reset();  // the window refills once the feature sees enough again
     std::snprintf(reason_, sizeof(reason_),
                   "only %d of %d cells have a defined histogram in both images (needs %.0f %%): a colour feature on a "
                   "colourless view, or no texture in view",
                   r.valid_cells, cells, 100.0 * params_.min_valid_fraction);
-    count_ = next_ = 0;
-    sum_.setZero();
     return outcome_ = ServoOutcome::Fault;
   }
-  // Running mean of the last `window` velocities (image noise makes single frames jitter).
+  // Frame-to-frame change of e: its mean square is twice the noise variance when the camera
+  // does not move (the first frame after a reset has no predecessor: it counts as no change).
+  double change = 0.0;
+  if (count_ > 0 && previous_.size() == r.error.size())
+    change = 0.5 * (r.error - previous_).squaredNorm();
+  previous_ = r.error;  // allocates only when the size changes
+  if (count_ == 0)
+    first_ = r.residual;
+  // Running means of the last `window` frames (image noise makes single frames jitter).
   const int w = params_.window;
   if (count_ == w)
-    sum_ -= ring_[next_];
+  {
+    v_sum_ -= v_ring_[next_];
+    r_sum_ -= r_ring_[next_];
+    d_sum_ -= d_ring_[next_];
+  }
   else
     ++count_;
-  ring_[next_] = v;
+  v_ring_[next_] = v;
+  r_ring_[next_] = r.residual;
+  d_ring_[next_] = change;
+  v_sum_ += v;
+  r_sum_ += r.residual;
+  d_sum_ += change;
   next_ = (next_ + 1) % w;
-  sum_ += v;
-  goal_distance_ = residualDistance(r, mask, depth);
-  const Twist mean = sum_ / count_;
+  unexplained_ = unexplainedFraction(r, mask);
+  goal_distance_ = gaussNewtonDistance(r, mask, depth);
+  const double noise = d_sum_ / count_, resid = r_sum_ / count_;
+  noise_ratio_ = noise > 0.0 ? resid / noise : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+  relative_ = first_ > 0.0 ? resid / first_ : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+  const Twist mean = v_sum_ / count_;
   const bool settled = count_ >= w && mean.head<3>().norm() <= params_.settled_linear &&
                        mean.tail<3>().norm() <= params_.settled_angular;
   if (!settled)
     return outcome_ = ServoOutcome::Running;
-  if (goal_distance_ <= params_.goal_tolerance)
+  const bool at_noise = r.error_is_residual && noise_ratio_ <= params_.noise_factor;
+  const bool low = relative_ <= params_.max_relative_residual || at_noise;
+  if (low && goal_distance_ <= params_.goal_tolerance)
     return outcome_ = ServoOutcome::Converged;
-  std::snprintf(reason_, sizeof(reason_),
-                "the motion settled but the residual could hide a pose error of %.3g mm (goal tolerance %.3g mm): a "
-                "local minimum of the cost",
-                1e3 * goal_distance_, 1e3 * params_.goal_tolerance);
+  if (!low)
+    std::snprintf(reason_, sizeof(reason_),
+                  "the motion settled with the residual at %.3g of its start (the goal needs <= %.3g) and %.3g times "
+                  "its frame-to-frame noise, %.0f %% of it unexplained by any camera motion: a local minimum of the "
+                  "cost",
+                  relative_, params_.max_relative_residual, noise_ratio_, 100.0 * unexplained_);
+  else
+    std::snprintf(reason_, sizeof(reason_),
+                  "the motion settled but the undamped Gauss-Newton step says %.3g mm remain (goal tolerance %.3g "
+                  "mm): the damping holds the servo in a weak direction of the cost",
+                  1e3 * goal_distance_, 1e3 * params_.goal_tolerance);
   return outcome_ = ServoOutcome::Stalled;
 }
 }  // namespace hbvs

@@ -1,4 +1,5 @@
-// Small helpers shared by the hbvs nodes (parameters, conversions). ROS side only.
+// Small helpers shared by the hbvs nodes (parameters, a validated pose conversion). ROS side only;
+// twists and transforms convert with tf2_eigen (tf2::toMsg, tf2::fromMsg, tf2::eigenToTransform).
 #pragma once
 
 #include "hbvs/check.h"
@@ -7,6 +8,7 @@
 
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/Twist.h>
+#include <tf2_eigen/tf2_eigen.h>
 #include <ros/ros.h>
 
 #include <cmath>
@@ -22,6 +24,21 @@ T param(const ros::NodeHandle& pnh, const std::string& name, const T& def)
 {
   T value = def;
   if (pnh.hasParam(name) && !pnh.getParam(name, value))
+    throw std::invalid_argument("parameter ~" + name + " has the wrong type");
+  return value;
+}
+
+/// Reads a private parameter that must be set (config/*.yaml holds every one, with its unit and
+/// range); throws std::invalid_argument naming it when it is missing or has the wrong type.
+template <class T>
+T required(const ros::NodeHandle& pnh, const std::string& name)
+{
+  T value{};
+  if (!pnh.hasParam(name))
+    throw std::invalid_argument("parameter ~" + name + " is missing: " + ros::this_node::getName() +
+                                " takes every parameter from its config YAML (config/servo.yaml, config/sim.yaml): "
+                                "load it with <rosparam command=\"load\" file=\"$(find hbvs)/config/...\"/>");
+  if (!pnh.getParam(name, value))
     throw std::invalid_argument("parameter ~" + name + " has the wrong type");
   return value;
 }
@@ -45,51 +62,30 @@ inline void requireRange(const std::string& name, double v, double lo, double hi
   hbvs::requireRange(("parameter ~" + name).c_str(), v, lo, hi);
 }
 
-inline geometry_msgs::Pose toMsg(const hbvs::Pose& T)
+/// geometry_msgs::Pose -> hbvs::Pose through tf2_eigen, refusing what a user can send by mistake:
+/// throws std::invalid_argument on a non-finite pose; an all-zero quaternion reads as identity.
+inline hbvs::Pose poseFromMsg(const geometry_msgs::Pose& p)
 {
-  geometry_msgs::Pose p;
-  p.position.x = T.translation().x();
-  p.position.y = T.translation().y();
-  p.position.z = T.translation().z();
-  const Eigen::Quaterniond q(T.linear());
-  p.orientation.x = q.x();
-  p.orientation.y = q.y();
-  p.orientation.z = q.z();
-  p.orientation.w = q.w();
-  return p;
-}
-
-/// Throws std::invalid_argument on a non-finite pose or a zero quaternion.
-inline hbvs::Pose fromMsg(const geometry_msgs::Pose& p)
-{
-  Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
-  const double n = q.norm();
+  const auto& q = p.orientation;
+  const double n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
   if (!std::isfinite(n) || !std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !std::isfinite(p.position.z))
     throw std::invalid_argument("pose contains non-finite numbers");
-  hbvs::Pose T = hbvs::Pose::Identity();
+  geometry_msgs::Pose fixed = p;
   if (n > 1e-9)
-    T.linear() = q.normalized().toRotationMatrix();  // an all-zero quaternion reads as identity
-  T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  {
+    fixed.orientation.x /= n;
+    fixed.orientation.y /= n;
+    fixed.orientation.z /= n;
+    fixed.orientation.w /= n;
+  }
+  else
+  {
+    fixed.orientation = geometry_msgs::Quaternion();
+    fixed.orientation.w = 1.0;
+  }
+  hbvs::Pose T;
+  tf2::fromMsg(fixed, T);
   return T;
-}
-
-inline geometry_msgs::Twist toMsg(const hbvs::Twist& v)
-{
-  geometry_msgs::Twist t;
-  t.linear.x = v[0];
-  t.linear.y = v[1];
-  t.linear.z = v[2];
-  t.angular.x = v[3];
-  t.angular.y = v[4];
-  t.angular.z = v[5];
-  return t;
-}
-
-inline hbvs::Twist fromMsg(const geometry_msgs::Twist& t)
-{
-  hbvs::Twist v;
-  v << t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z;
-  return v;
 }
 
 /// [x, y, z, rx_deg, ry_deg, rz_deg] -> pose (R = Rx Ry Rz).

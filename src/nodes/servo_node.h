@@ -1,8 +1,15 @@
 // hbvs_servo: histogram-based visual servoing node, a thin wrapper of the core.
+//   servo_node.cpp       plumbing: input, camera_info, services, status, fault, watchdog
+//   positioning_mode.cpp one image -> feature, control law, convergence monitor -> camera twist
+//   path_mode.cpp        key-frame navigation over hbvs::PathFollower
+//   servo_params.cpp     the parameters (config/servo.yaml; no defaults in code)
 #pragma once
+
+#include "servo_params.h"
 
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
+#include "hbvs/keyframes.h"
 #include "hbvs/path_follower.h"
 
 #include <boost/thread/recursive_mutex.hpp>
@@ -18,6 +25,7 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -41,7 +49,8 @@ private:
     IDLE = hbvs::ServoStatus::IDLE,
     SERVOING = hbvs::ServoStatus::SERVOING,
     CONVERGED = hbvs::ServoStatus::CONVERGED,
-    FAULT = hbvs::ServoStatus::FAULT
+    FAULT = hbvs::ServoStatus::FAULT,
+    STALLED = hbvs::ServoStatus::STALLED
   };
   void onImage(const sensor_msgs::ImageConstPtr& msg);
   void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg);
@@ -71,6 +80,12 @@ private:
   /// Path mode, one image: the follower's command into `cmd`. Returns false when nothing is to be
   /// published (a fault was reported, or the path is finished).
   bool pathStep(const cv::Mat& img, const std_msgs::Header& header, geometry_msgs::Twist& cmd);
+  /// Positioning mode, one image: the camera twist `v` and the robot command `cmd`, the monitor
+  /// updated. Returns false when nothing is to be published (a fault was reported, or the servo
+  /// converged or stalled: the zero twist and status are published here).
+  bool positioningStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v, geometry_msgs::Twist& cmd);
+  /// Restarts the convergence history (new goal, start).
+  void restart();
   void publishZero();
   void publishStatus(const std_msgs::Header& header, const std::string& message);
   void publishErrorImage(const std_msgs::Header& header, const cv::Mat& current);
@@ -88,8 +103,11 @@ private:
   boost::recursive_mutex reconfigure_mutex_;  // given to the server, as updateConfig() is called
   std::unique_ptr<dynamic_reconfigure::Server<hbvs::ServoConfig>> reconfigure_;
 
-  hbvs::FeatureParams fparams_;
-  hbvs::ControlParams cparams_;
+  ServoParams params_;
+  hbvs::FeatureParams& fparams_ = params_.feature;  // live-tuned: depth
+  hbvs::ControlParams& cparams_ = params_.control;  // live-tuned: gain, mu
+  hbvs::ConvergenceMonitor monitor_;
+  hbvs::AdaptiveDamping damping_;
   std::unique_ptr<hbvs::Feature> feature_;
   hbvs::FeatureResult result_;
   hbvs::CameraIntrinsics intrinsics_;
@@ -99,32 +117,23 @@ private:
 
   cv::Mat desired_;  // as the feature takes it
   bool take_next_frame_ = false;
-  bool pioneer_ = false;
-  std::string output_frame_, base_frame_;
-  double forward_speed_ = 0.0;
-  double image_timeout_ = 1.0;
-  double converged_cost_ = 1.0, converged_linear_ = 5e-5, converged_angular_ = 1e-4;
-  int converged_frames_ = 10;
-  bool autostart_ = false;
 
   State state_ = IDLE;
+  std::string state_message_;  // why STALLED (shown on ~status until the next start or goal)
   bool servo_requested_ = false;
-  int settled_ = 0;
-  std::vector<hbvs::Twist> recent_v_;  // last converged_frames_ velocities (ring buffer)
   uint32_t iteration_ = 0;
   ros::Time last_image_;
   hbvs::Twist last_v_ = hbvs::Twist::Zero();
   geometry_msgs::Twist last_cmd_;
-  double last_time_ = 0.0;
+  double last_time_ = 0.0;                         // image received -> twist published [s]
+  std::chrono::steady_clock::time_point t0_;       // when the current image was received
   bool colour_input_ = false;  // the feature needs colour
 
   // Path mode (key-frame navigation): the core's PathFollower, built once intrinsics and the
   // camera -> base transform are known.
   bool path_mode_ = false;
   std::string path_error_;  // non-empty: the key-frame set is unusable, permanent fault
-  std::vector<cv::Mat> keyframes_;
-  std::vector<double> keyframe_stamps_;
-  hbvs::PathParams pparams_;
+  hbvs::KeyframeSet keyframes_;
   std::unique_ptr<hbvs::PathFollower> follower_;
 };
 }  // namespace hbvs_ros

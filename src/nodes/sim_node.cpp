@@ -18,15 +18,10 @@ namespace
 geometry_msgs::TransformStamped toTf(const hbvs::Pose& T, const ros::Time& stamp, const std::string& parent,
                                      const std::string& child)
 {
-  geometry_msgs::TransformStamped t;
+  geometry_msgs::TransformStamped t = tf2::eigenToTransform(T);
   t.header.stamp = stamp;
   t.header.frame_id = parent;
   t.child_frame_id = child;
-  const geometry_msgs::Pose p = toMsg(T);
-  t.transform.translation.x = p.position.x;
-  t.transform.translation.y = p.position.y;
-  t.transform.translation.z = p.position.z;
-  t.transform.rotation = p.orientation;
   return t;
 }
 }  // namespace
@@ -126,7 +121,8 @@ hbvs::Pose SimNode::cameraPose() const
 
 void SimNode::onCmd(const geometry_msgs::Twist::ConstPtr& msg)
 {
-  const hbvs::Twist v = fromMsg(*msg);
+  hbvs::Twist v;
+  tf2::fromMsg(*msg, v);
   std::lock_guard<std::mutex> lock(mutex_);
   if (!v.allFinite())
   {
@@ -190,14 +186,14 @@ void SimNode::publishFrame(const ros::Time& stamp)
   geometry_msgs::PoseStamped ps;
   ps.header.stamp = stamp;
   ps.header.frame_id = world_frame_;
-  ps.pose = toMsg(Tc);
+  ps.pose = tf2::toMsg(Tc);
   pose_pub_.publish(ps);
   hbvs::SimPoseError pe;
   pe.header = ps.header;
   const hbvs::PoseError e = hbvs::poseError(reference_, Tc);
   pe.translation = e.translation;
   pe.rotation = e.rotation;
-  pe.delta = toMsg(reference_.inverse() * Tc);
+  pe.delta = tf2::toMsg(reference_.inverse() * Tc);
   error_pub_.publish(pe);
   cam_pub_.publish(msg, info);
 }
@@ -206,7 +202,7 @@ bool SimNode::onSetPose(hbvs::SetPose::Request& req, hbvs::SetPose::Response& re
 {
   try
   {
-    const hbvs::Pose T = fromMsg(req.pose);
+    const hbvs::Pose T = poseFromMsg(req.pose);
     std::lock_guard<std::mutex> lock(mutex_);
     if (pioneer_)
     {

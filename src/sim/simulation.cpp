@@ -1,5 +1,6 @@
 #include "hbvs/sim/simulation.h"
 
+#include <Eigen/Eigenvalues>
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -15,6 +16,9 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   const int type = params.image_type >= 0 ? params.image_type
                                           : (needsColour(feature.params().type) ? CV_8UC3 : CV_8UC1);
   ConvergenceMonitor monitor(params.convergence);
+  AdaptiveDamping damping(control.damping);
+  damping.reset(control.mu);
+  ControlParams law = control;
   Renderer renderer;
   cv::Mat img;
   renderer.render(scene, cam, desired, type, img);
@@ -29,7 +33,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     renderer.render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
     feature.compute(img, fr);
     bool ok = false;
-    const Twist v = computeVelocity(fr.H, fr.g, control, &ok);
+    law.mu = damping.update(fr.residual);
+    const Twist v = computeVelocity(fr.H, fr.g, law, &ok);
     if (!v.allFinite() || (!ok && fr.g.squaredNorm() > 0.0))
     {
       res.diverged = true;
@@ -37,12 +42,28 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     }
     if (params.record)
     {
+      res.mus.push_back(law.mu);
       res.costs.push_back(fr.cost);
       res.velocities.push_back(v);
       res.errors.push_back(poseError(desired, camera.pose()));
     }
     res.outcome = monitor.update(fr, v, control.dof_mask, feature.params().depth);
+    res.unexplained = monitor.unexplained();
+    res.relative_residual = monitor.relativeResidual();
+    res.noise_ratio = monitor.noiseRatio();
     res.goal_distance = monitor.goalDistance();
+    if (params.record)
+    {
+      res.residuals.push_back(fr.residual);
+      res.goal_distances.push_back(res.goal_distance);
+      // Eigenvalues of H with rotations counted at the depth (S^-1 H S^-1): its conditioning.
+      Matrix6 Hs = fr.H;
+      const double z = feature.params().depth;
+      Hs.bottomRows<3>() /= z;
+      Hs.rightCols<3>() /= z;
+      const Eigen::SelfAdjointEigenSolver<Matrix6> es(Hs, Eigen::EigenvaluesOnly);
+      res.h_eigen.push_back(es.eigenvalues());
+    }
     res.iterations = k + 1;
     if (res.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here

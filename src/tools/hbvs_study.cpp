@@ -43,12 +43,18 @@ struct Options
   double illumination_last = 0.1;                           // illumination at the last step
   std::string texture, data_dir;
   double plane_width = 0.4;                                 // [m]
+  std::string scene_file;                                   // a scene YAML instead of the single plane
+  std::vector<double> start;                                // a fixed initial offset (x y z [m], rx ry rz [deg])
+  double max_linear = 0.0, max_angular = 0.0;               // saturation [m/s], [rad/s] (0: none)
+  bool adaptive = false;                                    // adaptive LM damping (DampingParams)
+  double mu_min = 1e-4;
+  bool hellinger = true;                                    // FeatureParams::hellinger
+  std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
   double success_t = 1e-3, success_r = 0.5;                 // [m], [deg]
   int max_iterations = 400;
   double gain = 10.0, mu = 1e-3, blur = 1.5;
-  double goal_tolerance = 1e-3;                             // ConvergenceParams::goal_tolerance [m]
   unsigned seed = 1;
   int threads = 0;
   int shard = 0, shards = 1;
@@ -74,12 +80,23 @@ Options (defaults are the paper's where it gives them):
   --illumination-last F (0.1)
   --texture FILE       plane texture (data/textures/chelsea.png)
   --plane-width M      [m] (0.4; height from the texture's aspect ratio)
+  --scene FILE         a scene YAML (config/scenes/*.yaml, textures from --data-dir) instead of the plane;
+                       the desired camera is at (0, 0, -depth) looking along the world z axis
+  --start x,y,z,rx,ry,rz  one fixed initial offset from the desired pose [m, deg] for every run
+                       (the demo's: 0.144,-0.177,0.013,-28,-18,-2.4 with --scene config/scenes/gantry.yaml
+                       --depth 0.8 --steps 1 --runs 1)
+  --max-linear V --max-angular W  saturation of the camera twist [m/s], [rad/s] (0: none)
+  --damping fixed|adaptive  mu fixed at --mu (the paper's law) or adapted from the cost reached
+                       (AdaptiveDamping, from --mu down to --mu-min) (fixed)
+  --mu-min M           (0.0001)
+  --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
+  --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
+                       Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
   --success-t M        success threshold on the final translation error [m] (0.001)
   --success-r DEG      ... and rotation error [deg] (0.5)
   --max-iterations N   (400; a run also stops when its mean velocity settles)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
-  --goal-tolerance M   the monitor's goal tolerance [m] (0.001)
   --seed S             (1)
   --threads N          (0: all cores)
   --shard I/N          run only the I-th of N disjoint slices of the runs (0-based)
@@ -117,27 +134,30 @@ struct Result
   double seconds = 0;
   double visible = 0;  // fraction of the initial image that sees the plane
   std::string outcome = "running";  // the ConvergenceMonitor's verdict at the end
-  double goal_mm = 0;  // its residualDistance at the end [mm]
+  double unexplained = 0;  // its unexplainedFraction at the end
+  double relative = 1;     // its relativeResidual at the end
+  double noise_ratio = 0;  // its noiseRatio at the end
+  double gn_mm = 0;        // its goalDistance at the end [mm]
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,goal_distance_mm";
+    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm";
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds, r.outcome.c_str(), r.goal_mm);
+                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm);
   return buf;
 }
 
 bool fromCsv(const std::string& line, Result& r)
 {
   const std::vector<std::string> f = split(line, ',');
-  if (f.size() != 18 || f[0] == "method")
+  if (f.size() != 21 || f[0] == "method")
     return false;
   r.method = f[0];
   r.step = std::stoi(f[1]);
@@ -152,7 +172,10 @@ bool fromCsv(const std::string& line, Result& r)
   r.final_r = std::stod(f[14]);
   r.seconds = std::stod(f[15]);
   r.outcome = f[16];
-  r.goal_mm = std::stod(f[17]);
+  r.unexplained = std::stod(f[17]);
+  r.relative = std::stod(f[18]);
+  r.noise_ratio = std::stod(f[19]);
+  r.gn_mm = std::stod(f[20]);
   return true;
 }
 
@@ -251,6 +274,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   for (int attempt = 0; attempt < 20; ++attempt)
   {
     sampleOffset(o, j.step, j.run, attempt, r.offset);
+    if (!o.start.empty())
+      std::copy(o.start.begin(), o.start.end(), r.offset);
     start = desired * poseFromXyzRpy(r.offset[0], r.offset[1], r.offset[2], r.offset[3] * d, r.offset[4] * d,
                                      r.offset[5] * d);
     probe.render(scene, cam, start, CV_8UC1, tmp);
@@ -262,26 +287,51 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   fp.type = r.method;
   fp.depth = o.depth;
   fp.blur_sigma = o.blur;
+  fp.hellinger = o.hellinger;
   auto feature = Feature::create(fp, cam);
   ControlParams cp;
   cp.lambda = o.gain;
   cp.mu = o.mu;
+  cp.max_linear = o.max_linear;
+  cp.damping.adaptive = o.adaptive;
+  cp.damping.mu_min = std::min(o.mu_min, o.mu);
+  cp.max_angular = o.max_angular;
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
   pp.convergence.settled_linear = 1e-5;
   pp.convergence.settled_angular = 1e-4;
-  pp.convergence.goal_tolerance = o.goal_tolerance;
   pp.stop_when_settled = true;
   r.illumination =
       o.illumination ? 1.0 - (1.0 - o.illumination_last) * (o.steps > 1 ? double(j.step) / (o.steps - 1) : 1.0) : 1.0;
   pp.effects.illumination = r.illumination;
+  const bool trace = !o.trace.empty() && j.method == 0 && j.step == o.steps - 1 && j.run == 0;
+  pp.record = trace;
   const PositioningResult res = runPositioning(scene, cam, *feature, cp, desired, start, pp);
+  if (trace)
+  {
+    std::ofstream t(o.trace);
+    t << "iteration,cost,residual,mu,v_linear,v_angular,translation_mm,rotation_deg,gauss_newton_mm,"
+         "h_eig0,h_eig1,h_eig2,h_eig3,h_eig4,h_eig5\n";
+    for (size_t k = 0; k < res.costs.size(); ++k)
+    {
+      char line[512];
+      const Vector6& ev = res.h_eigen[k];
+      std::snprintf(line, sizeof(line), "%zu,%.9g,%.9g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
+                    k, res.costs[k], res.residuals[k], res.mus[k], res.velocities[k].head<3>().norm(),
+                    res.velocities[k].tail<3>().norm(), 1e3 * res.errors[k].translation, res.errors[k].rotation / d,
+                    1e3 * res.goal_distances[k], ev[0], ev[1], ev[2], ev[3], ev[4], ev[5]);
+      t << line;
+    }
+  }
   r.iterations = res.iterations;
   r.final_t = 1e3 * res.final_error.translation;
   r.final_r = res.final_error.rotation / d;
   r.converged = !res.diverged && res.final_error.translation <= o.success_t && r.final_r <= o.success_r;
   r.outcome = res.diverged ? "diverged" : toString(res.outcome);
-  r.goal_mm = 1e3 * res.goal_distance;
+  r.unexplained = res.unexplained;
+  r.relative = res.relative_residual;
+  r.noise_ratio = res.noise_ratio;
+  r.gn_mm = 1e3 * res.goal_distance;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -355,8 +405,6 @@ int main(int argc, char** argv)
           std::printf("%-12s %-7s %s\n", f.name, f.colour ? "colour" : "gray", f.summary);
         return 0;
       }
-      else if (a == "--goal-tolerance")
-        o.goal_tolerance = num(next(), "--goal-tolerance");
       else if (a == "--merge")
         return merge(argc, argv, i);
       else if (a == "--methods")
@@ -383,6 +431,37 @@ int main(int argc, char** argv)
         o.texture = next();
       else if (a == "--data-dir")
         o.data_dir = next();
+      else if (a == "--scene")
+        o.scene_file = next();
+      else if (a == "--start")
+      {
+        for (const auto& x : split(next(), ','))
+          o.start.push_back(num(x.c_str(), "--start"));
+        if (o.start.size() != 6)
+          throw std::invalid_argument("--start needs 6 numbers x,y,z,rx,ry,rz [m, deg]");
+      }
+      else if (a == "--damping")
+      {
+        const std::string d = next();
+        if (d != "fixed" && d != "adaptive")
+          throw std::invalid_argument("--damping: fixed or adaptive, got '" + d + "'");
+        o.adaptive = d == "adaptive";
+      }
+      else if (a == "--mu-min")
+        o.mu_min = num(next(), "--mu-min");
+      else if (a == "--error")
+      {
+        const std::string e = next();
+        if (e != "hellinger" && e != "matusita")
+          throw std::invalid_argument("--error: hellinger or matusita, got '" + e + "'");
+        o.hellinger = e == "hellinger";
+      }
+      else if (a == "--trace")
+        o.trace = next();
+      else if (a == "--max-linear")
+        o.max_linear = num(next(), "--max-linear");
+      else if (a == "--max-angular")
+        o.max_angular = num(next(), "--max-angular");
       else if (a == "--plane-width")
         o.plane_width = num(next(), "--plane-width");
       else if (a == "--width")
@@ -436,9 +515,14 @@ int main(int argc, char** argv)
       o.texture = o.data_dir + "/textures/chelsea.png";
 
     Scene scene;
-    scene.background = cv::Vec3f(0, 0, 0);
-    scene.planes.push_back(makePlane(o.texture, o.plane_width, 0.0, Pose::Identity(),
-                                     o.width / (2.0 * o.depth * std::tan(0.5 * o.hfov * M_PI / 180.0)), 1.0));
+    if (!o.scene_file.empty())
+      scene = loadScene(o.scene_file, o.data_dir);
+    else
+    {
+      scene.background = cv::Vec3f(0, 0, 0);
+      scene.planes.push_back(makePlane(o.texture, o.plane_width, 0.0, Pose::Identity(),
+                                       o.width / (2.0 * o.depth * std::tan(0.5 * o.hfov * M_PI / 180.0)), 1.0));
+    }
     const CameraIntrinsics cam = CameraIntrinsics::fromFov(o.width, o.height, o.hfov);
 
     std::vector<Job> jobs;

@@ -53,14 +53,16 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     f->setDesired(desired);
     FeatureResult res;
     ControlParams cp;
+    ConvergenceMonitor monitor;
     f->compute(current, res);  // warm-up: buffers get their size
-    computeVelocity(res.H, res.g, cp);
+    monitor.update(res, computeVelocity(res.H, res.g, cp), cp.dof_mask, p.depth);
     const long before = g_allocs.load();
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 12; ++k)  // more than the monitor's window
     {
       f->compute(current, res);
       const Twist v = computeVelocity(res.H, res.g, cp);
       ASSERT_TRUE(v.allFinite());
+      monitor.update(res, v, cp.dof_mask, p.depth);
     }
     EXPECT_EQ(g_allocs.load() - before, 0) << t << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);

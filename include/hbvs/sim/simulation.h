@@ -36,8 +36,15 @@ struct PositioningResult
   bool diverged = false;            ///< non-finite velocity or the plane left the view
   ServoOutcome outcome = ServoOutcome::Running;  ///< the monitor's verdict at the last iteration
   std::string reason;               ///< the monitor's reason for stalled / fault
-  double goal_distance = 0.0;       ///< residualDistance at the last iteration [m]
+  double unexplained = 0.0;         ///< unexplainedFraction at the last iteration
+  double relative_residual = 1.0;   ///< the monitor's relativeResidual at the last iteration
+  double noise_ratio = 0.0;         ///< the monitor's noiseRatio at the last iteration
+  double goal_distance = 0.0;       ///< the monitor's goalDistance at the last iteration [m]
   std::vector<double> costs;        ///< per iteration (record)
+  std::vector<double> mus;          ///< the damping used, per iteration (record)
+  std::vector<double> residuals;    ///< e^T e, per iteration (record)
+  std::vector<double> goal_distances;  ///< gaussNewtonDistance [m], per iteration (record)
+  std::vector<Vector6> h_eigen;     ///< eigenvalues of S^-1 H S^-1 (rotations at the depth), ascending (record)
   std::vector<Twist> velocities;    ///< per iteration (record)
   std::vector<PoseError> errors;    ///< per iteration (record)
 };

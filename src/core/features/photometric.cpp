@@ -104,6 +104,7 @@ public:
     }
     out.cost = sse * inv;
     out.residual = out.cost;  // H and g are normalised by the pixel count too
+    out.error_is_residual = false;
   }
 
 private:

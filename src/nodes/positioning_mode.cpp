@@ -1,0 +1,59 @@
+// hbvs_servo, positioning mode: one image -> feature, control law (eq. 15), the one convergence
+// rule (hbvs::ConvergenceMonitor) -> camera twist and robot command.
+#include "servo_node.h"
+
+namespace hbvs_ros
+{
+bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v,
+                                geometry_msgs::Twist& cmd)
+{
+  try
+  {
+    feature_->compute(img, result_);
+    bool solved = false;
+    hbvs::ControlParams law = cparams_;
+    law.mu = damping_.update(result_.residual);
+    v = hbvs::computeVelocity(result_.H, result_.g, law, &solved);
+    const hbvs::ServoOutcome outcome = monitor_.update(result_, v, cparams_.dof_mask, fparams_.depth);
+    if (outcome == hbvs::ServoOutcome::Fault)
+      throw std::invalid_argument(std::string("feature ") + fparams_.type + ": " + monitor_.reason());
+    if (!solved || !v.allFinite())
+      throw std::invalid_argument("the control law has no solution for this image (no texture in view?)");
+  }
+  catch (const std::exception& e)
+  {
+    fault(e.what(), header);
+    return false;
+  }
+  std::string why;
+  if (!toRobotCommand(v, header.frame_id, cmd, why))
+  {
+    fault(why, header);
+    return false;
+  }
+  ++iteration_;
+  state_ = SERVOING;
+  if (params_.pioneer)
+    return true;  // heading only: the robot drives on, there is no goal pose to settle at
+  const hbvs::ServoOutcome outcome = monitor_.outcome();
+  if (outcome != hbvs::ServoOutcome::Converged && outcome != hbvs::ServoOutcome::Stalled)
+    return true;
+  if (outcome == hbvs::ServoOutcome::Converged)
+  {
+    state_ = CONVERGED;
+    state_message_.clear();
+    ROS_INFO("hbvs_servo: converged after %u iterations (cost %.3g, %.0f %% of the residual unexplained)",
+             iteration_, result_.cost, 100.0 * monitor_.unexplained());
+  }
+  else
+  {
+    state_ = STALLED;
+    state_message_ = std::string("stalled: ") + monitor_.reason();
+    ROS_WARN("hbvs_servo: %s, after %u iterations (cost %.3g)", state_message_.c_str(), iteration_, result_.cost);
+  }
+  publishZero();
+  last_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  publishStatus(header, state_message_);
+  return false;
+}
+}  // namespace hbvs_ros

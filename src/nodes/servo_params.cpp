@@ -1,0 +1,91 @@
+#include "servo_params.h"
+#include "ros_utils.h"
+
+namespace hbvs_ros
+{
+ServoParams readServoParams(const ros::NodeHandle& pnh)
+{
+  ServoParams p;
+  hbvs::FeatureParams& f = p.feature;
+  f.type = required<std::string>(pnh, "feature");
+  f.bins = required<int>(pnh, "bins");
+  f.grid_rows = required<int>(pnh, "grid_rows");
+  f.grid_cols = required<int>(pnh, "grid_cols");
+  f.cell_overlap = required<double>(pnh, "cell_overlap");
+  f.depth = required<double>(pnh, "depth");
+  f.blur_sigma = required<double>(pnh, "blur_sigma");
+  f.hellinger = required<bool>(pnh, "hellinger");
+  f.hellinger_epsilon = required<double>(pnh, "hellinger_epsilon");
+  f.hs_saturation_low = required<double>(pnh, "hs_saturation_low");
+  f.hs_saturation_high = required<double>(pnh, "hs_saturation_high");
+  f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");
+  f.hog_relative_gradient = required<double>(pnh, "hog_relative_gradient");
+  f.validate();
+
+  hbvs::ControlParams& c = p.control;
+  c.lambda = required<double>(pnh, "gain");
+  c.mu = required<double>(pnh, "mu");
+  c.max_linear = required<double>(pnh, "max_linear");
+  c.max_angular = required<double>(pnh, "max_angular");
+  const std::string damping = required<std::string>(pnh, "damping");
+  if (damping != "fixed" && damping != "adaptive")
+    throw std::invalid_argument("parameter ~damping = '" + damping + "': valid are fixed (the paper's law), adaptive");
+  c.damping.adaptive = damping == "adaptive";
+  c.damping.mu_min = required<double>(pnh, "mu_min");
+  c.damping.mu_max = required<double>(pnh, "mu_max");
+  c.damping.decrease = required<double>(pnh, "mu_decrease");
+  c.damping.increase = required<double>(pnh, "mu_increase");
+  const std::string robot = required<std::string>(pnh, "robot");
+  if (robot != "gantry" && robot != "pioneer")
+    throw std::invalid_argument("parameter ~robot = '" + robot + "': valid are gantry, pioneer");
+  p.pioneer = robot == "pioneer";
+  if (p.pioneer)
+  {
+    // Only the rotation about the camera's vertical axis is commanded (paper, V-C; path mode has
+    // its own law, hbvs::PathFollower).
+    c.dof_mask = {false, false, false, false, true, false};
+  }
+  c.validate();
+
+  hbvs::ConvergenceParams& m = p.convergence;
+  m.window = required<int>(pnh, "converged_frames");
+  m.settled_linear = required<double>(pnh, "converged_linear");
+  m.settled_angular = required<double>(pnh, "converged_angular");
+  m.max_relative_residual = required<double>(pnh, "max_relative_residual");
+  m.noise_factor = required<double>(pnh, "noise_factor");
+  m.goal_tolerance = required<double>(pnh, "goal_tolerance");
+  m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
+  m.validate();
+
+  p.output_frame = required<std::string>(pnh, "output_frame");
+  p.base_frame = required<std::string>(pnh, "base_frame");
+  p.image_timeout = required<double>(pnh, "image_timeout");
+  requireRange("image_timeout", p.image_timeout, 0.01, 3600.0);
+  p.autostart = required<bool>(pnh, "autostart");
+  p.desired_image = required<std::string>(pnh, "desired_image");
+  p.keyframes = required<std::string>(pnh, "keyframes");
+
+  hbvs::PathParams& k = p.path;
+  k.forward_speed = required<double>(pnh, "forward_speed");
+  k.min_frames = required<int>(pnh, "keyframe_min_frames");
+  k.max_frames = required<int>(pnh, "keyframe_max_frames");
+  k.switch_ratio = required<double>(pnh, "keyframe_switch_ratio");
+  k.end_frames = required<int>(pnh, "keyframe_end_frames");
+  k.lookahead = required<double>(pnh, "keyframe_lookahead");
+  k.decision_cells = required<double>(pnh, "keyframe_decision_cells");
+  k.feedforward = required<bool>(pnh, "keyframe_feedforward");
+  k.compensate_forward = required<bool>(pnh, "keyframe_compensate_forward");
+  k.recording_speed = required<double>(pnh, "recording_speed");
+  try
+  {
+    k.validate();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    throw std::invalid_argument(std::string("path mode (keyframe_* / recording_speed / forward_speed): ") + e.what());
+  }
+  if (!p.keyframes.empty() && !p.pioneer)
+    throw std::invalid_argument("parameter ~keyframes: path mode drives a unicycle, set ~robot to pioneer");
+  return p;
+}
+}  // namespace hbvs_ros

@@ -1,0 +1,33 @@
+// hbvs_servo's parameters: read from the private namespace, where config/servo.yaml puts them.
+// There are no defaults in code: a missing key is an error that names it.
+#pragma once
+
+#include "hbvs/control_law.h"
+#include "hbvs/feature.h"
+#include "hbvs/path_follower.h"
+
+#include <ros/ros.h>
+
+#include <string>
+
+namespace hbvs_ros
+{
+struct ServoParams
+{
+  hbvs::FeatureParams feature;
+  hbvs::ControlParams control;
+  hbvs::ConvergenceParams convergence;
+  hbvs::PathParams path;
+  bool pioneer = false;       ///< robot: pioneer (else gantry)
+  std::string output_frame;   ///< gantry: frame of the published twist ("" : camera optical frame)
+  std::string base_frame;     ///< pioneer: the base frame
+  double image_timeout = 0;   ///< [s]
+  bool autostart = false;
+  std::string desired_image;  ///< file loaded at start ("" : none)
+  std::string keyframes;      ///< path mode key-frame index ("" : none)
+};
+
+/// Reads and validates every parameter; throws std::invalid_argument naming a missing, mistyped
+/// or out-of-range one and, for a missing one, that config/servo.yaml holds them all.
+ServoParams readServoParams(const ros::NodeHandle& pnh);
+}  // namespace hbvs_ros

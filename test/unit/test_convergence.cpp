@@ -1,0 +1,242 @@
+// The one convergence rule (ConvergenceMonitor): converged only where the residual has fallen far
+// below its start or is image noise, stalled at a local minimum, fault when the feature sees too
+// little; and the in-process loop reports the same.
+#include "hbvs/control_law.h"
+#include "hbvs/feature.h"
+#include "hbvs/sim/simulation.h"
+#include "test_helpers.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <random>
+#include <string>
+
+using namespace hbvs;
+using hbvs_test::kDeg;
+
+namespace
+{
+const DofMask kAll6{{true, true, true, true, true, true}};
+
+/// A feature result with e = L dr + z (z given), H = L^T L, g = L^T e.
+FeatureResult synthetic(const Eigen::MatrixXd& L, const Vector6& dr, const Eigen::VectorXd& z)
+{
+  FeatureResult r;
+  r.L = L;
+  r.error = L * dr + z;
+  r.H = L.transpose() * L;
+  r.g = L.transpose() * r.error;
+  r.residual = r.error.squaredNorm();
+  r.cost = r.error.sum();
+  r.valid_cells = static_cast<int>(r.error.size());
+  return r;
+}
+
+Eigen::MatrixXd randomL(unsigned seed)
+{
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n;
+  Eigen::MatrixXd L(36, 6);
+  for (int i = 0; i < 36; ++i)
+    for (int j = 0; j < 6; ++j)
+      L(i, j) = n(rng);
+  return L;
+}
+
+/// The part of z orthogonal to the columns of L: no camera motion explains it.
+Eigen::VectorXd orthogonalTo(const Eigen::MatrixXd& L, const Eigen::VectorXd& z)
+{
+  const Eigen::MatrixXd P = L * (L.transpose() * L).inverse() * L.transpose();
+  return z - P * z;
+}
+}  // namespace
+
+TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
+{
+  const Eigen::MatrixXd L = randomL(1);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult start = synthetic(L, 1000.0 * dr, Eigen::VectorXd::Zero(36));
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));  // 1e6 times smaller e^T e
+  EXPECT_LT(unexplainedFraction(r, kAll6), 1e-9);
+  ConvergenceMonitor m;
+  Twist v0 = Twist::Zero();
+  v0[2] = 0.01;  // the servo moved at the start
+  m.update(start, v0, kAll6, 1.0);
+  for (int k = 0; k < m.params().window - 1; ++k)
+    EXPECT_EQ(m.update(r, Twist::Zero(), kAll6, 1.0), ServoOutcome::Running) << "the start is still in the window";
+  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6, 1.0), ServoOutcome::Converged);
+  EXPECT_LT(m.relativeResidual(), 1e-5);
+  EXPECT_STREQ(m.reason(), "");
+}
+
+TEST(Convergence, ResidualThatDidNotFallEnoughIsAStall)
+{
+  // Settled at 10 % of the starting residual, without noise: a local minimum, whatever L says.
+  const Eigen::MatrixXd L = randomL(11);
+  const Vector6 dr = Vector6::Constant(1e-3);
+  ConvergenceMonitor m;
+  m.update(synthetic(L, dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 20; ++k)
+    o = m.update(synthetic(L, std::sqrt(0.1) * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+  EXPECT_NEAR(m.relativeResidual(), 0.1, 1e-9);
+  EXPECT_EQ(o, ServoOutcome::Stalled);
+}
+
+TEST(Convergence, MovingIsRunning)
+{
+  const Eigen::MatrixXd L = randomL(2);
+  const FeatureResult r = synthetic(L, Vector6::Constant(1e-3), Eigen::VectorXd::Zero(36));
+  ConvergenceMonitor m;
+  Twist v = Twist::Zero();
+  v[0] = 1e-3;  // 1 mm/s: not settled
+  for (int k = 0; k < 30; ++k)
+    EXPECT_EQ(m.update(r, v, kAll6, 1.0), ServoOutcome::Running);
+}
+
+TEST(Convergence, UnexplainedResidualIsAStall)
+{
+  const Eigen::MatrixXd L = randomL(3);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n;
+  Eigen::VectorXd z(36);
+  for (int i = 0; i < 36; ++i)
+    z[i] = 0.05 * n(rng);
+  const FeatureResult r = synthetic(L, Vector6::Zero(), orthogonalTo(L, z));
+  EXPECT_GT(unexplainedFraction(r, kAll6), 1.0 - 1e-9);
+  ConvergenceMonitor m;
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 20; ++k)
+    o = m.update(r, Twist::Zero(), kAll6, 1.0);  // the same residual every frame: no noise
+  EXPECT_EQ(o, ServoOutcome::Stalled);
+  EXPECT_NE(std::string(m.reason()).find("local minimum"), std::string::npos) << m.reason();
+}
+
+TEST(Convergence, ResidualAtTheNoiseFloorConverges)
+{
+  // At the goal with image noise: a fresh, unexplained residual every frame.
+  const Eigen::MatrixXd L = randomL(4);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n;
+  ConvergenceMonitor m;
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 40; ++k)
+  {
+    Eigen::VectorXd z(36);
+    for (int i = 0; i < 36; ++i)
+      z[i] = 1e-3 * n(rng);
+    o = m.update(synthetic(L, Vector6::Zero(), orthogonalTo(L, z)), Twist::Zero(), kAll6, 1.0);
+  }
+  EXPECT_GT(m.unexplained(), 0.99);
+  EXPECT_LT(m.noiseRatio(), m.params().noise_factor);
+  EXPECT_EQ(o, ServoOutcome::Converged);
+}
+
+TEST(Convergence, NoiseFloorOnlyForResidualErrorVectors)
+{
+  // The photometric feature's error vector is per-cell MSE, not its residual: no noise test.
+  const Eigen::MatrixXd L = randomL(12);
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n;
+  ConvergenceMonitor m;
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 40; ++k)
+  {
+    Eigen::VectorXd z(36);
+    for (int i = 0; i < 36; ++i)
+      z[i] = 1e-3 * n(rng);
+    FeatureResult r = synthetic(L, Vector6::Zero(), orthogonalTo(L, z));
+    r.error_is_residual = false;
+    o = m.update(r, Twist::Zero(), kAll6, 1.0);
+  }
+  EXPECT_EQ(o, ServoOutcome::Stalled);
+}
+
+TEST(Convergence, TooFewValidCellsIsAFault)
+{
+  FeatureResult r = synthetic(randomL(5), Vector6::Zero(), Eigen::VectorXd::Zero(36));
+  r.valid_cells = 3;
+  ConvergenceMonitor m;
+  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6, 1.0), ServoOutcome::Fault);
+  EXPECT_NE(std::string(m.reason()).find("3 of 36 cells"), std::string::npos) << m.reason();
+}
+
+TEST(Convergence, MaskedDoFOnly)
+{
+  // Pioneer: only wy is servoed. A residual explained by vx is unexplained for the mask.
+  const Eigen::MatrixXd L = randomL(6);
+  Vector6 dr = Vector6::Zero();
+  dr[0] = 1e-3;
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  DofMask wy{{false, false, false, false, true, false}};
+  EXPECT_LT(unexplainedFraction(r, kAll6), 1e-9);
+  EXPECT_GT(unexplainedFraction(r, wy), 0.5);
+}
+
+TEST(Convergence, BadParametersAreRefused)
+{
+  ConvergenceParams p;
+  p.window = 0;
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p = ConvergenceParams();
+  p.max_relative_residual = std::nan("");
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+}
+
+TEST(Convergence, ColourFeatureOnAGrayViewIsAFaultInTheLoop)
+{
+  // A colourless scene: hs has no valid cell. The loop must say fault, never converged.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  Scene s = hbvs_test::planeScene();
+  cv::Mat gray;
+  cv::cvtColor(s.planes[0].texture, gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(gray, s.planes[0].texture, cv::COLOR_GRAY2BGR);
+  FeatureParams fp;
+  fp.type = "hs";
+  auto f = Feature::create(fp, cam);
+  ControlParams cp;
+  PositioningParams pp;
+  pp.max_iterations = 50;
+  pp.stop_when_settled = true;
+  const Pose desired = hbvs_test::desiredPose();
+  const PositioningResult res =
+      runPositioning(s, cam, *f, cp, desired, desired * poseFromXyzRpy(0.02, 0, 0, 0, 0, 0), pp);
+  EXPECT_EQ(res.outcome, ServoOutcome::Fault) << toString(res.outcome);
+  EXPECT_NE(res.reason.find("colourless"), std::string::npos) << res.reason;
+  EXPECT_EQ(res.iterations, 1);
+}
+
+TEST(Convergence, GaussNewtonDistanceIsThePoseLeft)
+{
+  // e = L dr: the undamped step recovers dr exactly (rotations counted at the depth).
+  const Eigen::MatrixXd L = randomL(13);
+  Vector6 dr;
+  dr << 2e-3, -1e-3, 0.5e-3, 1e-3, -2e-3, 0.5e-3;
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  const double Z = 0.8;
+  Vector6 s = dr;
+  s.tail<3>() *= Z;
+  EXPECT_NEAR(gaussNewtonDistance(r, kAll6, Z), s.norm(), 1e-12);
+}
+
+TEST(Convergence, SettledInAWeakDirectionIsAStall)
+{
+  // Heavy damping can settle the servo while the Gauss-Newton step says 5 mm remain along a weak
+  // direction, with a residual far below its start: a stall, not a success.
+  Eigen::MatrixXd L = randomL(14);
+  L.col(0) *= 1e-3;  // vx barely observable
+  Vector6 far = Vector6::Zero(), near = Vector6::Zero();
+  far << 0.05, 0.05, 0.05, 0.05, 0.05, 0.05;
+  near[0] = 5e-3;
+  ConvergenceMonitor m;
+  m.update(synthetic(L, far, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 20; ++k)
+    o = m.update(synthetic(L, near, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+  EXPECT_LT(m.relativeResidual(), m.params().max_relative_residual);
+  EXPECT_NEAR(m.goalDistance(), 5e-3, 1e-9);
+  EXPECT_EQ(o, ServoOutcome::Stalled);
+  EXPECT_NE(std::string(m.reason()).find("Gauss-Newton"), std::string::npos) << m.reason();
+}
