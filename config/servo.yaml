@@ -34,7 +34,8 @@ converged_angular: 0.0001 # ... and the mean |w| likewise <= this [rad/s]
 converged_frames: 10     # the averaging window [frames], 1..64
 max_relative_residual: 0.001 # settled is converged when the residual has fallen to this fraction of its start ...
 noise_factor: 4.0        # ... or is below this x its frame-to-frame noise (histograms; 0: off) ...
-goal_tolerance: 0.001    # ... and the undamped Gauss-Newton step says at most this is left [m]; else: stalled
+goal_linear: 0.001       # ... and the undamped Gauss-Newton step (window mean) says at most this translation [m] ...
+goal_angular: 0.00175    # ... and this rotation [rad] (0.1 deg) are left; else: stalled
 min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)

@@ -15,7 +15,8 @@ float64[] cell_errors        # per-cell Matusita distances (histograms) / mean s
 int32 valid_cells
 float64 unexplained_residual # fraction of the residual no camera motion explains (hbvs::unexplainedFraction)
 float64 noise_ratio          # mean residual / its frame-to-frame noise over the convergence window
-float64 goal_distance        # what the undamped Gauss-Newton step says is left to the goal [m] (hbvs::gaussNewtonDistance)
+float64 goal_linear          # translation the undamped Gauss-Newton step says is left to the goal [m] (hbvs::gaussNewtonStep)
+float64 goal_angular         # ... and rotation [rad]
 uint32 iteration             # images processed since servoing started
 float64 computation_time     # feature + control law [s]
 geometry_msgs/Twist camera_velocity  # camera optical frame [m/s, rad/s]

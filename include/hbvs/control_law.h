@@ -3,6 +3,8 @@
 
 #include "hbvs/types.h"
 
+#include <cmath>
+
 namespace hbvs
 {
 /// Levenberg-Marquardt damping schedule for mu of eq. (15), driven by the residual the camera
@@ -88,9 +90,11 @@ struct ConvergenceParams
   /// Only for features whose error vector is their residual (FeatureResult::error_is_residual).
   /// 0 disables. Range [0, 1e6].
   double noise_factor = 4.0;
-  /// ... and only when the undamped Gauss-Newton step (gaussNewtonDistance) says at most this
-  /// is left to the goal [m, rotations counted at the scene depth]. Range (0, 10].
-  double goal_tolerance = 1e-3;
+  /// ... and only when the undamped Gauss-Newton step (gaussNewtonStep), averaged over the
+  /// window (single frames jitter with the image), says at most this translation [m] and
+  /// rotation [rad] are left to the goal. Ranges (0, 10].
+  double goal_linear = 1e-3;
+  double goal_angular = 0.1 * M_PI / 180.0;
   /// Fewer valid cells than this fraction of the grid is a fault (a colour feature on a
   /// colourless view, a textureless view), never a small cost. Range [0, 1].
   double min_valid_fraction = 0.5;
@@ -98,12 +102,12 @@ struct ConvergenceParams
   void validate() const;
 };
 
-/// The pose change [m; rotations times `depth`] that the undamped Gauss-Newton step
-/// dr = -H^-1 g says is left to the goal, over the DoF of `mask`: || S H^-1 g || with
-/// S = diag(1, 1, 1, Z, Z, Z). The Levenberg-Marquardt damping of eq. (15) shortens the steps
-/// along weak directions (the x-translation / y-rotation valley): a servo can settle there
-/// while this still says millimetres remain. Infinite when H is singular on the servoed DoF.
-double gaussNewtonDistance(const FeatureResult& r, const DofMask& mask, double depth);
+/// The pose change that the undamped Gauss-Newton step dr = -H^-1 g says is left to the goal,
+/// over the DoF of `mask` (the others 0): [vx vy vz wx wy wz] x 1 s, i.e. [m] and [rad]. The
+/// Levenberg-Marquardt damping of eq. (15) shortens the steps along weak directions (the
+/// x-translation / y-rotation valley): a servo can settle there while this still says
+/// millimetres remain. All infinite when H is singular on the servoed DoF.
+Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask);
 
 /// The fraction of the residual e^T e that no camera motion explains, in the linear model
 /// e = L dr over the DoF of `mask`:  u = (e^T e - g^T H^-1 g) / e^T e  in [0, 1], with H = L^T L,
@@ -121,7 +125,7 @@ public:
   void reset();
   /// One control iteration: the feature's result and the commanded camera twist [m/s, rad/s]
   /// over the servoed DoF. Allocation-free once it has seen an error vector of this size.
-  ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask, double depth);
+  ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask);
   ServoOutcome outcome() const { return outcome_; }
   /// Why the last update ended Stalled or Fault ("" otherwise).
   const char* reason() const { return reason_; }
@@ -131,8 +135,9 @@ public:
   /// Mean residual e^T e over the window divided by the noise estimate (half the mean squared
   /// frame-to-frame change of e); infinite for a residual that does not move at all.
   double noiseRatio() const { return noise_ratio_; }
-  /// gaussNewtonDistance of the last update [m].
-  double goalDistance() const { return goal_distance_; }
+  /// The translation [m] and rotation [rad] norms of gaussNewtonStep averaged over the window.
+  double goalLinear() const { return goal_linear_; }
+  double goalAngular() const { return goal_angular_; }
   /// Mean residual e^T e over the window divided by that of the first update after a reset.
   double relativeResidual() const { return relative_; }
   const ConvergenceParams& params() const { return params_; }
@@ -141,12 +146,15 @@ private:
   ConvergenceParams params_;
   Twist v_sum_ = Twist::Zero();
   Twist v_ring_[64];
+  Vector6 s_ring_[64];
+  Vector6 s_sum_ = Vector6::Zero();
   double r_ring_[64] = {0}, d_ring_[64] = {0};
   double r_sum_ = 0.0, d_sum_ = 0.0;
   Eigen::VectorXd previous_;
   int count_ = 0, next_ = 0;
   ServoOutcome outcome_ = ServoOutcome::Running;
   char reason_[256] = "";
-  double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_distance_ = 0.0;
+  double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
+         goal_angular_ = 0.0;
 };
 }  // namespace hbvs

@@ -50,6 +50,12 @@ struct FeatureParams
   double cell_overlap = 0.0; ///< each cell grows by this fraction of its size on every side. Range [0, 0.5].
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
   double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 10].
+  /// Work on the image reduced 2^level times (pyrDownFloat), with the intrinsics scaled and the
+  /// rest of blur_sigma applied there: after a blur of sigma px the image holds no more detail
+  /// than at that resolution. 0: full resolution; -1: the deepest level at which at least
+  /// kMinWorkBlur px of blur remain (pyramidLevel). Range [-1, 4]; needs blur_sigma^2 >=
+  /// pyramidVariance(level) (the blur the pyramid itself applies, in full-resolution px^2).
+  int pyramid_level = 0;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
@@ -122,14 +128,25 @@ public:
   virtual const std::vector<cv::Rect>& cells() const = 0;
 
   const FeatureParams& params() const { return params_; }
+  /// The camera of the input images.
   const CameraIntrinsics& camera() const { return camera_; }
+  /// The camera of the working level (pyramidIntrinsics); the cells are in its pixels.
+  const CameraIntrinsics& workCamera() const { return work_; }
+  int pyramidLevel() const { return level_; }
   /// Checks type and size of an input image; throws std::invalid_argument naming what to fix.
   void checkImage(const cv::Mat& image, const char* what) const;
 
 protected:
   Feature(const FeatureParams& params, const CameraIntrinsics& camera);
+  /// The input as float (BGR for colour features, else gray), reduced to the working level.
+  /// Allocation-free once warm.
+  const cv::Mat& workImage(const cv::Mat& image);
   FeatureParams params_;
   bool colour_ = false;  ///< the registry's colour flag of params_.type
+  int level_ = 0;              ///< working pyramid level
+  double work_sigma_ = 0.0;    ///< blur left to apply at the working level [px]
+  CameraIntrinsics work_;      ///< intrinsics at the working level
+  cv::Mat pyr_[5], pyr_tmp_;   ///< float input and its pyramid levels
   CameraIntrinsics camera_;
   bool has_desired_ = false;
 };
@@ -139,9 +156,19 @@ protected:
 void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera, const cv::Mat& image,
                      const cv::Mat& desired, Eigen::VectorXd& e, Eigen::MatrixXd& L);
 
+/// Blur [px at the working level] that pyramid_level = -1 leaves at least.
+constexpr double kMinWorkBlur = 1.0;
+/// The working pyramid level of `params` (resolves -1). Throws std::invalid_argument when the
+/// level blurs more than blur_sigma.
+int pyramidLevel(const FeatureParams& params);
+/// The blur [px at the working level] applied after the pyramid: sqrt(sigma^2 - pyramidVariance) / 2^level.
+double workBlur(const FeatureParams& params);
+/// The intrinsics of an image reduced `level` times by pyrDownFloat.
+CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level);
+
 /// The cell rectangles of a grid over the usable image (a margin of `border` pixels, where
 /// derivatives are not defined, is excluded).
 std::vector<cv::Rect> cellGrid(int width, int height, int rows, int cols, double overlap, int border);
-/// Margin [px] a feature leaves at the image border for its filters.
+/// Margin [px at the working level] a feature leaves at the image border for its filters.
 int featureBorder(const FeatureParams& params);
 }  // namespace hbvs

@@ -31,3 +31,16 @@ void centralDiffCyclic(const cv::Mat& in, cv::Mat& du, cv::Mat& dv, float period
 /// (the standard hexcone HSV). Hue is set to 0 where the pixel is gray (max == min).
 void bgrToHsv(const cv::Mat& bgr, cv::Mat& hue, cv::Mat& sat, cv::Mat& val);
 }  // namespace hbvs
+
+namespace hbvs
+{
+/// One level of a Gaussian pyramid of a CV_32FC1 or CV_32FC3 image: the 5-tap binomial filter
+/// [1 4 6 4 1] / 16 (sigma 1 px at the input's resolution), border replicated, then every other
+/// row and column: out is ((cols + 1) / 2) x ((rows + 1) / 2) and its pixel (u, v) is the input's
+/// (2u, 2v), so the intrinsics halve (fx/2, cx/2). Hand-written (cv::pyrDown allocates its row
+/// buffers on every call); `tmp` is the caller's scratch buffer, so a warm call does not allocate.
+void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp);
+
+/// Variance [full-resolution px^2] of the blur that `level` pyrDownFloat steps apply: (4^level - 1) / 3.
+double pyramidVariance(int level);
+}  // namespace hbvs

@@ -152,7 +152,8 @@ void ConvergenceParams::validate() const
   requireRange("converged_angular", settled_angular, 0.0, 10.0, "rad/s");
   requireRange("max_relative_residual", max_relative_residual, 0.0, 1.0);
   requireRange("noise_factor", noise_factor, 0.0, 1e6);
-  requireAbove("goal_tolerance", goal_tolerance, 0.0, 10.0, "m");
+  requireAbove("goal_linear", goal_linear, 0.0, 10.0, "m");
+  requireAbove("goal_angular", goal_angular, 0.0, 10.0, "rad");
   requireRange("min_valid_fraction", min_valid_fraction, 0.0, 1.0);
 }
 
@@ -180,24 +181,24 @@ bool reduced(const FeatureResult& r, const DofMask& mask, MatR& Hr, VecR& gr, in
 }
 }  // namespace
 
-double gaussNewtonDistance(const FeatureResult& r, const DofMask& mask, double depth)
+Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask)
 {
+  const Vector6 inf = Vector6::Constant(std::numeric_limits<double>::infinity());
   MatR Hr;
   VecR gr;
   int idx[6], n = 0;
   if (!reduced(r, mask, Hr, gr, idx, n))
-    return std::numeric_limits<double>::infinity();
+    return inf;
+  Vector6 step = Vector6::Zero();
   if (gr.squaredNorm() == 0.0)
-    return 0.0;
+    return step;
   Eigen::LDLT<MatR> ldlt(Hr);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
-    return std::numeric_limits<double>::infinity();
-  VecR x = ldlt.solve(gr);
+    return inf;
+  const VecR x = ldlt.solve(gr);
   for (int i = 0; i < n; ++i)
-    if (idx[i] >= 3)
-      x[i] *= depth;
-  const double d = x.norm();
-  return std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
+    step[idx[i]] = -x[i];
+  return step.allFinite() ? step : inf;
 }
 
 double unexplainedFraction(const FeatureResult& r, const DofMask& mask)
@@ -227,15 +228,16 @@ ConvergenceMonitor::ConvergenceMonitor(const ConvergenceParams& params) : params
 void ConvergenceMonitor::reset()
 {
   v_sum_.setZero();
+  s_sum_.setZero();
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
   reason_[0] = '\0';
-  unexplained_ = noise_ratio_ = first_ = goal_distance_ = 0.0;
+  unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = 0.0;
   relative_ = 1.0;
 }
 
-ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask, double depth)
+ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask)
 {
   reason_[0] = '\0';
   const int cells = static_cast<int>(r.error.size());
@@ -257,9 +259,13 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   if (count_ == 0)
     first_ = r.residual;
   // Running means of the last `window` frames (image noise makes single frames jitter).
+  Vector6 step = gaussNewtonStep(r, mask);
+  if (!step.allFinite())
+    step.setConstant(1e9);  // unobservable: never at the goal, and the window stays finite
   const int w = params_.window;
   if (count_ == w)
   {
+    s_sum_ -= s_ring_[next_];
     v_sum_ -= v_ring_[next_];
     r_sum_ -= r_ring_[next_];
     d_sum_ -= d_ring_[next_];
@@ -267,6 +273,8 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   else
     ++count_;
   v_ring_[next_] = v;
+  s_ring_[next_] = step;
+  s_sum_ += step;
   r_ring_[next_] = r.residual;
   d_ring_[next_] = change;
   v_sum_ += v;
@@ -274,7 +282,9 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   d_sum_ += change;
   next_ = (next_ + 1) % w;
   unexplained_ = unexplainedFraction(r, mask);
-  goal_distance_ = gaussNewtonDistance(r, mask, depth);
+  const Vector6 mean_step = s_sum_ / count_;
+  goal_linear_ = mean_step.head<3>().norm();
+  goal_angular_ = mean_step.tail<3>().norm();
   const double noise = d_sum_ / count_, resid = r_sum_ / count_;
   noise_ratio_ = noise > 0.0 ? resid / noise : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   relative_ = first_ > 0.0 ? resid / first_ : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
@@ -285,7 +295,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
     return outcome_ = ServoOutcome::Running;
   const bool at_noise = r.error_is_residual && noise_ratio_ <= params_.noise_factor;
   const bool low = relative_ <= params_.max_relative_residual || at_noise;
-  if (low && goal_distance_ <= params_.goal_tolerance)
+  if (low && goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular)
     return outcome_ = ServoOutcome::Converged;
   if (!low)
     std::snprintf(reason_, sizeof(reason_),
@@ -295,9 +305,10 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
                   relative_, params_.max_relative_residual, noise_ratio_, 100.0 * unexplained_);
   else
     std::snprintf(reason_, sizeof(reason_),
-                  "the motion settled but the undamped Gauss-Newton step says %.3g mm remain (goal tolerance %.3g "
-                  "mm): the damping holds the servo in a weak direction of the cost",
-                  1e3 * goal_distance_, 1e3 * params_.goal_tolerance);
+                  "the motion settled but the undamped Gauss-Newton step says %.3g mm and %.3g deg remain (goal "
+                  "tolerance %.3g mm, %.3g deg): the damping holds the servo in a weak direction of the cost",
+                  1e3 * goal_linear_, goal_angular_ * 180.0 / M_PI, 1e3 * params_.goal_linear,
+                  params_.goal_angular * 180.0 / M_PI);
   return outcome_ = ServoOutcome::Stalled;
 }
 }  // namespace hbvs

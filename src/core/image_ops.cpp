@@ -1,5 +1,6 @@
 #include "hbvs/image_ops.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -225,5 +226,52 @@ void bgrToHsv(const cv::Mat& bgr, cv::Mat& hue, cv::Mat& sat, cv::Mat& val)
       h[c] = hh;
     }
   }
+}
+}  // namespace hbvs
+
+namespace hbvs
+{
+void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
+{
+  if (in.empty() || (in.type() != CV_32FC1 && in.type() != CV_32FC3))
+    throw std::invalid_argument("pyrDownFloat needs a CV_32FC1 or CV_32FC3 image");
+  const int ch = in.channels(), W = in.cols, H = in.rows, w = (W + 1) / 2, h = (H + 1) / 2;
+  // Horizontal pass at every input row, only at the kept columns.
+  tmp.create(H, w, in.type());
+  for (int r = 0; r < H; ++r)
+  {
+    const float* p = in.ptr<float>(r);
+    float* o = tmp.ptr<float>(r);
+    for (int u = 0; u < w; ++u)
+    {
+      const int c = 2 * u;
+      const int c0 = std::max(c - 2, 0), c1 = std::max(c - 1, 0), c3 = std::min(c + 1, W - 1),
+                c4 = std::min(c + 2, W - 1);
+      for (int k = 0; k < ch; ++k)
+        o[ch * u + k] = (p[ch * c0 + k] + p[ch * c4 + k] + 4.f * (p[ch * c1 + k] + p[ch * c3 + k]) +
+                         6.f * p[ch * c + k]) *
+                        (1.f / 16.f);
+    }
+  }
+  // Vertical pass at the kept rows.
+  out.create(h, w, in.type());
+  const int n = w * ch;
+  for (int v = 0; v < h; ++v)
+  {
+    const int r = 2 * v;
+    const float* a = tmp.ptr<float>(std::max(r - 2, 0));
+    const float* b = tmp.ptr<float>(std::max(r - 1, 0));
+    const float* c = tmp.ptr<float>(r);
+    const float* d = tmp.ptr<float>(std::min(r + 1, H - 1));
+    const float* e = tmp.ptr<float>(std::min(r + 2, H - 1));
+    float* o = out.ptr<float>(v);
+    for (int i = 0; i < n; ++i)
+      o[i] = (a[i] + e[i] + 4.f * (b[i] + d[i]) + 6.f * c[i]) * (1.f / 16.f);
+  }
+}
+
+double pyramidVariance(int level)
+{
+  return (std::pow(4.0, level) - 1.0) / 3.0;
 }
 }  // namespace hbvs

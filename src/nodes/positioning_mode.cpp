@@ -14,7 +14,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     hbvs::ControlParams law = cparams_;
     law.mu = damping_.update(result_.residual);
     v = hbvs::computeVelocity(result_.H, result_.g, law, &solved);
-    const hbvs::ServoOutcome outcome = monitor_.update(result_, v, cparams_.dof_mask, fparams_.depth);
+    const hbvs::ServoOutcome outcome = monitor_.update(result_, v, cparams_.dof_mask);
     if (outcome == hbvs::ServoOutcome::Fault)
       throw std::invalid_argument(std::string("feature ") + fparams_.type + ": " + monitor_.reason());
     if (!solved || !v.allFinite())

@@ -462,7 +462,8 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.valid_cells = result_.valid_cells;
   s.unexplained_residual = monitor_.unexplained();
   s.noise_ratio = monitor_.noiseRatio();
-  s.goal_distance = monitor_.goalDistance();
+  s.goal_linear = monitor_.goalLinear();
+  s.goal_angular = monitor_.goalAngular();
   s.iteration = iteration_;
   s.computation_time = last_time_;
   s.camera_velocity = tf2::toMsg(last_v_);

@@ -53,7 +53,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.settled_angular = required<double>(pnh, "converged_angular");
   m.max_relative_residual = required<double>(pnh, "max_relative_residual");
   m.noise_factor = required<double>(pnh, "noise_factor");
-  m.goal_tolerance = required<double>(pnh, "goal_tolerance");
+  m.goal_linear = required<double>(pnh, "goal_linear");
+  m.goal_angular = required<double>(pnh, "goal_angular");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
   m.validate();
 

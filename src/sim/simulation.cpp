@@ -47,15 +47,17 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       res.velocities.push_back(v);
       res.errors.push_back(poseError(desired, camera.pose()));
     }
-    res.outcome = monitor.update(fr, v, control.dof_mask, feature.params().depth);
+    res.outcome = monitor.update(fr, v, control.dof_mask);
     res.unexplained = monitor.unexplained();
     res.relative_residual = monitor.relativeResidual();
     res.noise_ratio = monitor.noiseRatio();
-    res.goal_distance = monitor.goalDistance();
+    res.goal_linear = monitor.goalLinear();
+    res.goal_angular = monitor.goalAngular();
     if (params.record)
     {
       res.residuals.push_back(fr.residual);
-      res.goal_distances.push_back(res.goal_distance);
+      res.goal_linears.push_back(res.goal_linear);
+      res.goal_angulars.push_back(res.goal_angular);
       // Eigenvalues of H with rotations counted at the depth (S^-1 H S^-1): its conditioning.
       Matrix6 Hs = fr.H;
       const double z = feature.params().depth;

@@ -49,6 +49,9 @@ struct Options
   bool adaptive = false;                                    // adaptive LM damping (DampingParams)
   double mu_min = 1e-4;
   bool hellinger = true;                                    // FeatureParams::hellinger
+  int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
+  double overlap = 0.0;                                     // FeatureParams::cell_overlap
+  int pyramid = 0;                                          // FeatureParams::pyramid_level
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -90,6 +93,8 @@ Options (defaults are the paper's where it gives them):
                        (AdaptiveDamping, from --mu down to --mu-min) (fixed)
   --mu-min M           (0.0001)
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
+  --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (0)     --bins N (0: the paper's)
+  --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic) (0)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
@@ -137,27 +142,27 @@ struct Result
   double unexplained = 0;  // its unexplainedFraction at the end
   double relative = 1;     // its relativeResidual at the end
   double noise_ratio = 0;  // its noiseRatio at the end
-  double gn_mm = 0;        // its goalDistance at the end [mm]
+  double gn_mm = 0, gn_deg = 0;  // its goalLinear [mm], goalAngular [deg] at the end
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm";
+    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg";
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm);
+                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm, r.gn_deg);
   return buf;
 }
 
 bool fromCsv(const std::string& line, Result& r)
 {
   const std::vector<std::string> f = split(line, ',');
-  if (f.size() != 21 || f[0] == "method")
+  if (f.size() != 22 || f[0] == "method")
     return false;
   r.method = f[0];
   r.step = std::stoi(f[1]);
@@ -176,6 +181,7 @@ bool fromCsv(const std::string& line, Result& r)
   r.relative = std::stod(f[18]);
   r.noise_ratio = std::stod(f[19]);
   r.gn_mm = std::stod(f[20]);
+  r.gn_deg = std::stod(f[21]);
   return true;
 }
 
@@ -288,6 +294,11 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   fp.depth = o.depth;
   fp.blur_sigma = o.blur;
   fp.hellinger = o.hellinger;
+  fp.grid_rows = o.grid_rows;
+  fp.grid_cols = o.grid_cols;
+  fp.cell_overlap = o.overlap;
+  fp.bins = o.bins;
+  fp.pyramid_level = o.pyramid;
   auto feature = Feature::create(fp, cam);
   ControlParams cp;
   cp.lambda = o.gain;
@@ -298,8 +309,6 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   cp.max_angular = o.max_angular;
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
-  pp.convergence.settled_linear = 1e-5;
-  pp.convergence.settled_angular = 1e-4;
   pp.stop_when_settled = true;
   r.illumination =
       o.illumination ? 1.0 - (1.0 - o.illumination_last) * (o.steps > 1 ? double(j.step) / (o.steps - 1) : 1.0) : 1.0;
@@ -310,16 +319,16 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   if (trace)
   {
     std::ofstream t(o.trace);
-    t << "iteration,cost,residual,mu,v_linear,v_angular,translation_mm,rotation_deg,gauss_newton_mm,"
+    t << "iteration,cost,residual,mu,v_linear,v_angular,translation_mm,rotation_deg,gauss_newton_mm,gauss_newton_deg,"
          "h_eig0,h_eig1,h_eig2,h_eig3,h_eig4,h_eig5\n";
     for (size_t k = 0; k < res.costs.size(); ++k)
     {
       char line[512];
       const Vector6& ev = res.h_eigen[k];
-      std::snprintf(line, sizeof(line), "%zu,%.9g,%.9g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
+      std::snprintf(line, sizeof(line), "%zu,%.9g,%.9g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
                     k, res.costs[k], res.residuals[k], res.mus[k], res.velocities[k].head<3>().norm(),
                     res.velocities[k].tail<3>().norm(), 1e3 * res.errors[k].translation, res.errors[k].rotation / d,
-                    1e3 * res.goal_distances[k], ev[0], ev[1], ev[2], ev[3], ev[4], ev[5]);
+                    1e3 * res.goal_linears[k], res.goal_angulars[k] / d, ev[0], ev[1], ev[2], ev[3], ev[4], ev[5]);
       t << line;
     }
   }
@@ -331,7 +340,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.unexplained = res.unexplained;
   r.relative = res.relative_residual;
   r.noise_ratio = res.noise_ratio;
-  r.gn_mm = 1e3 * res.goal_distance;
+  r.gn_mm = 1e3 * res.goal_linear;
+  r.gn_deg = res.goal_angular / d;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -456,6 +466,20 @@ int main(int argc, char** argv)
           throw std::invalid_argument("--error: hellinger or matusita, got '" + e + "'");
         o.hellinger = e == "hellinger";
       }
+      else if (a == "--grid")
+      {
+        const std::vector<std::string> g = split(next(), 'x');
+        if (g.size() != 2)
+          throw std::invalid_argument("--grid needs RxC, e.g. 6x6");
+        o.grid_rows = static_cast<int>(num(g[0].c_str(), "--grid"));
+        o.grid_cols = static_cast<int>(num(g[1].c_str(), "--grid"));
+      }
+      else if (a == "--pyramid")
+        o.pyramid = static_cast<int>(num(next(), "--pyramid"));
+      else if (a == "--overlap")
+        o.overlap = num(next(), "--overlap");
+      else if (a == "--bins")
+        o.bins = static_cast<int>(num(next(), "--bins"));
       else if (a == "--trace")
         o.trace = next();
       else if (a == "--max-linear")

@@ -63,10 +63,10 @@ TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
   ConvergenceMonitor m;
   Twist v0 = Twist::Zero();
   v0[2] = 0.01;  // the servo moved at the start
-  m.update(start, v0, kAll6, 1.0);
+  m.update(start, v0, kAll6);
   for (int k = 0; k < m.params().window - 1; ++k)
-    EXPECT_EQ(m.update(r, Twist::Zero(), kAll6, 1.0), ServoOutcome::Running) << "the start is still in the window";
-  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6, 1.0), ServoOutcome::Converged);
+    EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the start is still in the window";
+  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Converged);
   EXPECT_LT(m.relativeResidual(), 1e-5);
   EXPECT_STREQ(m.reason(), "");
 }
@@ -77,10 +77,10 @@ TEST(Convergence, ResidualThatDidNotFallEnoughIsAStall)
   const Eigen::MatrixXd L = randomL(11);
   const Vector6 dr = Vector6::Constant(1e-3);
   ConvergenceMonitor m;
-  m.update(synthetic(L, dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+  m.update(synthetic(L, dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
   ServoOutcome o = ServoOutcome::Running;
   for (int k = 0; k < 20; ++k)
-    o = m.update(synthetic(L, std::sqrt(0.1) * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+    o = m.update(synthetic(L, std::sqrt(0.1) * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
   EXPECT_NEAR(m.relativeResidual(), 0.1, 1e-9);
   EXPECT_EQ(o, ServoOutcome::Stalled);
 }
@@ -93,7 +93,7 @@ TEST(Convergence, MovingIsRunning)
   Twist v = Twist::Zero();
   v[0] = 1e-3;  // 1 mm/s: not settled
   for (int k = 0; k < 30; ++k)
-    EXPECT_EQ(m.update(r, v, kAll6, 1.0), ServoOutcome::Running);
+    EXPECT_EQ(m.update(r, v, kAll6), ServoOutcome::Running);
 }
 
 TEST(Convergence, UnexplainedResidualIsAStall)
@@ -109,7 +109,7 @@ TEST(Convergence, UnexplainedResidualIsAStall)
   ConvergenceMonitor m;
   ServoOutcome o = ServoOutcome::Running;
   for (int k = 0; k < 20; ++k)
-    o = m.update(r, Twist::Zero(), kAll6, 1.0);  // the same residual every frame: no noise
+    o = m.update(r, Twist::Zero(), kAll6);  // the same residual every frame: no noise
   EXPECT_EQ(o, ServoOutcome::Stalled);
   EXPECT_NE(std::string(m.reason()).find("local minimum"), std::string::npos) << m.reason();
 }
@@ -127,7 +127,7 @@ TEST(Convergence, ResidualAtTheNoiseFloorConverges)
     Eigen::VectorXd z(36);
     for (int i = 0; i < 36; ++i)
       z[i] = 1e-3 * n(rng);
-    o = m.update(synthetic(L, Vector6::Zero(), orthogonalTo(L, z)), Twist::Zero(), kAll6, 1.0);
+    o = m.update(synthetic(L, Vector6::Zero(), orthogonalTo(L, z)), Twist::Zero(), kAll6);
   }
   EXPECT_GT(m.unexplained(), 0.99);
   EXPECT_LT(m.noiseRatio(), m.params().noise_factor);
@@ -149,7 +149,7 @@ TEST(Convergence, NoiseFloorOnlyForResidualErrorVectors)
       z[i] = 1e-3 * n(rng);
     FeatureResult r = synthetic(L, Vector6::Zero(), orthogonalTo(L, z));
     r.error_is_residual = false;
-    o = m.update(r, Twist::Zero(), kAll6, 1.0);
+    o = m.update(r, Twist::Zero(), kAll6);
   }
   EXPECT_EQ(o, ServoOutcome::Stalled);
 }
@@ -159,7 +159,7 @@ TEST(Convergence, TooFewValidCellsIsAFault)
   FeatureResult r = synthetic(randomL(5), Vector6::Zero(), Eigen::VectorXd::Zero(36));
   r.valid_cells = 3;
   ConvergenceMonitor m;
-  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6, 1.0), ServoOutcome::Fault);
+  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Fault);
   EXPECT_NE(std::string(m.reason()).find("3 of 36 cells"), std::string::npos) << m.reason();
 }
 
@@ -208,17 +208,18 @@ TEST(Convergence, ColourFeatureOnAGrayViewIsAFaultInTheLoop)
   EXPECT_EQ(res.iterations, 1);
 }
 
-TEST(Convergence, GaussNewtonDistanceIsThePoseLeft)
+TEST(Convergence, GaussNewtonStepIsThePoseLeft)
 {
-  // e = L dr: the undamped step recovers dr exactly (rotations counted at the depth).
+  // e = L dr: the undamped step recovers -dr exactly, on the servoed DoF only.
   const Eigen::MatrixXd L = randomL(13);
   Vector6 dr;
   dr << 2e-3, -1e-3, 0.5e-3, 1e-3, -2e-3, 0.5e-3;
   const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
-  const double Z = 0.8;
-  Vector6 s = dr;
-  s.tail<3>() *= Z;
-  EXPECT_NEAR(gaussNewtonDistance(r, kAll6, Z), s.norm(), 1e-12);
+  EXPECT_LT((gaussNewtonStep(r, kAll6) + dr).norm(), 1e-12);
+  const DofMask wy{{false, false, false, false, true, false}};
+  const Vector6 s = gaussNewtonStep(r, wy);
+  EXPECT_EQ(s[0], 0.0);
+  EXPECT_NE(s[4], 0.0);
 }
 
 TEST(Convergence, SettledInAWeakDirectionIsAStall)
@@ -231,12 +232,12 @@ TEST(Convergence, SettledInAWeakDirectionIsAStall)
   far << 0.05, 0.05, 0.05, 0.05, 0.05, 0.05;
   near[0] = 5e-3;
   ConvergenceMonitor m;
-  m.update(synthetic(L, far, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+  m.update(synthetic(L, far, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
   ServoOutcome o = ServoOutcome::Running;
   for (int k = 0; k < 20; ++k)
-    o = m.update(synthetic(L, near, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6, 1.0);
+    o = m.update(synthetic(L, near, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
   EXPECT_LT(m.relativeResidual(), m.params().max_relative_residual);
-  EXPECT_NEAR(m.goalDistance(), 5e-3, 1e-9);
+  EXPECT_NEAR(m.goalLinear(), 5e-3, 1e-9);
   EXPECT_EQ(o, ServoOutcome::Stalled);
   EXPECT_NE(std::string(m.reason()).find("Gauss-Newton"), std::string::npos) << m.reason();
 }

@@ -1,5 +1,6 @@
 #include "hbvs/feature.h"
 #include "hbvs/control_law.h"
+#include "hbvs/image_ops.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
@@ -233,6 +234,94 @@ TEST_P(InteractionMatrix, MatchesFiniteDifferences)
 
 INSTANTIATE_TEST_SUITE_P(AllFeatures, InteractionMatrix, ::testing::ValuesIn(kAll),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+// The same check on a pyramid level: 640x480 input worked at 320x240 (pyramid_level 1), with the
+// intrinsics halved; a wrong scale of fx or cx would fail it.
+class InteractionMatrixOnAPyramidLevel : public ::testing::TestWithParam<std::string>
+{
+};
+
+TEST_P(InteractionMatrixOnAPyramidLevel, MatchesFiniteDifferences)
+{
+  const std::string t = GetParam();
+  const CameraIntrinsics cam = hbvs_test::camera(640, 480);
+  const Scene s = hbvs_test::planeScene("textures/coffee.png", 1200.0);
+  const Pose desired = hbvs_test::desiredPose();
+  const Pose current = desired * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg);
+  Renderer r;
+  cv::Mat dimg, cimg;
+  r.render(s, cam, desired, CV_32FC3, dimg);
+  r.render(s, cam, current, CV_32FC3, cimg);
+  FeatureParams p = paramsFor(t);
+  p.blur_sigma = 4.0;
+  p.pyramid_level = 1;
+  auto f = Feature::create(p, cam);
+  ASSERT_EQ(f->pyramidLevel(), 1);
+  ASSERT_EQ(f->workCamera().width, 320);
+  f->setDesired(dimg);
+  FeatureResult res;
+  f->compute(cimg, res);
+  EXPECT_EQ(res.valid_cells, f->size());
+  const char* names[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
+  for (int k = 0; k < 6; ++k)
+  {
+    Twist xi = Twist::Zero();
+    xi[k] = 1e-3;
+    const Eigen::VectorXd ep = errorAt(*f, s, cam, current * se3Exp(xi, 1.0), dimg);
+    const Eigen::VectorXd em = errorAt(*f, s, cam, current * se3Exp(-xi, 1.0), dimg);
+    const Eigen::VectorXd fd = (ep - em) / 2e-3;
+    const Eigen::VectorXd an = res.L.col(k);
+    const double cosine = an.dot(fd) / (an.norm() * fd.norm());
+    const double ratio = an.norm() / fd.norm();
+    std::printf("[ %-11s level 1 ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", t.c_str(), names[k], cosine, ratio);
+    EXPECT_GE(cosine, 0.9) << t << " " << names[k];
+    EXPECT_GT(ratio, 0.75) << t << " " << names[k];
+    EXPECT_LT(ratio, 1.33) << t << " " << names[k];
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(HistogramFeatures, InteractionMatrixOnAPyramidLevel, ::testing::ValuesIn(kHistograms),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+TEST(Pyramid, LevelsAndIntrinsics)
+{
+  // pyrDownFloat keeps the input's pixel (2u, 2v) at (u, v): a linear ramp stays exact inside.
+  cv::Mat ramp(9, 11, CV_32FC1), out, tmp;
+  for (int r = 0; r < ramp.rows; ++r)
+    for (int c = 0; c < ramp.cols; ++c)
+      ramp.at<float>(r, c) = 3.f * c + 5.f * r;
+  pyrDownFloat(ramp, out, tmp);
+  ASSERT_EQ(out.cols, 6);
+  ASSERT_EQ(out.rows, 5);
+  for (int v = 1; v < 4; ++v)
+    for (int u = 1; u < 5; ++u)
+      EXPECT_NEAR(out.at<float>(v, u), 3.f * 2 * u + 5.f * 2 * v, 1e-4);
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
+  const CameraIntrinsics c2 = pyramidIntrinsics(cam, 2);
+  EXPECT_EQ(c2.width, 160);
+  EXPECT_EQ(c2.height, 120);
+  EXPECT_DOUBLE_EQ(c2.fx, cam.fx / 4);
+  EXPECT_DOUBLE_EQ(c2.cx, cam.cx / 4);
+  // Automatic level: the deepest with >= kMinWorkBlur px of blur left (6 px at 640x480: level 2).
+  FeatureParams p;
+  p.blur_sigma = 6.0;
+  p.pyramid_level = -1;
+  EXPECT_EQ(pyramidLevel(p), 2);
+  EXPECT_NEAR(workBlur(p), std::sqrt(36.0 - 5.0) / 4.0, 1e-12);
+  p.blur_sigma = 1.5;
+  EXPECT_EQ(pyramidLevel(p), 0);
+  // A level that blurs more than blur_sigma is refused, naming both.
+  p.pyramid_level = 3;
+  try
+  {
+    p.validate();
+    ADD_FAILURE() << "pyramid_level 3 with blur_sigma 1.5 accepted";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("pyramid_level = 3"), std::string::npos) << e.what();
+  }
+}
 
 TEST(Features, IlluminationGainInvarianceOfHogAndHs)
 {

@@ -46,25 +46,28 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
   r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
   for (const std::string& t : featureNames())
+    for (int level : {0, 1})
   {
     FeatureParams p;
     p.type = t;
+    p.blur_sigma = level == 0 ? 2.0 : 2.5;  // level 1 needs blur_sigma >= 1 px
+    p.pyramid_level = level;
     auto f = Feature::create(p, cam);
     f->setDesired(desired);
     FeatureResult res;
     ControlParams cp;
     ConvergenceMonitor monitor;
     f->compute(current, res);  // warm-up: buffers get their size
-    monitor.update(res, computeVelocity(res.H, res.g, cp), cp.dof_mask, p.depth);
+    monitor.update(res, computeVelocity(res.H, res.g, cp), cp.dof_mask);
     const long before = g_allocs.load();
     for (int k = 0; k < 12; ++k)  // more than the monitor's window
     {
       f->compute(current, res);
       const Twist v = computeVelocity(res.H, res.g, cp);
       ASSERT_TRUE(v.allFinite());
-      monitor.update(res, v, cp.dof_mask, p.depth);
+      monitor.update(res, v, cp.dof_mask);
     }
-    EXPECT_EQ(g_allocs.load() - before, 0) << t << ": heap allocations in a warm iteration";
+    EXPECT_EQ(g_allocs.load() - before, 0) << t << " at pyramid level " << level << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);
   }
 }

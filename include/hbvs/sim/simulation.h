@@ -39,11 +39,13 @@ struct PositioningResult
   double unexplained = 0.0;         ///< unexplainedFraction at the last iteration
   double relative_residual = 1.0;   ///< the monitor's relativeResidual at the last iteration
   double noise_ratio = 0.0;         ///< the monitor's noiseRatio at the last iteration
-  double goal_distance = 0.0;       ///< the monitor's goalDistance at the last iteration [m]
+  double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
+  double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
   std::vector<double> costs;        ///< per iteration (record)
   std::vector<double> mus;          ///< the damping used, per iteration (record)
   std::vector<double> residuals;    ///< e^T e, per iteration (record)
-  std::vector<double> goal_distances;  ///< gaussNewtonDistance [m], per iteration (record)
+  std::vector<double> goal_linears;   ///< goalLinear [m], per iteration (record)
+  std::vector<double> goal_angulars;  ///< goalAngular [rad], per iteration (record)
   std::vector<Vector6> h_eigen;     ///< eigenvalues of S^-1 H S^-1 (rotations at the depth), ascending (record)
   std::vector<Twist> velocities;    ///< per iteration (record)
   std::vector<PoseError> errors;    ///< per iteration (record)

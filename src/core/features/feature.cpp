@@ -26,6 +26,50 @@ void FeatureParams::validate() const
   requireRange("hellinger_epsilon", hellinger_epsilon, 0.0, 1.0);
   requireRange("hog_min_gradient", hog_min_gradient, 0.0, 255.0, "gray levels/px");
   requireRange("hog_relative_gradient", hog_relative_gradient, 0.0, 10.0);
+  requireRange("pyramid_level", pyramid_level, -1, 4);
+  pyramidLevel(*this);  // throws when the level blurs more than blur_sigma
+}
+
+int pyramidLevel(const FeatureParams& params)
+{
+  const double s2 = params.blur_sigma * params.blur_sigma;
+  if (params.pyramid_level >= 0)
+  {
+    const double v = pyramidVariance(params.pyramid_level);
+    require(s2 >= v - 1e-12, "pyramid_level = " + std::to_string(params.pyramid_level) + " blurs by " +
+                                 showNumber(std::sqrt(v)) + " px already: blur_sigma (" + showNumber(params.blur_sigma) +
+                                 " px) must be at least that, or choose a lower level (-1: automatic)");
+    return params.pyramid_level;
+  }
+  int level = 0;
+  for (int l = 1; l <= 4; ++l)
+  {
+    const double rest = s2 - pyramidVariance(l);
+    if (rest > 0.0 && std::sqrt(rest) / std::pow(2.0, l) >= kMinWorkBlur)
+      level = l;
+  }
+  return level;
+}
+
+double workBlur(const FeatureParams& params)
+{
+  const int l = pyramidLevel(params);
+  return std::sqrt(std::max(0.0, params.blur_sigma * params.blur_sigma - pyramidVariance(l))) / std::pow(2.0, l);
+}
+
+CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level)
+{
+  CameraIntrinsics c = camera;
+  for (int l = 0; l < level; ++l)
+  {
+    c.fx *= 0.5;
+    c.fy *= 0.5;
+    c.cx *= 0.5;
+    c.cy *= 0.5;
+    c.width = (c.width + 1) / 2;
+    c.height = (c.height + 1) / 2;
+  }
+  return c;
 }
 
 int FeatureParams::effectiveBins() const
@@ -36,7 +80,7 @@ int FeatureParams::effectiveBins() const
 int featureBorder(const FeatureParams& params)
 {
   // blur radius, +1 for first, +1 for second derivatives, +1 so that no cell touches a zeroed edge.
-  return blurRadius(params.blur_sigma) + 3;
+  return blurRadius(workBlur(params)) + 3;
 }
 std::vector<cv::Rect> cellGrid(int width, int height, int rows, int cols, double overlap, int border)
 {
@@ -69,6 +113,21 @@ Feature::Feature(const FeatureParams& params, const CameraIntrinsics& camera) : 
   params_.validate();
   camera_.validate();
   colour_ = needsColour(params_.type);
+  level_ = hbvs::pyramidLevel(params_);
+  work_sigma_ = workBlur(params_);
+  work_ = pyramidIntrinsics(camera_, level_);
+  work_.validate();
+}
+
+const cv::Mat& Feature::workImage(const cv::Mat& image)
+{
+  if (colour_)
+    toBgrFloat(image, pyr_[0]);
+  else
+    toGrayFloat(image, pyr_[0]);
+  for (int l = 0; l < level_; ++l)
+    pyrDownFloat(pyr_[l], pyr_[l + 1], pyr_tmp_);
+  return pyr_[level_];
 }
 void Feature::checkImage(const cv::Mat& image, const char* what) const
 {

@@ -30,8 +30,10 @@
 // A pixel model M provides
 //   static constexpr bool kJoint (2-D histogram), kWeighted (w varies), kFlow (uses M1..M4),
 //   kCyclic1, kCyclic2 (axis wrap-around);
-//   void prepare(const cv::Mat& image, const FeatureParams&, const CameraIntrinsics&, int border):
-//     its planes of one image (allocation-free once warm);
+//   void prepare(const cv::Mat& work, double sigma, const FeatureParams&, const CameraIntrinsics& cam,
+//                int border): its planes of one image, given as float (BGR for colour features) at
+//     the working pyramid level with intrinsics `cam`, still to be blurred by sigma px
+//     (allocation-free once warm);
 //   bool value(r, c, v1, v2, w): bin coordinate(s) and weight of pixel (r, c) (false: ignored);
 //   void coef(r, c, d1, d2, dw): the derivative coefficients (Coef) of v1, v2 and w.
 #pragma once
@@ -139,18 +141,19 @@ public:
     ax2_.init(M::kJoint ? nb : 1, M::kCyclic2);
     nbins_ = M::kJoint ? nb * nb : nb;
     border_ = featureBorder(params_);
-    cells_ = cellGrid(cam.width, cam.height, params_.grid_rows, params_.grid_cols, params_.cell_overlap, border_);
+    const CameraIntrinsics& w = work_;
+    cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.cell_overlap, border_);
     const int n = static_cast<int>(cells_.size());
     pstar_.assign(static_cast<size_t>(n) * nbins_, 0.0);
     wstar_.assign(n, 0.0);
     p_.assign(nbins_, 0.0);
     gcoef_.assign(nbins_, 0.0);
-    xs_.resize(cam.width);
-    ys_.resize(cam.height);
-    for (int u = 0; u < cam.width; ++u)
-      xs_[u] = (u - cam.cx) / cam.fx;
-    for (int v = 0; v < cam.height; ++v)
-      ys_[v] = (v - cam.cy) / cam.fy;
+    xs_.resize(w.width);
+    ys_.resize(w.height);
+    for (int u = 0; u < w.width; ++u)
+      xs_[u] = (u - w.cx) / w.fx;
+    for (int v = 0; v < w.height; ++v)
+      ys_[v] = (v - w.cy) / w.fy;
   }
 
   int size() const override { return static_cast<int>(cells_.size()); }
@@ -159,7 +162,7 @@ public:
   void setDesired(const cv::Mat& image) override
   {
     checkImage(image, "desired");
-    model_.prepare(image, params_, camera_, border_);
+    model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     fillValues();
     for (size_t k = 0; k < cells_.size(); ++k)
       wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_]);
@@ -171,7 +174,7 @@ public:
     if (!has_desired_)
       throw std::invalid_argument("no desired image set");
     checkImage(image, "current");
-    model_.prepare(image, params_, camera_, border_);
+    model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     const int n = size();
     out.error.resize(n);
     out.L.resize(n, 6);
@@ -211,11 +214,11 @@ private:
   /// passes of every cell, and overlapping cells, read them): w = 0 marks an ignored pixel.
   void fillValues()
   {
-    vals_.create(camera_.height, camera_.width, CV_32FC3);
-    for (int r = border_; r < camera_.height - border_; ++r)
+    vals_.create(work_.height, work_.width, CV_32FC3);
+    for (int r = border_; r < work_.height - border_; ++r)
     {
       float* o = vals_.ptr<float>(r);
-      for (int c = border_; c < camera_.width - border_; ++c)
+      for (int c = border_; c < work_.width - border_; ++c)
       {
         double v1 = 0, v2 = 0, w = 0;
         if (!model_.value(r, c, v1, v2, w))

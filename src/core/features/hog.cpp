@@ -39,14 +39,13 @@ inline double unsignedOrientation(double y, double x)
 struct HogModel
 {
   static constexpr bool kJoint = false, kWeighted = true, kFlow = true, kCyclic1 = true, kCyclic2 = false;
-  cv::Mat in_, tmp_, gray_, du_, dv_, duu_, duv_, dvv_;
+  cv::Mat tmp_, gray_, du_, dv_, duu_, duv_, dvv_;
   std::vector<float> kernel_;
   double fx = 0, fy = 0, n = 0, kth = 0, gmin2 = 0;
 
-  void prepare(const cv::Mat& image, const FeatureParams& p, const CameraIntrinsics& cam, int border)
+  void prepare(const cv::Mat& work, double sigma, const FeatureParams& p, const CameraIntrinsics& cam, int border)
   {
-    toGrayFloat(image, in_);
-    gaussianBlur(in_, gray_, p.blur_sigma, tmp_, kernel_);
+    gaussianBlur(work, gray_, sigma, tmp_, kernel_);
     centralDiff(gray_, du_, dv_);
     centralDiff(du_, duu_, duv_);
     centralDiff(dv_, tmp_, dvv_);  // d/du of I_v equals d/dv of I_u for these separable filters

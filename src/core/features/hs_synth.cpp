@@ -11,7 +11,7 @@ namespace
 struct HsSynthModel : IntensityModel
 {
   cv::Mat bgr_, hue_, sat_, val_;
-  void prepare(const cv::Mat& image, const FeatureParams& p, const CameraIntrinsics& cam, int)
+  void prepare(const cv::Mat& work, double sigma, const FeatureParams& p, const CameraIntrinsics& cam, int)
   {
     setScale(p, cam);
     // IV-A3: I = (H + S) / 2 normalised to 0..255 (H scaled from [0, 360) to [0, 255]).
@@ -20,8 +20,7 @@ struct HsSynthModel : IntensityModel
     // pixels give I = S / 2 and the synthesised image stays continuous.
     // The colour image is smoothed first (blurring the synthesised plane instead smears its
     // hue-wrap steps into wide ramps, which measured far worse).
-    toBgrFloat(image, in_);
-    gaussianBlur(in_, bgr_, p.blur_sigma, tmp_, kernel_);
+    gaussianBlur(work, bgr_, sigma, tmp_, kernel_);
     bgrToHsv(bgr_, hue_, sat_, val_);
     gray_.create(hue_.size(), CV_32FC1);
     for (int r = 0; r < gray_.rows; ++r)

@@ -13,11 +13,11 @@ namespace
 struct HsModel
 {
   static constexpr bool kJoint = true, kWeighted = true, kFlow = false, kCyclic1 = true, kCyclic2 = false;
-  cv::Mat in_, tmp_, bgr_, hue_, sat_, val_, hu_, hv_, su_, sv_;
+  cv::Mat tmp_, bgr_, hue_, sat_, val_, hu_, hv_, su_, sv_;
   std::vector<float> kernel_;
   double kh = 0, ks = 0, fx = 0, fy = 0, nh = 0, slo = 0, shi = 0;
 
-  void prepare(const cv::Mat& image, const FeatureParams& p, const CameraIntrinsics& cam, int)
+  void prepare(const cv::Mat& work, double sigma, const FeatureParams& p, const CameraIntrinsics& cam, int)
   {
     const int nb = p.effectiveBins();
     kh = nb / 360.0;
@@ -27,8 +27,7 @@ struct HsModel
     nh = nb;
     slo = p.hs_saturation_low;
     shi = p.hs_saturation_high;
-    toBgrFloat(image, in_);
-    gaussianBlur(in_, bgr_, p.blur_sigma, tmp_, kernel_);
+    gaussianBlur(work, bgr_, sigma, tmp_, kernel_);
     bgrToHsv(bgr_, hue_, sat_, val_);
     centralDiffCyclic(hue_, hu_, hv_, 360.f);
     centralDiff(sat_, su_, sv_);

@@ -14,7 +14,7 @@ namespace features
 struct IntensityModel
 {
   static constexpr bool kJoint = false, kWeighted = false, kFlow = false, kCyclic1 = false, kCyclic2 = false;
-  cv::Mat in_, tmp_, gray_, du_, dv_;
+  cv::Mat tmp_, gray_, du_, dv_;
   std::vector<float> kernel_;
   double k = 0, kx = 0, ky = 0, vmax = 0;
 
@@ -27,11 +27,10 @@ struct IntensityModel
     ky = k * cam.fy;
     vmax = nb - 1;
   }
-  void prepare(const cv::Mat& image, const FeatureParams& p, const CameraIntrinsics& cam, int)
+  void prepare(const cv::Mat& work, double sigma, const FeatureParams& p, const CameraIntrinsics& cam, int)
   {
     setScale(p, cam);
-    toGrayFloat(image, in_);
-    gaussianBlur(in_, gray_, p.blur_sigma, tmp_, kernel_);
+    gaussianBlur(work, gray_, sigma, tmp_, kernel_);
     centralDiff(gray_, du_, dv_);
   }
   inline bool value(int r, int c, double& v1, double& v2, double& w) const

@@ -28,10 +28,12 @@ public:
   PhotometricFeature(const FeatureParams& p, const CameraIntrinsics& cam) : Feature(p, cam)
   {
     border_ = featureBorder(params_);
-    cells_ = cellGrid(cam.width, cam.height, params_.grid_rows, params_.grid_cols, 0.0, border_);
-    xs_.resize(cam.width);
-    for (int u = 0; u < cam.width; ++u)
-      xs_[u] = (u - cam.cx) / cam.fx;
+    const CameraIntrinsics& w = work_;
+    (void)cam;
+    cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, 0.0, border_);
+    xs_.resize(w.width);
+    for (int u = 0; u < w.width; ++u)
+      xs_[u] = (u - w.cx) / w.fx;
   }
   int size() const override { return static_cast<int>(cells_.size()); }
   const std::vector<cv::Rect>& cells() const override { return cells_; }
@@ -39,8 +41,7 @@ public:
   void setDesired(const cv::Mat& image) override
   {
     checkImage(image, "desired");
-    toGrayFloat(image, in_);
-    gaussianBlur(in_, desired_, params_.blur_sigma, tmp_, kernel_);
+    gaussianBlur(workImage(image), desired_, work_sigma_, tmp_, kernel_);
     has_desired_ = true;
   }
 
@@ -49,8 +50,7 @@ public:
     if (!has_desired_)
       throw std::invalid_argument("no desired image set");
     checkImage(image, "current");
-    toGrayFloat(image, in_);
-    gaussianBlur(in_, gray_, params_.blur_sigma, tmp_, kernel_);
+    gaussianBlur(workImage(image), gray_, work_sigma_, tmp_, kernel_);
     centralDiff(gray_, du_, dv_);
     const int n = size();
     out.error.resize(n);
@@ -59,7 +59,7 @@ public:
     double acc[27] = {0};  // 21 of H (upper triangle, row-major), 6 of g
     double sse = 0.0;
     long count = 0;
-    const double iz = 1.0 / params_.depth, fx = camera_.fx, fy = camera_.fy;
+    const double iz = 1.0 / params_.depth, fx = work_.fx, fy = work_.fy;
     for (int k = 0; k < n; ++k)
     {
       const cv::Rect& rc = cells_[k];
@@ -70,7 +70,7 @@ public:
         const float* Is = desired_.ptr<float>(r);
         const float* gu = du_.ptr<float>(r);
         const float* gv = dv_.ptr<float>(r);
-        const double y = (r - camera_.cy) / fy;
+        const double y = (r - work_.cy) / fy;
         for (int c = rc.x; c < rc.x + rc.width; ++c)
         {
           const double e = static_cast<double>(I[c]) - Is[c];
@@ -112,7 +112,7 @@ private:
   std::vector<cv::Rect> cells_;
   std::vector<double> xs_;
   std::vector<float> kernel_;
-  cv::Mat in_, tmp_, gray_, desired_, du_, dv_;
+  cv::Mat tmp_, gray_, desired_, du_, dv_;
 };
 }  // namespace
 
@@ -125,6 +125,8 @@ std::unique_ptr<Feature> createPhotometric(const FeatureParams& params, const Ca
 void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera, const cv::Mat& image,
                      const cv::Mat& desired, Eigen::VectorXd& e, Eigen::MatrixXd& L)
 {
+  if (pyramidLevel(params) != 0)
+    throw std::invalid_argument("photometricFull works at full resolution: set pyramid_level = 0");
   cv::Mat a, b, ga, gb, tmp, du, dv;
   std::vector<float> kernel;
   toGrayFloat(image, a);
