@@ -95,7 +95,7 @@ struct FeatureResult
   double residual = 0.0;        ///< e^T e of the residual that H and g are made of (H = L^T L, g = L^T e)
   bool error_is_residual = true;  ///< `error` is that residual (false: photometric, whose error is per-cell MSE)
   double cost = 0.0;            ///< sum of the cells' Matusita distances (histograms) or mean squared difference (photometric)
-  int valid_cells = 0;          ///< cells with a defined histogram in both images
+  int valid_cells = 0;          ///< cells with a defined histogram in both images and texture in the desired one (kMinCellTexture)
 };
 
 /// A visual feature: set the desired image once, then compute the error and interaction
@@ -155,6 +155,11 @@ protected:
 /// Rows follow the valid pixels in row-major order.
 void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera, const cv::Mat& image,
                      const cv::Mat& desired, Eigen::VectorXd& e, Eigen::MatrixXd& L);
+
+/// A cell of the desired image whose feature value changes by less than this per pixel on
+/// average (histograms: bins per px, photometric: gray levels per px) has nothing to see: it is
+/// not valid, so that a textureless or colourless view is a fault, never a zero cost.
+constexpr double kMinCellTexture = 0.01;
 
 /// Blur [px at the working level] that pyramid_level = -1 leaves at least.
 constexpr double kMinWorkBlur = 1.0;

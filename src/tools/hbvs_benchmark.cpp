@@ -37,6 +37,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
   hbvs::FeatureParams fp;
   fp.type = type;
   fp.blur_sigma = 2.0 * w / 320.0;
+  fp.pyramid_level = static_cast<int>(state.range(1));  // 0: full resolution, -1: automatic
   auto f = hbvs::Feature::create(fp, cam);
   hbvs::Renderer r;
   cv::Mat desired, current;
@@ -53,7 +54,9 @@ void servoIteration(benchmark::State& state, const std::string& type)
     hbvs::Twist v = hbvs::computeVelocity(res.H, res.g, cp);
     benchmark::DoNotOptimize(v);
   }
-  state.SetLabel(std::to_string(w) + "x" + std::to_string(h));
+  state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.blur_sigma).substr(0, 3) +
+                 " px, worked at " + std::to_string(f->workCamera().width) + "x" +
+                 std::to_string(f->workCamera().height));
 }
 
 void render(benchmark::State& state)
@@ -132,8 +135,11 @@ int main(int argc, char** argv)
   cv::setNumThreads(1);  // single core, as the numbers in the README
   for (const std::string& name : hbvs::featureNames())
     benchmark::RegisterBenchmark(("servoIteration/" + name).c_str(), servoIteration, name)
-        ->Arg(320)
-        ->Arg(640)
+        ->ArgNames({"width", "pyramid"})
+        ->Args({320, 0})
+        ->Args({640, 0})
+        ->Args({640, -1})
+        ->Args({1280, -1})
         ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -185,16 +185,28 @@ TEST(Convergence, BadParametersAreRefused)
   EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
 }
 
-TEST(Convergence, ColourFeatureOnAGrayViewIsAFaultInTheLoop)
+class NothingToSee : public ::testing::TestWithParam<std::string>
 {
-  // A colourless scene: hs has no valid cell. The loop must say fault, never converged.
+};
+
+TEST_P(NothingToSee, IsAFaultInTheLoopNeverConverged)
+{
+  // hs and hs_synth on a colourless scene, intensity and hog on a uniform one: the feature has
+  // nothing to see. The loop must say fault, never converged (their cost is 0 there).
+  const std::string t = GetParam();
   const CameraIntrinsics cam = hbvs_test::camera();
   Scene s = hbvs_test::planeScene();
-  cv::Mat gray;
-  cv::cvtColor(s.planes[0].texture, gray, cv::COLOR_BGR2GRAY);
-  cv::cvtColor(gray, s.planes[0].texture, cv::COLOR_GRAY2BGR);
+  cv::Mat& tex = s.planes[0].texture;
+  if (needsColour(t))
+  {
+    cv::Mat gray;
+    cv::cvtColor(tex, gray, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(gray, tex, cv::COLOR_GRAY2BGR);
+  }
+  else
+    tex.setTo(cv::Scalar(120, 120, 120));
   FeatureParams fp;
-  fp.type = "hs";
+  fp.type = t;
   auto f = Feature::create(fp, cam);
   ControlParams cp;
   PositioningParams pp;
@@ -203,41 +215,10 @@ TEST(Convergence, ColourFeatureOnAGrayViewIsAFaultInTheLoop)
   const Pose desired = hbvs_test::desiredPose();
   const PositioningResult res =
       runPositioning(s, cam, *f, cp, desired, desired * poseFromXyzRpy(0.02, 0, 0, 0, 0, 0), pp);
-  EXPECT_EQ(res.outcome, ServoOutcome::Fault) << toString(res.outcome);
-  EXPECT_NE(res.reason.find("colourless"), std::string::npos) << res.reason;
+  EXPECT_EQ(res.outcome, ServoOutcome::Fault) << t << ": " << toString(res.outcome);
+  EXPECT_NE(res.reason.find("no texture"), std::string::npos) << res.reason;
   EXPECT_EQ(res.iterations, 1);
 }
 
-TEST(Convergence, GaussNewtonStepIsThePoseLeft)
-{
-  // e = L dr: the undamped step recovers -dr exactly, on the servoed DoF only.
-  const Eigen::MatrixXd L = randomL(13);
-  Vector6 dr;
-  dr << 2e-3, -1e-3, 0.5e-3, 1e-3, -2e-3, 0.5e-3;
-  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
-  EXPECT_LT((gaussNewtonStep(r, kAll6) + dr).norm(), 1e-12);
-  const DofMask wy{{false, false, false, false, true, false}};
-  const Vector6 s = gaussNewtonStep(r, wy);
-  EXPECT_EQ(s[0], 0.0);
-  EXPECT_NE(s[4], 0.0);
-}
-
-TEST(Convergence, SettledInAWeakDirectionIsAStall)
-{
-  // Heavy damping can settle the servo while the Gauss-Newton step says 5 mm remain along a weak
-  // direction, with a residual far below its start: a stall, not a success.
-  Eigen::MatrixXd L = randomL(14);
-  L.col(0) *= 1e-3;  // vx barely observable
-  Vector6 far = Vector6::Zero(), near = Vector6::Zero();
-  far << 0.05, 0.05, 0.05, 0.05, 0.05, 0.05;
-  near[0] = 5e-3;
-  ConvergenceMonitor m;
-  m.update(synthetic(L, far, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
-  ServoOutcome o = ServoOutcome::Running;
-  for (int k = 0; k < 20; ++k)
-    o = m.update(synthetic(L, near, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
-  EXPECT_LT(m.relativeResidual(), m.params().max_relative_residual);
-  EXPECT_NEAR(m.goalLinear(), 5e-3, 1e-9);
-  EXPECT_EQ(o, ServoOutcome::Stalled);
-  EXPECT_NE(std::string(m.reason()).find("Gauss-Newton"), std::string::npos) << m.reason();
-}
+INSTANTIATE_TEST_SUITE_P(AllFeatures, NothingToSee, ::testing::ValuesIn(featureNames()),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });

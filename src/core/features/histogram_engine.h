@@ -146,6 +146,7 @@ public:
     const int n = static_cast<int>(cells_.size());
     pstar_.assign(static_cast<size_t>(n) * nbins_, 0.0);
     wstar_.assign(n, 0.0);
+    textured_.assign(n, 0);
     p_.assign(nbins_, 0.0);
     gcoef_.assign(nbins_, 0.0);
     xs_.resize(w.width);
@@ -165,7 +166,10 @@ public:
     model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     fillValues();
     for (size_t k = 0; k < cells_.size(); ++k)
+    {
       wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_]);
+      textured_[k] = texture(cells_[k]) >= kMinCellTexture;
+    }
     has_desired_ = true;
   }
 
@@ -184,7 +188,7 @@ public:
     for (int k = 0; k < n; ++k)
     {
       Vector6 row;
-      double rho = cell(cells_[k], &pstar_[k * nbins_], wstar_[k], row, out.valid_cells);
+      double rho = cell(cells_[k], &pstar_[k * nbins_], textured_[k] ? wstar_[k] : 0.0, row, out.valid_cells);
       out.cost += rho;
       if (params_.hellinger)
       {
@@ -228,6 +232,36 @@ private:
         o[3 * c + 2] = static_cast<float>(w);
       }
     }
+  }
+
+  /// How much the cell's histogram moves when the image moves: the mean over its pixels of
+  /// (w |grad v| + |grad w|) / mean(w) [bins per px, plus relative weight change per px] (both
+  /// axes for joint histograms). 0 on a uniform (or, for colour features, colourless) cell.
+  double texture(const cv::Rect& rc) const
+  {
+    double sum = 0.0, W = 0.0;
+    const double ix = 1.0 / work_.fx, iy = 1.0 / work_.fy;
+    for (int r = rc.y; r < rc.y + rc.height; ++r)
+    {
+      const float* vr = vals_.ptr<float>(r);
+      for (int c = rc.x; c < rc.x + rc.width; ++c)
+      {
+        const double w = vr[3 * c + 2];
+        if (!(w > 0.0))
+          continue;
+        Coef d1, d2, dw;
+        model_.coef(r, c, d1, d2, dw);
+        // The coefficients are -(d/dx), -(d/dy) in normalised units: back to pixels.
+        double g2 = d1.a * d1.a * ix * ix + d1.b * d1.b * iy * iy;
+        if constexpr (M::kJoint)
+          g2 += d2.a * d2.a * ix * ix + d2.b * d2.b * iy * iy;
+        sum += w * std::sqrt(g2);
+        if constexpr (M::kWeighted)
+          sum += std::sqrt(dw.a * dw.a * ix * ix + dw.b * dw.b * iy * iy);
+        W += w;
+      }
+    }
+    return W > 0.0 ? sum / W : 0.0;
   }
 
   /// Pass 1: p(i) = 1/W sum w phi(v - i). Returns W.
@@ -374,6 +408,7 @@ private:
   int border_ = 0;
   std::vector<cv::Rect> cells_;
   std::vector<double> pstar_, wstar_, p_, gcoef_, xs_, ys_;
+  std::vector<char> textured_;  // per cell of the desired image: texture() >= kMinCellTexture
   cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
 };
 

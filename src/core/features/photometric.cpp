@@ -42,6 +42,20 @@ public:
   {
     checkImage(image, "desired");
     gaussianBlur(workImage(image), desired_, work_sigma_, tmp_, kernel_);
+    centralDiff(desired_, du_, dv_);
+    textured_ = 0;
+    for (const cv::Rect& rc : cells_)
+    {
+      double sum = 0.0;
+      for (int r = rc.y; r < rc.y + rc.height; ++r)
+      {
+        const float* gu = du_.ptr<float>(r);
+        const float* gv = dv_.ptr<float>(r);
+        for (int c = rc.x; c < rc.x + rc.width; ++c)
+          sum += std::sqrt(static_cast<double>(gu[c]) * gu[c] + static_cast<double>(gv[c]) * gv[c]);
+      }
+      textured_ += sum / rc.area() >= kMinCellTexture;
+    }
     has_desired_ = true;
   }
 
@@ -55,7 +69,7 @@ public:
     const int n = size();
     out.error.resize(n);
     out.L.resize(0, 6);
-    out.valid_cells = n;
+    out.valid_cells = textured_;
     double acc[27] = {0};  // 21 of H (upper triangle, row-major), 6 of g
     double sse = 0.0;
     long count = 0;
@@ -109,6 +123,7 @@ public:
 
 private:
   int border_ = 0;
+  int textured_ = 0;  // cells of the desired image with texture (kMinCellTexture)
   std::vector<cv::Rect> cells_;
   std::vector<double> xs_;
   std::vector<float> kernel_;
