@@ -12,6 +12,7 @@
   <arg name="height" default="480"/>
   <arg name="gain" default="5.0"/>
   <arg name="blur_sigma" default="6.0"/>
+  <arg name="damping" default="adaptive"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
@@ -26,6 +27,7 @@
     <param name="feature" value="$(arg feature)"/>
     <param name="gain" value="$(arg gain)"/>
     <param name="blur_sigma" value="$(arg blur_sigma)"/>
+    <param name="damping" value="$(arg damping)"/>
   </node>
   <node pkg="hbvs" type="hbvs_positioning.py" name="hbvs_positioning" output="screen" required="true">
     <rosparam param="start" subst_value="true">$(arg start)</rosparam>

@@ -9,12 +9,16 @@ namespace hbvs
 {
 /// Levenberg-Marquardt damping schedule for mu of eq. (15), driven by the residual the camera
 /// actually reached at the next frame (the classical LM update; a servo cannot take a step back,
-/// so a worse frame only raises the damping for the next one).
+/// so a worse frame only raises the damping for the next one). Far from the goal mu stays at
+/// ControlParams::mu (mu0), so the basin is the fixed law's; once the residual has fallen below
+/// `engage` x its first value, mu follows the cost within [mu_min, mu0]: near the goal the weak
+/// directions of H (the x-translation / y-rotation valley) get Gauss-Newton steps.
 struct DampingParams
 {
   bool adaptive = false;  ///< false: mu stays ControlParams::mu (the paper's law)
+  double engage = 0.01;   ///< adapt once e^T e < engage x its first value; (0, 1] (1: from the start)
   double mu_min = 1e-4;   ///< lower bound of mu, >= 0
-  double mu_max = 1.0;    ///< upper bound of mu, >= mu_min
+  double mu_max = 1.0;    ///< upper bound of mu while adapting, >= mu_min (mu0 at most once engaged)
   double decrease = 0.7;  ///< mu *= this after a frame whose residual e^T e fell, (0, 1]
   double increase = 4.0;  ///< mu *= this after a frame whose residual rose, >= 1
   /// Throws std::invalid_argument naming the bad value and its range.
@@ -57,7 +61,7 @@ public:
 
 private:
   DampingParams params_;
-  double mu0_ = 0.0, mu_ = 0.0, previous_ = -1.0;
+  double mu0_ = 0.0, mu_ = 0.0, previous_ = -1.0, first_ = -1.0;
 };
 }  // namespace hbvs
 
@@ -84,7 +88,7 @@ struct ConvergenceParams
   double settled_angular = 1e-4;  ///< ... and mean |w| below this [rad/s]
   /// Settled is converged when the mean residual e^T e over the window has fallen to at most
   /// this fraction of the residual of the first frame (relativeResidual) ... Range [0, 1].
-  double max_relative_residual = 1e-3;
+  double max_relative_residual = 1e-4;
   /// ... or when it is at the image noise floor: below noise_factor x half the mean squared
   /// change of e between consecutive frames (for independent noise, its variance; noiseRatio).
   /// Only for features whose error vector is their residual (FeatureResult::error_is_residual).

@@ -36,6 +36,7 @@ Twist saturate(const Twist& v, double max_linear, double max_angular)
 
 void DampingParams::validate() const
 {
+  requireAbove("damping_engage", engage, 0.0, 1.0);
   requireRange("mu_min", mu_min, 0.0, 1e6);
   requireRange("mu_max", mu_max, mu_min, 1e6);
   requireAbove("mu_decrease", decrease, 0.0, 1.0);
@@ -50,19 +51,25 @@ AdaptiveDamping::AdaptiveDamping(const DampingParams& params) : params_(params)
 void AdaptiveDamping::reset(double mu0)
 {
   mu0_ = mu_ = mu0;
-  previous_ = -1.0;
+  previous_ = first_ = -1.0;
 }
 
 double AdaptiveDamping::update(double residual)
 {
   if (!params_.adaptive)
     return mu_ = mu0_;
-  if (previous_ >= 0.0 && std::isfinite(residual))
+  if (first_ < 0.0)
+    first_ = residual;
+  const bool engaged = params_.engage >= 1.0 || residual < params_.engage * first_;
+  const double top = params_.engage >= 1.0 ? params_.mu_max : std::min(params_.mu_max, mu0_);
+  if (!engaged && params_.engage < 1.0 && mu_ >= mu0_)
+    mu_ = mu0_;  // far from the goal: the fixed law
+  else if (previous_ >= 0.0 && std::isfinite(residual))
   {
     if (residual < previous_)
       mu_ = std::max(params_.mu_min, mu_ * params_.decrease);
     else if (residual > previous_)
-      mu_ = std::min(params_.mu_max, std::max(mu_, params_.mu_min) * params_.increase);
+      mu_ = std::min(top, std::max(mu_, params_.mu_min) * params_.increase);
   }
   previous_ = residual;
   return mu_;

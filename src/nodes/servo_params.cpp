@@ -31,6 +31,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   if (damping != "fixed" && damping != "adaptive")
     throw std::invalid_argument("parameter ~damping = '" + damping + "': valid are fixed (the paper's law), adaptive");
   c.damping.adaptive = damping == "adaptive";
+  c.damping.engage = required<double>(pnh, "damping_engage");
   c.damping.mu_min = required<double>(pnh, "mu_min");
   c.damping.mu_max = required<double>(pnh, "mu_max");
   c.damping.decrease = required<double>(pnh, "mu_decrease");

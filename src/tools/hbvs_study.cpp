@@ -47,7 +47,7 @@ struct Options
   std::vector<double> start;                                // a fixed initial offset (x y z [m], rx ry rz [deg])
   double max_linear = 0.0, max_angular = 0.0;               // saturation [m/s], [rad/s] (0: none)
   bool adaptive = false;                                    // adaptive LM damping (DampingParams)
-  double mu_min = 1e-4, mu_max = 1.0, mu_increase = 4.0;
+  double mu_min = 1e-4, mu_max = 1.0, mu_increase = 4.0, engage = 0.01;
   bool hellinger = true;                                    // FeatureParams::hellinger
   int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
   double overlap = 0.0;                                     // FeatureParams::cell_overlap
@@ -92,6 +92,7 @@ Options (defaults are the paper's where it gives them):
   --damping fixed|adaptive  mu fixed at --mu (the paper's law) or adapted from the cost reached
                        (AdaptiveDamping, from --mu down to --mu-min) (fixed)
   --mu-min M --mu-max M --mu-increase F   bounds and rise factor of the adaptive damping (0.0001, 1, 4)
+  --engage F           adapt once the residual is below F x its first value (0.01; 1: from the start)
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
   --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (0)     --bins N (0: the paper's)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic) (0)
@@ -308,6 +309,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   cp.damping.mu_min = std::min(o.mu_min, o.mu);
   cp.damping.mu_max = std::max(o.mu_max, o.mu);
   cp.damping.increase = o.mu_increase;
+  cp.damping.engage = o.engage;
   cp.max_angular = o.max_angular;
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
@@ -461,6 +463,8 @@ int main(int argc, char** argv)
       }
       else if (a == "--mu-min")
         o.mu_min = num(next(), "--mu-min");
+      else if (a == "--engage")
+        o.engage = num(next(), "--engage");
       else if (a == "--mu-max")
         o.mu_max = num(next(), "--mu-max");
       else if (a == "--mu-increase")

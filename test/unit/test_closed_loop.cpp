@@ -43,10 +43,11 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 // From the paper's start (section V-A: 14.4 cm, -17.7 cm, 1.3 cm, -28, -18, -2.4 deg at 0.8 m)
-// on the demo's scene at 640x480 with the demo's settings: with the adaptive damping the colour
-// and gradient histograms reach the goal within 300 iterations (with the fixed mu = 0.1, hs needs
-// ~1200 and hog does not converge; docs/results.md). intensity and hs_synth do not converge from
-// this start on this scene with either law; they are not claimed here.
+// on the demo's scene at 640x480 with the demo's settings: with the damping adapted from the
+// first frame (engage 1) the colour and gradient histograms reach the goal within 300
+// iterations (with the fixed mu = 0.1, hs needs ~1200 and hog does not converge;
+// docs/results.md). intensity and hs_synth do not converge from this start on this scene with
+// any law we have; they are not claimed here.
 class PaperStart : public ::testing::TestWithParam<std::string>
 {
 };
@@ -69,6 +70,7 @@ TEST_P(PaperStart, AdaptiveDampingConvergesWithin300Iterations)
   cp.max_linear = 0.1;
   cp.max_angular = 0.3;
   cp.damping.adaptive = true;
+  cp.damping.engage = 1.0;
   PositioningParams pp;
   pp.max_iterations = 300;
   pp.stop_when_settled = true;

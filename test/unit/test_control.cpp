@@ -116,3 +116,35 @@ TEST(ControlLaw, InvalidParametersThrow)
   p.max_linear = std::nan("");
   EXPECT_THROW(p.validate(), std::invalid_argument);
 }
+
+TEST(Damping, FixedFarAdaptiveNear)
+{
+  DampingParams p;
+  p.adaptive = true;
+  p.engage = 0.01;
+  AdaptiveDamping d(p);
+  d.reset(0.1);
+  // Far from the goal (residual above 1 % of the first one) mu stays mu0, even when it falls.
+  EXPECT_DOUBLE_EQ(d.update(100.0), 0.1);
+  EXPECT_DOUBLE_EQ(d.update(50.0), 0.1);
+  EXPECT_DOUBLE_EQ(d.update(60.0), 0.1);
+  // Near: every frame whose residual fell lowers it by mu_decrease, down to mu_min.
+  EXPECT_DOUBLE_EQ(d.update(0.5), 0.1 * p.decrease);
+  EXPECT_DOUBLE_EQ(d.update(0.4), 0.1 * p.decrease * p.decrease);
+  for (int k = 0; k < 100; ++k)
+    d.update(0.3 * std::pow(0.9, k));
+  EXPECT_DOUBLE_EQ(d.mu(), p.mu_min);
+  // A rise multiplies by mu_increase, never above mu0 once engaged.
+  EXPECT_DOUBLE_EQ(d.update(1.0), p.mu_min * p.increase);
+  for (int k = 0; k < 20; ++k)
+    d.update(1.0 + k);
+  EXPECT_DOUBLE_EQ(d.mu(), 0.1);
+  // Not adaptive: always mu0.
+  AdaptiveDamping fixed{DampingParams()};
+  fixed.reset(0.2);
+  EXPECT_DOUBLE_EQ(fixed.update(1.0), 0.2);
+  EXPECT_DOUBLE_EQ(fixed.update(0.1), 0.2);
+  // Bad parameters name themselves.
+  p.decrease = 0.0;
+  EXPECT_THROW(AdaptiveDamping{p}, std::invalid_argument);
+}
