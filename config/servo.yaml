@@ -16,7 +16,7 @@ hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)
 gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
 mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)
-damping: adaptive        # fixed: mu stays as set (the paper's law); adaptive: once the residual is below
+damping: fixed           # fixed: mu stays as set (the paper's law); adaptive: once the residual is below
                          # damping_engage x its first value, mu follows the cost reached at the next frame
                          # (x mu_decrease when it fell, x mu_increase when it rose, within [mu_min, mu]);
                          # near the goal the weak directions of H then get Gauss-Newton steps
@@ -33,10 +33,12 @@ base_frame: base_link    # pioneer: the robot's base frame (tf2 camera -> base)
 forward_speed: 0.2       # pioneer: constant linear.x while servoing [m/s]
 image_timeout: 1.0       # watchdog: no image for this long -> zero twist, fault [s]
 converged_linear: 0.00005 # settled when the mean |v| over the last converged_frames frames <= this [m/s] ...
-converged_angular: 0.0001 # ... and the mean |w| likewise <= this [rad/s]
+converged_angular: 0.0001 # ... and the mean |w| likewise <= this [rad/s] ...
+converged_decrease: 0.05 # ... and the residual fell by less than this fraction over the window (still falling: on its way)
 converged_frames: 10     # the averaging window [frames], 1..64
 max_relative_residual: 0.0001 # settled is converged when the residual has fallen to this fraction of its start ...
-noise_factor: 4.0        # ... or is below this x its frame-to-frame noise (histograms; 0: off) ...
+noise_factor: 0.0        # ... or is below this x its frame-to-frame noise (histograms; 0: off, the default:
+                         # a residual still shrinking fast passes it too) ...
 goal_linear: 0.001       # ... and the undamped Gauss-Newton step (window mean) says at most this translation [m] ...
 goal_angular: 0.00175    # ... and this rotation [rad] (0.1 deg) are left; else: stalled
 min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault

@@ -14,6 +14,7 @@ float64 cost                 # sum of cell distances (histograms) / mean squared
 float64[] cell_errors        # per-cell Matusita distances (histograms) / mean squared differences
 int32 valid_cells
 float64 unexplained_residual # fraction of the residual no camera motion explains (hbvs::unexplainedFraction)
+float64 relative_residual    # mean residual over the convergence window / the first frame's
 float64 noise_ratio          # mean residual / its frame-to-frame noise over the convergence window
 float64 goal_linear          # translation the undamped Gauss-Newton step says is left to the goal [m] (hbvs::gaussNewtonStep)
 float64 goal_angular         # ... and rotation [rad]

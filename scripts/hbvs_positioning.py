@@ -141,6 +141,8 @@ class PositioningRun:
             s = self.status
             if s is not None and s.state in (ServoStatus.CONVERGED, ServoStatus.STALLED):
                 converged, state, iterations = s.converged, s.state_name, s.iteration
+                self.verdict = {'relative_residual': s.relative_residual, 'goal_linear_mm': 1e3 * s.goal_linear,
+                                'goal_angular_deg': math.degrees(s.goal_angular), 'message': s.message}
                 break
             if rospy.get_time() - t0 > time_limit or time.time() - w0 > wall_limit:
                 iterations = s.iteration if s is not None else 0
@@ -154,7 +156,7 @@ class PositioningRun:
         return {'converged': converged, 'state': state, 'iterations': iterations,
                 'translation_error_mm': 1e3 * e.translation if e else float('nan'),
                 'rotation_error_deg': math.degrees(e.rotation) if e else float('nan'),
-                'wall_time_s': time.time() - w0}
+                'wall_time_s': time.time() - w0, 'verdict': getattr(self, 'verdict', None)}
 
     def figure(self, path, title):
         """Figure like the paper's Figs. 2-4: velocities, cost, images and I - I*."""

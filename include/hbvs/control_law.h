@@ -85,15 +85,20 @@ struct ConvergenceParams
 {
   int window = 10;                ///< frames over which velocity and residual are averaged, [1, 64]
   double settled_linear = 5e-5;   ///< settled: mean |v| over the window below this [m/s] ...
-  double settled_angular = 1e-4;  ///< ... and mean |w| below this [rad/s]
+  double settled_angular = 1e-4;  ///< ... and mean |w| below this [rad/s] ...
+  /// ... and the residual e^T e no longer falling: it fell by less than this fraction over the
+  /// window (a servo creeping along a weak direction is still on its way). Range [0, 1].
+  double settled_decrease = 0.05;
   /// Settled is converged when the mean residual e^T e over the window has fallen to at most
   /// this fraction of the residual of the first frame (relativeResidual) ... Range [0, 1].
   double max_relative_residual = 1e-4;
   /// ... or when it is at the image noise floor: below noise_factor x half the mean squared
   /// change of e between consecutive frames (for independent noise, its variance; noiseRatio).
   /// Only for features whose error vector is their residual (FeatureResult::error_is_residual).
-  /// 0 disables. Range [0, 1e6].
-  double noise_factor = 4.0;
+  /// 0 (default) disables it: without image noise, a residual still shrinking by a third per frame
+  /// passes it too (a ROS closed loop was called converged 1.45 mm from the goal that way).
+  /// Range [0, 1e6].
+  double noise_factor = 0.0;
   /// ... and only when the undamped Gauss-Newton step (gaussNewtonStep), averaged over the
   /// window (single frames jitter with the image), says at most this translation [m] and
   /// rotation [rad] are left to the goal. Ranges (0, 10].

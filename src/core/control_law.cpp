@@ -157,6 +157,7 @@ void ConvergenceParams::validate() const
   requireRange("converged_frames", window, 1, 64, "frames");
   requireRange("converged_linear", settled_linear, 0.0, 10.0, "m/s");
   requireRange("converged_angular", settled_angular, 0.0, 10.0, "rad/s");
+  requireRange("converged_decrease", settled_decrease, 0.0, 1.0);
   requireRange("max_relative_residual", max_relative_residual, 0.0, 1.0);
   requireRange("noise_factor", noise_factor, 0.0, 1e6);
   requireAbove("goal_linear", goal_linear, 0.0, 10.0, "m");
@@ -270,6 +271,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   if (!step.allFinite())
     step.setConstant(1e9);  // unobservable: never at the goal, and the window stays finite
   const int w = params_.window;
+  const double oldest = count_ == w ? r_ring_[next_] : (count_ > 0 ? r_ring_[0] : r.residual);
   if (count_ == w)
   {
     s_sum_ -= s_ring_[next_];
@@ -296,11 +298,12 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   noise_ratio_ = noise > 0.0 ? resid / noise : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   relative_ = first_ > 0.0 ? resid / first_ : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   const Twist mean = v_sum_ / count_;
+  const bool falling = r.residual < (1.0 - params_.settled_decrease) * oldest;
   const bool settled = count_ >= w && mean.head<3>().norm() <= params_.settled_linear &&
-                       mean.tail<3>().norm() <= params_.settled_angular;
+                       mean.tail<3>().norm() <= params_.settled_angular && !falling;
   if (!settled)
     return outcome_ = ServoOutcome::Running;
-  const bool at_noise = r.error_is_residual && noise_ratio_ <= params_.noise_factor;
+  const bool at_noise = r.error_is_residual && params_.noise_factor > 0.0 && noise_ratio_ <= params_.noise_factor;
   const bool low = relative_ <= params_.max_relative_residual || at_noise;
   if (low && goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular)
     return outcome_ = ServoOutcome::Converged;

@@ -462,6 +462,7 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.valid_cells = result_.valid_cells;
   s.unexplained_residual = monitor_.unexplained();
   s.noise_ratio = monitor_.noiseRatio();
+  s.relative_residual = monitor_.relativeResidual();
   s.goal_linear = monitor_.goalLinear();
   s.goal_angular = monitor_.goalAngular();
   s.iteration = iteration_;

@@ -50,6 +50,24 @@ Eigen::VectorXd orthogonalTo(const Eigen::MatrixXd& L, const Eigen::VectorXd& z)
   const Eigen::MatrixXd P = L * (L.transpose() * L).inverse() * L.transpose();
   return z - P * z;
 }
+/// 40 settled frames at the goal under image noise: a fresh residual no camera motion explains
+/// every frame. Returns the last outcome.
+ServoOutcome feedNoise(ConvergenceMonitor& m, const Eigen::MatrixXd& L, bool error_is_residual)
+{
+  std::mt19937 rng(9);
+  std::normal_distribution<double> n;
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 40; ++k)
+  {
+    Eigen::VectorXd z(36);
+    for (int i = 0; i < 36; ++i)
+      z[i] = 1e-3 * n(rng);
+    FeatureResult r = synthetic(L, Vector6::Zero(), orthogonalTo(L, z));
+    r.error_is_residual = error_is_residual;
+    o = m.update(r, Twist::Zero(), kAll6);
+  }
+  return o;
+}
 }  // namespace
 
 TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
@@ -66,6 +84,7 @@ TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
   m.update(start, v0, kAll6);
   for (int k = 0; k < m.params().window - 1; ++k)
     EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the start is still in the window";
+  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the residual fell over the window";
   EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Converged);
   EXPECT_LT(m.relativeResidual(), 1e-5);
   EXPECT_STREQ(m.reason(), "");
@@ -117,18 +136,10 @@ TEST(Convergence, UnexplainedResidualIsAStall)
 TEST(Convergence, ResidualAtTheNoiseFloorConverges)
 {
   // At the goal with image noise: a fresh, unexplained residual every frame.
-  const Eigen::MatrixXd L = randomL(4);
-  std::mt19937 rng(9);
-  std::normal_distribution<double> n;
-  ConvergenceMonitor m;
-  ServoOutcome o = ServoOutcome::Running;
-  for (int k = 0; k < 40; ++k)
-  {
-    Eigen::VectorXd z(36);
-    for (int i = 0; i < 36; ++i)
-      z[i] = 1e-3 * n(rng);
-    o = m.update(synthetic(L, Vector6::Zero(), orthogonalTo(L, z)), Twist::Zero(), kAll6);
-  }
+  ConvergenceParams p;
+  p.noise_factor = 4.0;
+  ConvergenceMonitor m(p);
+  const ServoOutcome o = feedNoise(m, randomL(4), true);
   EXPECT_GT(m.unexplained(), 0.99);
   EXPECT_LT(m.noiseRatio(), m.params().noise_factor);
   EXPECT_EQ(o, ServoOutcome::Converged);
@@ -137,21 +148,12 @@ TEST(Convergence, ResidualAtTheNoiseFloorConverges)
 TEST(Convergence, NoiseFloorOnlyForResidualErrorVectors)
 {
   // The photometric feature's error vector is per-cell MSE, not its residual: no noise test.
-  const Eigen::MatrixXd L = randomL(12);
-  std::mt19937 rng(9);
-  std::normal_distribution<double> n;
-  ConvergenceMonitor m;
-  ServoOutcome o = ServoOutcome::Running;
-  for (int k = 0; k < 40; ++k)
-  {
-    Eigen::VectorXd z(36);
-    for (int i = 0; i < 36; ++i)
-      z[i] = 1e-3 * n(rng);
-    FeatureResult r = synthetic(L, Vector6::Zero(), orthogonalTo(L, z));
-    r.error_is_residual = false;
-    o = m.update(r, Twist::Zero(), kAll6);
-  }
-  EXPECT_EQ(o, ServoOutcome::Stalled);
+  ConvergenceParams p;
+  p.noise_factor = 4.0;
+  ConvergenceMonitor m(p);
+  EXPECT_EQ(feedNoise(m, randomL(12), false), ServoOutcome::Stalled);
+  ConvergenceMonitor off;  // the default: no noise test at all
+  EXPECT_EQ(feedNoise(off, randomL(4), true), ServoOutcome::Stalled);
 }
 
 TEST(Convergence, TooFewValidCellsIsAFault)

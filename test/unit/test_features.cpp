@@ -42,6 +42,28 @@ Eigen::VectorXd errorAt(Feature& f, const Scene& s, const CameraIntrinsics& cam,
   f.compute(img, res);
   return res.error;
 }
+/// Central finite differences (1 mm / 1 mrad) of the error of `f` at `current` against the columns
+/// of the analytic L: cosine >= 0.9 and norm ratio in (0.75, 1.33) for every DoF.
+void expectMatchesFiniteDifferences(Feature& f, const Scene& s, const CameraIntrinsics& cam, const Pose& current,
+                                    const cv::Mat& desired, const Eigen::MatrixXd& L, const std::string& label)
+{
+  const char* names[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
+  for (int k = 0; k < 6; ++k)
+  {
+    Twist xi = Twist::Zero();
+    xi[k] = 1e-3;
+    const Eigen::VectorXd ep = errorAt(f, s, cam, current * se3Exp(xi, 1.0), desired);
+    const Eigen::VectorXd em = errorAt(f, s, cam, current * se3Exp(-xi, 1.0), desired);
+    const Eigen::VectorXd fd = (ep - em) / 2e-3;
+    const Eigen::VectorXd an = L.col(k);
+    const double cosine = an.dot(fd) / (an.norm() * fd.norm());
+    const double ratio = an.norm() / fd.norm();
+    std::printf("[ %-19s ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", label.c_str(), names[k], cosine, ratio);
+    EXPECT_GE(cosine, 0.9) << label << " " << names[k];
+    EXPECT_GT(ratio, 0.75) << label << " " << names[k];
+    EXPECT_LT(ratio, 1.33) << label << " " << names[k];
+  }
+}
 }  // namespace
 
 TEST(Histograms, NormalisedInEveryCell)
@@ -212,24 +234,7 @@ TEST_P(InteractionMatrix, MatchesFiniteDifferences)
     L = res.L;
     EXPECT_EQ(res.valid_cells, f->size());
   }
-  const double h[6] = {1e-3, 1e-3, 1e-3, 1e-3, 1e-3, 1e-3};
-  const char* names[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
-  for (int k = 0; k < 6; ++k)
-  {
-    Twist xi = Twist::Zero();
-    xi[k] = h[k];
-    const Eigen::VectorXd ep = errorAt(*f, s, cam, current * se3Exp(xi, 1.0), dimg);
-    const Eigen::VectorXd em = errorAt(*f, s, cam, current * se3Exp(-xi, 1.0), dimg);
-    const Eigen::VectorXd fd = (ep - em) / (2 * h[k]);
-    const Eigen::VectorXd an = L.col(k);
-    const double cosine = an.dot(fd) / (an.norm() * fd.norm());
-    const double ratio = an.norm() / fd.norm();
-    std::printf("[ %-11s ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", t.c_str(), names[k], cosine,
-                ratio);
-    EXPECT_GE(cosine, 0.9) << t << " " << names[k];
-    EXPECT_GT(ratio, 0.75) << t << " " << names[k];
-    EXPECT_LT(ratio, 1.33) << t << " " << names[k];
-  }
+  expectMatchesFiniteDifferences(*f, s, cam, current, dimg, L, t);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllFeatures, InteractionMatrix, ::testing::ValuesIn(kAll),
@@ -262,22 +267,7 @@ TEST_P(InteractionMatrixOnAPyramidLevel, MatchesFiniteDifferences)
   FeatureResult res;
   f->compute(cimg, res);
   EXPECT_EQ(res.valid_cells, f->size());
-  const char* names[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
-  for (int k = 0; k < 6; ++k)
-  {
-    Twist xi = Twist::Zero();
-    xi[k] = 1e-3;
-    const Eigen::VectorXd ep = errorAt(*f, s, cam, current * se3Exp(xi, 1.0), dimg);
-    const Eigen::VectorXd em = errorAt(*f, s, cam, current * se3Exp(-xi, 1.0), dimg);
-    const Eigen::VectorXd fd = (ep - em) / 2e-3;
-    const Eigen::VectorXd an = res.L.col(k);
-    const double cosine = an.dot(fd) / (an.norm() * fd.norm());
-    const double ratio = an.norm() / fd.norm();
-    std::printf("[ %-11s level 1 ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", t.c_str(), names[k], cosine, ratio);
-    EXPECT_GE(cosine, 0.9) << t << " " << names[k];
-    EXPECT_GT(ratio, 0.75) << t << " " << names[k];
-    EXPECT_LT(ratio, 1.33) << t << " " << names[k];
-  }
+  expectMatchesFiniteDifferences(*f, s, cam, current, dimg, res.L, t + " level 1");
 }
 
 INSTANTIATE_TEST_SUITE_P(HistogramFeatures, InteractionMatrixOnAPyramidLevel, ::testing::ValuesIn(kHistograms),
