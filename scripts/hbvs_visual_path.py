@@ -32,8 +32,19 @@ from hbvs.msg import ServoStatus
 from hbvs.srv import SavePath, SetIllumination, SetPose
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-# The corridor of config/scenes/corridor.yaml: 9 m along x, a left quarter turn of radius 1 m, 8 m along y.
-PATH = [(9.0, 0.0), (0.5 * math.pi, 1.0), (8.0, 0.0)]  # (length [m], curvature [1/m])
+CORRIDOR = os.path.join(HERE, '..', 'config', 'scenes', 'corridor.yaml')
+
+
+def scene_path(name, scene_yaml=CORRIDOR):
+    """The scripted drive `name` of a scene YAML's `paths:` block: (origin (x, y, yaw_deg),
+    [(length [m], curvature [1/m]), ...])."""
+    import yaml
+    with open(scene_yaml) as f:
+        p = yaml.safe_load(f)['paths'][name]
+    return tuple(p['origin']), [tuple(s) for s in p['segments']]
+
+
+ORIGIN, PATH = scene_path('full')  # 9 m along x, a left quarter turn of radius 1 m, 8 m along y
 
 
 def base_pose(x, y, yaw_deg):
@@ -294,7 +305,7 @@ def main():
     speed = float(rospy.get_param('~speed', 0.3))
     rate = float(rospy.get_param('~rate', 10.0))
     path = [tuple(x) for x in rospy.get_param('~path', [list(x) for x in PATH])]
-    origin = rospy.get_param('~origin', [0.0, 0.0, 0.0])
+    origin = rospy.get_param('~origin', list(ORIGIN))
     vp = VisualPath()
     if mode in ('record', 'both'):
         r = vp.record(bag, speed=speed, rate=rate, path=path, origin=origin)

@@ -20,3 +20,8 @@ planes:
   - {texture: textures/coffee.png, width: 2.0, height: 1.2, position: [10.0, 11.0, 0.6], rpy_deg: [-90, 0, 0], repeat: [2, 1]}
   # floor
   - {texture: textures/gravel.png, width: 12.0, height: 12.0, position: [5.0, 5.0, 0.0], repeat: [12, 12]}
+# Scripted drives through the corridor, for the visual-path demo, study and tests: where the base
+# starts, [x, y, yaw_deg], then [length m, curvature 1/m] stretches (positive curvature: turning left).
+paths:
+  full: {origin: [0.0, 0.0, 0.0], segments: [[9.0, 0.0], [1.5707963267948966, 1.0], [8.0, 0.0]]}  # the whole L
+  turn: {origin: [5.0, 0.0, 0.0], segments: [[4.0, 0.0], [1.5707963267948966, 1.0], [3.0, 0.0]]}  # its turn

@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <opencv2/core.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
@@ -215,5 +216,35 @@ PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics&
     res.final_position_error = (res.trajectory.back().head<2>() - recorded.trajectory.back().head<2>()).norm();
   res.max_lateral_deviation = maxDeviationFromPolyline(res.trajectory, recorded.trajectory);
   return res;
+}
+
+ScriptedPath loadScenePath(const std::string& yaml_path, const std::string& name)
+{
+  const std::string where = "'" + yaml_path + "', path '" + name + "'";
+  try
+  {
+    const YAML::Node p = YAML::LoadFile(yaml_path)["paths"][name];
+    if (!p)
+      throw std::invalid_argument(where + ": no such entry under 'paths'");
+    const auto o = p["origin"].as<std::vector<double>>();
+    if (o.size() != 3)
+      throw std::invalid_argument(where + ": origin needs [x, y, yaw_deg]");
+    ScriptedPath out;
+    out.origin = BasePose2(o[0], o[1], o[2] * M_PI / 180.0);
+    for (const auto& seg : p["segments"])
+    {
+      const auto v = seg.as<std::vector<double>>();
+      if (v.size() != 2 || !(v[0] > 0.0))
+        throw std::invalid_argument(where + ": each segment is [length > 0 m, curvature 1/m]");
+      out.segments.push_back({v[0], v[1]});
+    }
+    if (out.segments.empty())
+      throw std::invalid_argument(where + ": no segments");
+    return out;
+  }
+  catch (const YAML::Exception& e)
+  {
+    throw std::invalid_argument(where + ": " + e.what());
+  }
 }
 }  // namespace hbvs

@@ -59,12 +59,9 @@ int main(int argc, char** argv)
     const CameraIntrinsics cam = CameraIntrinsics::fromFov(320, 240, 60.0);
     const Pose mount = forwardCameraMount(0.1, 0.3);
     const bool shortPath = a["short"] > 0;
-    const std::vector<PathSegment> segs = shortPath
-                                              ? std::vector<PathSegment>{{4.0, 0.0}, {0.5 * M_PI, 1.0}, {3.0, 0.0}}
-                                              : std::vector<PathSegment>{{9.0, 0.0}, {0.5 * M_PI, 1.0}, {8.0, 0.0}};
-    const double x0 = shortPath ? 5.0 : 0.0;
+    const ScriptedPath drive = loadScenePath(src + "/config/scenes/corridor.yaml", shortPath ? "turn" : "full");
     const RecordedPath rec =
-        recordPath(scene, cam, mount, segs, BasePose2(x0, 0, 0), a["speed"], 10.0, 1.5, CV_8UC1, true);
+        recordPath(scene, cam, mount, drive.segments, drive.origin, a["speed"], 10.0, 1.5, CV_8UC1, true);
     FeatureParams fp;
     fp.type = "hog";
     fp.depth = a["depth"];
@@ -103,7 +100,8 @@ int main(int argc, char** argv)
     for (const auto& s : starts)
     {
       const PathFollowingResult r =
-          runPathFollowing(scene, cam, follower, mount, rec, BasePose2(x0, s.first, s.second * M_PI / 180.0), q);
+          runPathFollowing(scene, cam, follower, mount, rec,
+                           BasePose2(drive.origin[0], drive.origin[1] + s.first, drive.origin[2] + s.second * M_PI / 180.0), q);
       const bool ok = r.error.empty() && r.finished && r.in_order && r.reached == static_cast<int>(rec.keyframes.size());
       complete += ok;
       finals.push_back(r.final_position_error);

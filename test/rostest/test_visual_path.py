@@ -16,13 +16,12 @@ import rostest
 import yaml
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'scripts'))
-from hbvs_visual_path import VisualPath, extract_keyframes  # noqa: E402
+from hbvs_visual_path import VisualPath, extract_keyframes, scene_path  # noqa: E402
 from hbvs.msg import ServoStatus  # noqa: E402
 from hbvs.srv import SavePath  # noqa: E402
 
 SPEED = 0.3
-PATH = [(4.0, 0.0), (0.5 * math.pi, 1.0), (3.0, 0.0)]  # the corridor's turn, from x = 5
-ORIGIN = (5.0, 0.0, 0.0)
+ORIGIN, PATH = scene_path('turn')  # the corridor's turn (config/scenes/corridor.yaml), from x = 5
 
 
 class TestVisualPath(unittest.TestCase):

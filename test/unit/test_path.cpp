@@ -55,11 +55,13 @@ PathParams pathParams()
   return pp;
 }
 
-// 4 m along leg A from x = 5, the left quarter turn of radius 1 m, 3 m up leg B; 10 Hz, key-frames at 1.5 Hz.
+// The corridor's turn (config/scenes/corridor.yaml, path 'turn': 4 m along leg A from x = 5, the left
+// quarter turn of radius 1 m, 3 m up leg B); 10 Hz, key-frames at 1.5 Hz.
 const RecordedPath& turnPath()
 {
-  static const RecordedPath p = recordPath(corridor(), kCam, kMount, {{4.0, 0.0}, {0.5 * M_PI, 1.0}, {3.0, 0.0}},
-                                           BasePose2(5.0, 0.0, 0.0), kSpeed, 10.0, 1.5, CV_8UC1, true);
+  static const ScriptedPath drive = loadScenePath(HBVS_SOURCE_DIR "/config/scenes/corridor.yaml", "turn");
+  static const RecordedPath p =
+      recordPath(corridor(), kCam, kMount, drive.segments, drive.origin, kSpeed, 10.0, 1.5, CV_8UC1, true);
   return p;
 }
 

@@ -66,6 +66,19 @@ struct PathSegment
 /// Base pose on the ground plane: x, y [m], yaw [rad].
 using BasePose2 = Eigen::Vector3d;
 
+/// A scripted drive: where it starts and its stretches.
+struct ScriptedPath
+{
+  BasePose2 origin = BasePose2::Zero();
+  std::vector<PathSegment> segments;
+};
+
+/// The scripted drive `name` of a scene YAML's `paths:` block
+///   paths:
+///     turn: {origin: [x, y, yaw_deg], segments: [[length, curvature], ...]}   # [m], [1/m]
+/// Throws std::invalid_argument naming the file and what is missing.
+ScriptedPath loadScenePath(const std::string& yaml_path, const std::string& name);
+
 /// What driving a scripted path records.
 struct RecordedPath
 {
