@@ -26,6 +26,9 @@ import numpy as np
 
 
 def image_array(msg):
+    """sensor_msgs/Image (mono8, bgr8, rgb8, bgra8, rgba8) -> numpy uint8 array, BGR for colour: the one
+    decoder of the hbvs scripts. Not cv_bridge.CvBridge: Debian's Python cv_bridge ignores `step`, so
+    rows with padding would be misread; raises ValueError naming the encoding or the size problem."""
     enc = msg.encoding
     ch = {'mono8': 1, 'bgr8': 3, 'rgb8': 3, 'bgra8': 4, 'rgba8': 4}.get(enc)
     if ch is None:

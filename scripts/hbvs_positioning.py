@@ -17,6 +17,9 @@ from std_srvs.srv import SetBool
 from hbvs.msg import ServoStatus, SimPoseError
 from hbvs.srv import SavePath, SetImage, SetPose
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from hbvs_keyframes import image_array  # noqa: E402  (the scripts' one image decoder)
+
 
 def pose_from_list(v):
     """[x, y, z, rx_deg, ry_deg, rz_deg] (R = Rx Ry Rz) -> geometry_msgs/Pose."""
@@ -41,14 +44,6 @@ def pose_from_list(v):
     p.position.x, p.position.y, p.position.z = v[0], v[1], v[2]
     p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
     return p
-
-
-def image_to_array(msg):
-    """sensor_msgs/Image (mono8 / bgr8 / rgb8) -> numpy array (BGR for colour)."""
-    ch = {'mono8': 1, 'bgr8': 3, 'rgb8': 3}[msg.encoding]
-    a = np.frombuffer(msg.data, np.uint8).reshape(msg.height, msg.step)[:, :msg.width * ch]
-    a = a.reshape(msg.height, msg.width, ch) if ch == 3 else a.reshape(msg.height, msg.width)
-    return a[:, :, ::-1] if msg.encoding == 'rgb8' else a
 
 
 def gray(a):
@@ -166,9 +161,9 @@ class PositioningRun:
         it = [l[0] for l in self.log]
         v = np.array([l[2] for l in self.log]) if self.log else np.zeros((0, 6))
         cost = [l[1] for l in self.log]
-        des = image_to_array(self.desired_image)
-        ini = image_to_array(self.initial_image)
-        fin = image_to_array(self.final_image)
+        des = image_array(self.desired_image)
+        ini = image_array(self.initial_image)
+        fin = image_array(self.final_image)
         fig, ax = plt.subplots(2, 4, figsize=(18, 8))
         names = ['vx', 'vy', 'vz', 'wx', 'wy', 'wz']
         for k in range(6):

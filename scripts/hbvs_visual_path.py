@@ -31,6 +31,9 @@ from std_srvs.srv import SetBool
 from hbvs.msg import ServoStatus
 from hbvs.srv import SavePath, SetIllumination, SetPose
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from hbvs_keyframes import image_array  # noqa: E402  (the scripts' one image decoder)
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 CORRIDOR = os.path.join(HERE, '..', 'config', 'scenes', 'corridor.yaml')
 
@@ -258,8 +261,8 @@ class VisualPath:
         for j, k in enumerate(picks):
             kf = cv2.imread(os.path.join(keyframes_dir, self.kfs[k]['file']), cv2.IMREAD_GRAYSCALE)
             m = self.snapshots[k]
-            cur = np.frombuffer(m.data, np.uint8).reshape(m.height, m.step)[:, :m.width * (3 if m.encoding == 'bgr8' else 1)]
-            cur = cur.reshape(m.height, m.width, -1).mean(axis=2) if m.encoding == 'bgr8' else cur
+            cur = image_array(m)
+            cur = cur.mean(axis=2) if cur.ndim == 3 else cur
             for row, (img, name) in enumerate(((kf, 'key-frame %d' % k), (cur, 'current view'),
                                                (np.clip(128 + 0.5 * (cur.astype(float) - kf), 0, 255), 'difference'))):
                 a = fig.add_subplot(3, len(picks) + 2, row * (len(picks) + 2) + 3 + j)
