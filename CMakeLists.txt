@@ -89,6 +89,9 @@ install(TARGETS hbvs_core hbvs_sim_core hbvs_sim hbvs_servo hbvs_study hbvs_path
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/hbvs/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config data DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# The Python nodes and tools the launch files and users run (one directory: they import each other).
+catkin_install_python(PROGRAMS scripts/hbvs_positioning.py scripts/hbvs_keyframes.py scripts/hbvs_visual_path.py
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---- Tests ----
 if(CATKIN_ENABLE_TESTING)

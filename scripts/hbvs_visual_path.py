@@ -35,7 +35,18 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from hbvs_keyframes import image_array  # noqa: E402  (the scripts' one image decoder)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-CORRIDOR = os.path.join(HERE, '..', 'config', 'scenes', 'corridor.yaml')
+
+
+def _package_dir():
+    """The hbvs package (source, devel or install space), for config/scenes/corridor.yaml."""
+    try:
+        import rospkg
+        return rospkg.RosPack().get_path('hbvs')
+    except Exception:  # not on ROS_PACKAGE_PATH: the source tree this script sits in
+        return os.path.join(HERE, '..')
+
+
+CORRIDOR = os.path.join(_package_dir(), 'config', 'scenes', 'corridor.yaml')
 
 
 def scene_path(name, scene_yaml=CORRIDOR):
