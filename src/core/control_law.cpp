@@ -1,5 +1,6 @@
 #include "hbvs/control_law.h"
 #include "hbvs/check.h"
+#include "hbvs/feature.h"
 
 #include <Eigen/Cholesky>
 
@@ -75,6 +76,45 @@ double AdaptiveDamping::update(double residual)
   return mu_;
 }
 
+namespace
+{
+// Fixed-capacity matrices: no heap allocation in the control loop.
+using MatR = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+
+/// H and g on the DoF of `mask`, their indices in idx[0..n); false when not finite.
+bool reduced(const Matrix6& H, const Vector6& g, const DofMask& mask, MatR& Hr, VecR& gr, int idx[6], int& n)
+{
+  n = 0;
+  for (int i = 0; i < 6; ++i)
+    if (mask[i])
+      idx[n++] = i;
+  Hr.resize(n, n);
+  gr.resize(n);
+  for (int i = 0; i < n; ++i)
+  {
+    gr[i] = g[idx[i]];
+    for (int j = 0; j < n; ++j)
+      Hr(i, j) = H(idx[i], idx[j]);
+  }
+  return Hr.allFinite() && gr.allFinite();
+}
+
+/// unexplainedFraction from the undamped step (step = -H^-1 g on the mask, 0 elsewhere).
+double unexplainedFromStep(const FeatureResult& r, const Vector6& step)
+{
+  const double ee = r.residual;
+  if (!(ee > 0.0))
+    return std::isfinite(ee) ? 0.0 : 1.0;
+  if (!step.allFinite())
+    return 1.0;
+  const double explained = -r.g.dot(step);  // g^T H^-1 g
+  if (!std::isfinite(explained))
+    return 1.0;
+  return std::min(1.0, std::max(0.0, (ee - explained) / ee));
+}
+}  // namespace
+
 Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved)
 {
   params.validate();
@@ -83,21 +123,10 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
     *solved = false;
   if (!H.allFinite() || !g.allFinite())
     return v;
+  MatR Hr;
+  VecR gr;
   int idx[6], n = 0;
-  for (int i = 0; i < 6; ++i)
-    if (params.dof_mask[i])
-      idx[n++] = i;
-  // Fixed-capacity matrices: no heap allocation in the control loop.
-  using MatR = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
-  using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
-  MatR Hr(n, n);
-  VecR gr(n);
-  for (int i = 0; i < n; ++i)
-  {
-    gr[i] = g[idx[i]];
-    for (int j = 0; j < n; ++j)
-      Hr(i, j) = H(idx[i], idx[j]);
-  }
+  reduced(H, g, params.dof_mask, Hr, gr, idx, n);
   if (gr.squaredNorm() == 0.0)
   {
     if (solved)
@@ -128,7 +157,6 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
 }
 }  // namespace hbvs
 
-#include "hbvs/feature.h"
 
 
 #include <cstdio>
@@ -165,37 +193,13 @@ void ConvergenceParams::validate() const
   requireRange("min_valid_fraction", min_valid_fraction, 0.0, 1.0);
 }
 
-namespace
-{
-using MatR = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
-using VecR = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
-
-/// H and g on the DoF of `mask` (fixed capacity: no allocation); false when not finite.
-bool reduced(const FeatureResult& r, const DofMask& mask, MatR& Hr, VecR& gr, int idx[6], int& n)
-{
-  n = 0;
-  for (int i = 0; i < 6; ++i)
-    if (mask[i])
-      idx[n++] = i;
-  Hr.resize(n, n);
-  gr.resize(n);
-  for (int i = 0; i < n; ++i)
-  {
-    gr[i] = r.g[idx[i]];
-    for (int j = 0; j < n; ++j)
-      Hr(i, j) = r.H(idx[i], idx[j]);
-  }
-  return Hr.allFinite() && gr.allFinite();
-}
-}  // namespace
-
 Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask)
 {
   const Vector6 inf = Vector6::Constant(std::numeric_limits<double>::infinity());
   MatR Hr;
   VecR gr;
   int idx[6], n = 0;
-  if (!reduced(r, mask, Hr, gr, idx, n))
+  if (!reduced(r.H, r.g, mask, Hr, gr, idx, n))
     return inf;
   Vector6 step = Vector6::Zero();
   if (gr.squaredNorm() == 0.0)
@@ -211,21 +215,7 @@ Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask)
 
 double unexplainedFraction(const FeatureResult& r, const DofMask& mask)
 {
-  const double ee = r.residual;
-  if (!(ee > 0.0))
-    return std::isfinite(ee) ? 0.0 : 1.0;
-  MatR Hr;
-  VecR gr;
-  int idx[6], n = 0;
-  if (!reduced(r, mask, Hr, gr, idx, n))
-    return 1.0;
-  Eigen::LDLT<MatR> ldlt(Hr);
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
-    return 1.0;
-  const double explained = gr.dot(ldlt.solve(gr));
-  if (!std::isfinite(explained))
-    return 1.0;
-  return std::min(1.0, std::max(0.0, (ee - explained) / ee));
+  return unexplainedFromStep(r, gaussNewtonStep(r, mask));
 }
 
 ConvergenceMonitor::ConvergenceMonitor(const ConvergenceParams& params) : params_(params)
@@ -267,7 +257,8 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   if (count_ == 0)
     first_ = r.residual;
   // Running means of the last `window` frames (image noise makes single frames jitter).
-  Vector6 step = gaussNewtonStep(r, mask);
+  Vector6 step = gaussNewtonStep(r, mask);  // one solve serves the explained fraction and the goal test
+  unexplained_ = unexplainedFromStep(r, step);
   if (!step.allFinite())
     step.setConstant(1e9);  // unobservable: never at the goal, and the window stays finite
   const int w = params_.window;
@@ -290,7 +281,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   r_sum_ += r.residual;
   d_sum_ += change;
   next_ = (next_ + 1) % w;
-  unexplained_ = unexplainedFraction(r, mask);
+
   const Vector6 mean_step = s_sum_ / count_;
   goal_linear_ = mean_step.head<3>().norm();
   goal_angular_ = mean_step.tail<3>().norm();
