@@ -126,6 +126,7 @@ class PositioningRun:
         self.move(start)
         self.initial_image = self.last_image
         self.log = []
+        self.verdict = None  # the node's verdict of this run only
         self.recording = True
         t0, w0 = rospy.get_time(), time.time()
         r = self.start_srv(True)
@@ -151,7 +152,7 @@ class PositioningRun:
         return {'converged': converged, 'state': state, 'iterations': iterations,
                 'translation_error_mm': 1e3 * e.translation if e else float('nan'),
                 'rotation_error_deg': math.degrees(e.rotation) if e else float('nan'),
-                'wall_time_s': time.time() - w0, 'verdict': getattr(self, 'verdict', None)}
+                'wall_time_s': time.time() - w0, 'verdict': self.verdict}
 
     def figure(self, path, title):
         """Figure like the paper's Figs. 2-4: velocities, cost, images and I - I*."""
