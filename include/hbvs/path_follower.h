@@ -5,6 +5,8 @@
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 
+#include <atomic>
+#include <string>
 #include <memory>
 #include <vector>
 
@@ -16,14 +18,17 @@ struct PathParams
   /// Move on to key-frame k+1 once it matches better than key-frame k: cost(k+1) <
   /// switch_ratio x cost(k). Range [0.01, 100].
   double switch_ratio = 1.0;
-  int min_frames = 3;   ///< ... but not before this many frames on key-frame k (no skipping ahead). >= 1
-  /// ... and after this many frames on key-frame k in any case (0: never). Key-frames recorded at a
+  /// ... but not before this long on key-frame k [s] (no skipping ahead). Times are measured on
+  /// the images' stamps, so the pacing does not depend on the frame rate or on dropped frames;
+  /// the time on key-frame k counts from the image that switched to it. [0, 3600]
+  double min_time = 0.3;
+  /// ... and after this long on key-frame k in any case [s] (0: never). Key-frames recorded at a
   /// fixed rate come at a fixed pace when the forward speed is fixed; a view that keeps matching the
-  /// current key-frame (an occluder, a textureless stretch) must not stall the robot on it.
-  int max_frames = 0;
-  /// At the last key-frame: finished when its cost has not decreased for this many frames (or after
-  /// max_frames frames on it). >= 1
-  int end_frames = 10;
+  /// current key-frame (an occluder, a textureless stretch) must not stall the robot on it. [0, 3600]
+  double max_time = 0.0;
+  /// At the last key-frame: finished when its cost has not decreased for this long [s] (or after
+  /// max_time on it). (0, 3600]
+  double end_time = 1.0;
   /// Feed-forward of the forward motion: the yaw rate is solved for the image change that remains
   /// once the change predicted for the known forward speed is accounted for (see PathFollower::step).
   bool compensate_forward = true;
@@ -38,22 +43,70 @@ struct PathParams
   /// their stamp intervals, scaled by forward_speed / recording_speed, are added to the feedback.
   bool feedforward = true;
   double recording_speed = 0.0;  ///< forward speed of the recording [m/s]; 0: the same as forward_speed
+  /// A key-frame interval's yaw estimate feeds forward only when its confidence (YawEstimate) is
+  /// at least this; below it the interval gets no feed-forward (the feedback law alone). [0, 1]
+  double min_yaw_confidence = 0.5;
   /// Throws std::invalid_argument naming the bad value and its range.
   void validate() const;
 };
 
-/// Yaw [rad] of the camera that took `to` relative to the one that took `from` (rotation about
+/// The yaw [rad] of the camera that took `to` relative to the one that took `from` (rotation about
 /// the image's vertical axis, positive when `to` looks further left, i.e. a left turn of a
-/// forward-looking camera): the horizontal shift dx of the central band of `to` (40 % of the width)
-/// found in `from` by normalised cross-correlation, atan(dx / fx). Measurable range: |dx| up to
-/// 30 % of the width (about 19 deg for a 60 deg field of view). Gray or BGR images of the camera's size.
-double estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsics& camera);
+/// forward-looking camera), and how far it can be trusted.
+struct YawEstimate
+{
+  double yaw = 0.0;
+  /// In [0, 1]: the fraction of the band's four halves (upper, lower, left, right), each searched
+  /// on its own, that find the band's shift (within 2 % of the width), lowered when the band's
+  /// correlation peak is under 0.5 and when another shift matches nearly as well (second peak over
+  /// 80 % of the peak). Low when something in view moved on its own, on a textureless, repetitive
+  /// or much changed view.
+  double confidence = 0.0;
+  double peak = 0.0;         ///< normalised cross-correlation at the peak (whole band)
+  double second_peak = 0.0;  ///< best correlation away from the peak (more than 5 % of the width)
+  int agreeing_halves = 0;   ///< halves of the band that agree with the estimate
+};
+
+/// The horizontal shift dx of the central band of `to` (40 % of the width, the middle 2/3 of the
+/// height) found in `from` by normalised cross-correlation, yaw = atan(dx / fx); the same search on
+/// each third of the band for the confidence. Measurable range: |dx| up to 30 % of the width (about
+/// 19 deg for a 60 deg field of view). Gray or BGR images of the camera's size; throws
+/// std::invalid_argument otherwise.
+YawEstimate estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsics& camera);
 
 /// Throws std::invalid_argument, naming the first bad one, unless the stamps are finite and increase.
 void checkKeyframeStamps(const std::vector<double>& stamps);
 
 /// estimateYaw between consecutive key-frames (n - 1 values).
-std::vector<double> keyframeYaws(const std::vector<cv::Mat>& keyframes, const CameraIntrinsics& camera);
+std::vector<YawEstimate> keyframeYaws(const std::vector<cv::Mat>& keyframes, const CameraIntrinsics& camera);
+
+/// A key-frame set checked against a camera and a feature, with the yaw estimates of its intervals:
+/// the slow part of PathFollower::setKeyframes (about 0.1 s a key-frame at 640x480), which may run
+/// off the image thread (prepareKeyframes is reentrant).
+struct PreparedKeyframes
+{
+  std::vector<cv::Mat> images;   ///< as the feature needs them: gray or BGR, the camera's size
+  std::vector<double> stamps;    ///< [s], increasing; may be empty without the feed-forward
+  std::vector<YawEstimate> yaws; ///< interval i: key-frame i -> i + 1 (empty without the feed-forward)
+  CameraIntrinsics camera;
+  std::string feature;           ///< FeatureParams::type they were checked for
+};
+
+/// Progress of prepareKeyframes: `done` of `total` key-frames; `cancel` set by another thread stops
+/// it (it then throws std::runtime_error).
+struct PrepareProgress
+{
+  std::atomic<int> done{0};
+  std::atomic<int> total{0};
+  std::atomic<bool> cancel{false};
+};
+
+/// Checks the key-frames (non-empty, each suitable for the feature at the camera's size, a stamp
+/// per key-frame when `feedforward`, stamps increasing) and estimates their yaws. Throws
+/// std::invalid_argument naming the key-frame and the problem.
+PreparedKeyframes prepareKeyframes(const std::vector<cv::Mat>& keyframes, const std::vector<double>& stamps,
+                                   const FeatureParams& feature, const CameraIntrinsics& camera, bool feedforward,
+                                   PrepareProgress* progress = nullptr);
 
 /// One step of the follower.
 struct PathCommand
@@ -81,17 +134,23 @@ public:
 
   /// Installs the key-frames (as the feature needs them: gray or BGR, the camera's size) with
   /// their stamps [s] (increasing; needed for the feed-forward, may be empty without it) and
-  /// restarts at key-frame 0. Throws std::invalid_argument when empty, a key-frame is unsuitable
-  /// or the stamps do not fit.
+  /// restarts at key-frame 0: prepareKeyframes, then the overload below. Throws
+  /// std::invalid_argument when empty, a key-frame is unsuitable or the stamps do not fit.
   void setKeyframes(const std::vector<cv::Mat>& keyframes, const std::vector<double>& stamps = {});
+  /// Installs a prepared set (a few milliseconds); throws std::invalid_argument when it was
+  /// prepared for another camera or feature, or lacks what the feed-forward needs.
+  void setPreparedKeyframes(PreparedKeyframes prepared);
   /// Feed-forward yaw rate [rad/s] while on key-frame k.
   double feedforwardRate(int k) const { return ff_rate_.empty() ? 0.0 : ff_rate_.at(k); }
+  /// Key-frame intervals whose yaw estimate was not trusted (PathParams::min_yaw_confidence).
+  int untrustedIntervals() const { return untrusted_; }
   /// Back to key-frame 0.
   void reset();
-  /// One image: error against key-frame k (and k+1), the switch decision, then the command.
-  /// Throws std::invalid_argument on an unsuitable image, no key-frames, or when the law has no
-  /// solution (no texture in view).
-  PathCommand step(const cv::Mat& image);
+  /// One image taken at `stamp` [s] (the image's time stamp: the pacing follows it): error against
+  /// key-frame k (and k+1), the switch decision, then the command. A stamp earlier than the
+  /// previous one (a replay started over) restarts the timers. Throws std::invalid_argument on an
+  /// unsuitable image or stamp, no key-frames, or when the law has no solution (no texture in view).
+  PathCommand step(const cv::Mat& image, double stamp);
 
   void setControl(const ControlParams& control);
   /// New feature parameters (e.g. the depth, live-tuned): the features are rebuilt, the follower
@@ -124,9 +183,12 @@ private:
   std::vector<double> scratch_;
   double current_cost_ = 0.0, next_cost_ = 0.0;
   int keyframe_ = 0;
-  int frames_on_keyframe_ = 0;
+  int untrusted_ = 0;
+  bool started_ = false;     // a first image was seen since reset()
+  double last_stamp_ = 0.0;  // of the previous image
+  double entered_ = 0.0;     // stamp of the image that switched to key-frame k
   double best_last_cost_ = 0.0;
-  int last_worse_ = 0;
+  double best_last_stamp_ = 0.0;  // last key-frame: when its cost was last at its best
   bool finished_ = false;
 };
 }  // namespace hbvs

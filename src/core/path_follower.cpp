@@ -16,15 +16,50 @@ void PathParams::validate() const
 {
   requireRange("forward_speed", forward_speed, -5.0, 5.0);
   requireRange("switch_ratio", switch_ratio, 0.01, 100.0);
-  requireRange("min_frames", min_frames, 1, 10000);
-  requireRange("max_frames", max_frames, 0, 1000000);
-  requireRange("end_frames", end_frames, 1, 10000);
+  requireRange("min_time", min_time, 0.0, 3600.0);
+  requireRange("max_time", max_time, 0.0, 3600.0);
+  requireAbove("end_time", end_time, 0.0, 3600.0);
+  requireRange("min_yaw_confidence", min_yaw_confidence, 0.0, 1.0);
   requireRange("lookahead", lookahead, 0.0, 10.0);
   requireRange("recording_speed", recording_speed, -5.0, 5.0);
   requireAbove("decision_cells", decision_cells, 0.0, 1.0);
 }
 
-double estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsics& camera)
+namespace
+{
+// Normalised cross-correlation of `band` (at column x0 of `to`) along the same rows of `from`:
+// the best column (sub-pixel), its value, and the best value further than `apart` columns away.
+struct BandMatch
+{
+  double x = 0.0, peak = 0.0, second = 0.0;
+};
+
+BandMatch matchBand(const cv::Mat& from_rows, const cv::Mat& band, int apart)
+{
+  cv::Mat r;
+  cv::matchTemplate(from_rows, band, r, cv::TM_CCOEFF_NORMED);
+  cv::Point best;
+  double peak = 0.0;
+  cv::minMaxLoc(r, nullptr, &peak, nullptr, &best);
+  BandMatch m;
+  m.peak = std::isfinite(peak) ? peak : 0.0;
+  m.x = best.x;
+  if (best.x > 0 && best.x + 1 < r.cols)
+  {
+    // sub-pixel: parabola through the peak and its neighbours
+    const double l = r.at<float>(0, best.x - 1), c = r.at<float>(0, best.x), rr = r.at<float>(0, best.x + 1);
+    const double den = l - 2.0 * c + rr;
+    if (den < 0.0)
+      m.x += 0.5 * (l - rr) / den;
+  }
+  for (int x = 0; x < r.cols; ++x)
+    if (std::abs(x - best.x) > apart && std::isfinite(r.at<float>(0, x)))
+      m.second = std::max(m.second, static_cast<double>(r.at<float>(0, x)));
+  return m;
+}
+}  // namespace
+
+YawEstimate estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsics& camera)
 {
   camera.validate();
   if (from.empty() || to.empty() || from.size() != to.size() || from.cols != camera.width ||
@@ -46,24 +81,37 @@ double estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntrinsic
   // shifts and a forward step barely moves.
   const int w = std::max(8, static_cast<int>(0.4 * camera.width)), x0 = (camera.width - w) / 2;
   const int y0 = camera.height / 6, h = camera.height - 2 * y0;
-  if (h < 8)
+  if (h < 24)
     throw std::invalid_argument("estimateYaw: the image is too small");
-  cv::Mat r;
-  cv::matchTemplate(a(cv::Rect(0, y0, camera.width, h)), b(cv::Rect(x0, y0, w, h)), r, cv::TM_CCOEFF_NORMED);
-  cv::Point best;
-  cv::minMaxLoc(r, nullptr, nullptr, nullptr, &best);
-  double p = best.x;
-  if (best.x > 0 && best.x + 1 < r.cols)
-  {
-    // sub-pixel: parabola through the peak and its neighbours
-    const double l = r.at<float>(0, best.x - 1), c = r.at<float>(0, best.x), rr = r.at<float>(0, best.x + 1);
-    const double den = l - 2.0 * c + rr;
-    if (den < 0.0)
-      p += 0.5 * (l - rr) / den;
-  }
-  // The band, at x0 in `to`, was at p in `from`: the scene moved by x0 - p, to the right when the
+  const int apart = std::max(2, camera.width / 20);
+  const BandMatch whole = matchBand(a(cv::Rect(0, y0, camera.width, h)), b(cv::Rect(x0, y0, w, h)), apart);
+  YawEstimate est;
+  // The band, at x0 in `to`, was at x in `from`: the scene moved by x0 - x, to the right when the
   // camera turned left.
-  return std::atan2(x0 - p, camera.fx);
+  est.yaw = std::atan2(x0 - whole.x, camera.fx);
+  est.peak = whole.peak;
+  est.second_peak = whole.second;
+  // The band's upper, lower, left and right halves, each searched on its own: a rotation of the
+  // camera shifts them all alike (a forward step spreads the left and right ones by a few pixels);
+  // an object moving in front of the scene shifts the halves it covers differently. Halves, not
+  // smaller cells: a corridor's repetitive texture fools small templates.
+  const double tolerance = std::max(2.0, 0.02 * camera.width);
+  const double whole_dx = x0 - whole.x;
+  const cv::Rect halves[4] = {{x0, y0, w, h / 2}, {x0, y0 + h / 2, w, h - h / 2}, {x0, y0, w / 2, h},
+                              {x0 + w / 2, y0, w - w / 2, h}};
+  for (const cv::Rect& q : halves)
+  {
+    const BandMatch m = matchBand(a(cv::Rect(0, q.y, camera.width, q.height)), b(q), apart);
+    if (m.peak > 0.0 && std::abs((q.x - m.x) - whole_dx) <= tolerance)
+      ++est.agreeing_halves;
+  }
+  // A weak correlation (a textureless or much changed view) lowers the confidence, and so does
+  // another shift that matches almost as well (two motions in view: an object moving over a still
+  // scene; a repetitive texture): 1 while the second peak is below 80 % of the peak, 0 at 100 %.
+  const double ratio = whole.peak > 0.0 ? std::max(0.0, whole.second) / whole.peak : 1.0;
+  const double distinct = std::clamp((1.0 - ratio) / 0.2, 0.0, 1.0);
+  est.confidence = (est.agreeing_halves / 4.0) * std::clamp(whole.peak / 0.5, 0.0, 1.0) * distinct;
+  return est;
 }
 
 void checkKeyframeStamps(const std::vector<double>& stamps)
@@ -75,11 +123,50 @@ void checkKeyframeStamps(const std::vector<double>& stamps)
                                   (i > 0 ? " after " + std::to_string(stamps[i - 1]) + " s" : std::string()));
 }
 
-std::vector<double> keyframeYaws(const std::vector<cv::Mat>& keyframes, const CameraIntrinsics& camera)
+std::vector<YawEstimate> keyframeYaws(const std::vector<cv::Mat>& keyframes, const CameraIntrinsics& camera)
 {
-  std::vector<double> out;
+  std::vector<YawEstimate> out;
   for (size_t k = 0; k + 1 < keyframes.size(); ++k)
     out.push_back(estimateYaw(keyframes[k], keyframes[k + 1], camera));
+  return out;
+}
+
+PreparedKeyframes prepareKeyframes(const std::vector<cv::Mat>& keyframes, const std::vector<double>& stamps,
+                                   const FeatureParams& feature, const CameraIntrinsics& camera, bool feedforward,
+                                   PrepareProgress* progress)
+{
+  if (keyframes.empty())
+    throw std::invalid_argument("the key-frame set is empty");
+  if (feedforward && keyframes.size() > 1 && stamps.size() != keyframes.size())
+    throw std::invalid_argument("the feed-forward needs a stamp per key-frame (" + std::to_string(keyframes.size()) +
+                                " key-frames, " + std::to_string(stamps.size()) + " stamps)");
+  checkKeyframeStamps(stamps);
+  const std::unique_ptr<Feature> check = Feature::create(feature, camera);
+  const int n = static_cast<int>(keyframes.size());
+  if (progress)
+    progress->total = n;
+  PreparedKeyframes out;
+  out.camera = camera;
+  out.feature = feature.type;
+  out.stamps = stamps;
+  for (int i = 0; i < n; ++i)
+  {
+    if (progress && progress->cancel)
+      throw std::runtime_error("key-frame preparation cancelled");
+    try
+    {
+      check->checkImage(keyframes[i], "key-frame");
+    }
+    catch (const std::invalid_argument& e)
+    {
+      throw std::invalid_argument("key-frame " + std::to_string(i) + ": " + e.what());
+    }
+    out.images.push_back(keyframes[i].clone());
+    if (feedforward && i > 0)
+      out.yaws.push_back(estimateYaw(out.images[i - 1], out.images[i], camera));
+    if (progress)
+      progress->done = i + 1;
+  }
   return out;
 }
 
@@ -124,43 +211,44 @@ void PathFollower::setFeatureParams(const FeatureParams& feature)
 
 void PathFollower::setKeyframes(const std::vector<cv::Mat>& keyframes, const std::vector<double>& stamps)
 {
-  if (keyframes.empty())
+  setPreparedKeyframes(prepareKeyframes(keyframes, stamps, fparams_, camera_, path_.feedforward));
+}
+
+void PathFollower::setPreparedKeyframes(PreparedKeyframes prepared)
+{
+  if (prepared.images.empty())
     throw std::invalid_argument("the key-frame set is empty");
-  if (path_.feedforward && keyframes.size() > 1 && stamps.size() != keyframes.size())
-    throw std::invalid_argument("the feed-forward needs a stamp per key-frame (" + std::to_string(keyframes.size()) +
-                                " key-frames, " + std::to_string(stamps.size()) + " stamps)");
-  checkKeyframeStamps(stamps);
-  for (size_t i = 0; i < keyframes.size(); ++i)
-  {
-    try
-    {
-      feature_->checkImage(keyframes[i], "key-frame");
-    }
-    catch (const std::invalid_argument& e)
-    {
-      throw std::invalid_argument("key-frame " + std::to_string(i) + ": " + e.what());
-    }
-  }
-  keyframes_.clear();
-  for (const auto& k : keyframes)
-    keyframes_.push_back(k.clone());
+  const CameraIntrinsics& c = prepared.camera;
+  if (c.width != camera_.width || c.height != camera_.height || c.fx != camera_.fx || c.fy != camera_.fy ||
+      c.cx != camera_.cx || c.cy != camera_.cy || prepared.feature != fparams_.type)
+    throw std::invalid_argument("the key-frame set was prepared for another camera or feature: prepare it again");
+  const size_t n = prepared.images.size();
+  if (path_.feedforward && n > 1 && (prepared.yaws.size() != n - 1 || prepared.stamps.size() != n))
+    throw std::invalid_argument("the feed-forward needs the key-frames' stamps and yaws: prepare them with it");
+  keyframes_ = std::move(prepared.images);
   ff_rate_.clear();
-  if (path_.feedforward && keyframes_.size() > 1)
+  untrusted_ = 0;
+  if (path_.feedforward && n > 1)
   {
-    // Rate of key-frame interval i: yaw / time, scaled to the forward speed of the follower.
+    // Rate of key-frame interval i: yaw / time, scaled to the forward speed of the follower; 0 for
+    // an interval whose yaw is not trusted (the feedback law alone turns there).
     const double rec = path_.recording_speed != 0.0 ? path_.recording_speed : path_.forward_speed;
     const double scale = rec != 0.0 ? path_.forward_speed / rec : 0.0;
-    const std::vector<double> yaw = keyframeYaws(keyframes_, camera_);
-    std::vector<double> rate(yaw.size());
-    for (size_t i = 0; i < yaw.size(); ++i)
-      rate[i] = scale * yaw[i] / (stamps[i + 1] - stamps[i]);
+    const std::vector<double>& stamps = prepared.stamps;
+    std::vector<double> rate(n - 1);
+    for (size_t i = 0; i + 1 < n; ++i)
+    {
+      const bool trusted = prepared.yaws[i].confidence >= path_.min_yaw_confidence;
+      untrusted_ += trusted ? 0 : 1;
+      rate[i] = trusted ? scale * prepared.yaws[i].yaw / (stamps[i + 1] - stamps[i]) : 0.0;
+    }
     // On key-frame k the robot is between k - 1/2 and k + 1/2 (it moves on when k + 1 matches
     // better): the mean of the intervals before and after k.
-    const int n = size();
-    ff_rate_.resize(n);
-    for (int k = 0; k < n; ++k)
+    const int m = size();
+    ff_rate_.resize(m);
+    for (int k = 0; k < m; ++k)
     {
-      const double before = k >= 1 ? rate[k - 1] : rate[0], after = k + 1 < n ? rate[k] : rate[n - 2];
+      const double before = k >= 1 ? rate[k - 1] : rate[0], after = k + 1 < m ? rate[k] : rate[m - 2];
       ff_rate_[k] = 0.5 * (before + after);
     }
   }
@@ -170,10 +258,9 @@ void PathFollower::setKeyframes(const std::vector<cv::Mat>& keyframes, const std
 void PathFollower::reset()
 {
   keyframe_ = 0;
-  frames_on_keyframe_ = 0;
+  started_ = false;
   finished_ = false;
   best_last_cost_ = 0.0;
-  last_worse_ = 0;
   next_cost_ = 0.0;
   if (keyframes_.empty())
     return;
@@ -199,10 +286,20 @@ double PathFollower::trimmedCost(const FeatureResult& r)
   return sum;
 }
 
-PathCommand PathFollower::step(const cv::Mat& image)
+PathCommand PathFollower::step(const cv::Mat& image, double stamp)
 {
   if (keyframes_.empty())
     throw std::invalid_argument("no key-frames: load a key-frame set first");
+  if (!std::isfinite(stamp))
+    throw std::invalid_argument("the image's stamp is not finite");
+  if (!started_ || stamp < last_stamp_)
+  {
+    // first image, or time went back (a replay started over): the timers start here
+    entered_ = stamp;
+    best_last_stamp_ = stamp;
+    started_ = true;
+  }
+  last_stamp_ = stamp;
   PathCommand cmd;
   cmd.keyframe = keyframe_;
   if (finished_)
@@ -217,13 +314,14 @@ PathCommand PathFollower::step(const cv::Mat& image)
   if (has_next)
     next_feature_->compute(image, next_);
   next_cost_ = has_next ? trimmedCost(next_) : 0.0;
-  ++frames_on_keyframe_;
+  // 1 ns of slack: stamps of a fixed-rate stream are multiples of a period that is not exact in binary
+  const double on_keyframe = stamp - entered_ + 1e-9;
   const bool better = has_next && next_cost_ < path_.switch_ratio * current_cost_;
-  const bool overdue = path_.max_frames > 0 && frames_on_keyframe_ >= path_.max_frames;
-  if (has_next && frames_on_keyframe_ >= path_.min_frames && (better || overdue))
+  const bool overdue = path_.max_time > 0.0 && on_keyframe >= path_.max_time;
+  if (has_next && on_keyframe >= path_.min_time && (better || overdue))
   {
     ++keyframe_;
-    frames_on_keyframe_ = 0;
+    entered_ = stamp;
     cmd.switched = true;
     std::swap(feature_, next_feature_);  // it already holds key-frame k+1 as its desired image
     std::swap(current_, next_);
@@ -239,21 +337,22 @@ PathCommand PathFollower::step(const cv::Mat& image)
       }
     }
     best_last_cost_ = current_cost_;
-    last_worse_ = 0;
+    best_last_stamp_ = stamp;
   }
   cmd.keyframe = keyframe_;
   if (keyframe_ + 1 == n)
   {
-    // Last key-frame: done when its cost has stopped decreasing for end_frames frames, or, like
-    // any key-frame, after max_frames frames on it (a cost that keeps creeping down on noise must
-    // not let the robot drive on).
-    bool done = path_.max_frames > 0 && frames_on_keyframe_ >= path_.max_frames;
-    if (frames_on_keyframe_ <= 1 || current_cost_ < best_last_cost_)
+    // Last key-frame: done when its cost has stopped decreasing for end_time, or, like any
+    // key-frame, after max_time on it (a cost that keeps creeping down on noise must not let the
+    // robot drive on).
+    const double on_last = stamp - entered_ + 1e-9;
+    bool done = path_.max_time > 0.0 && on_last >= path_.max_time;
+    if (stamp == entered_ || current_cost_ < best_last_cost_)
     {
       best_last_cost_ = current_cost_;
-      last_worse_ = 0;
+      best_last_stamp_ = stamp;
     }
-    else if (++last_worse_ >= path_.end_frames)
+    else if (stamp - best_last_stamp_ + 1e-9 >= path_.end_time)
       done = true;
     if (done)
     {

@@ -1,5 +1,11 @@
 // hbvs_servo, path mode (key-frame navigation, paper V-C): the key-frame set and hbvs::PathFollower.
+// The set is read when it is loaded (~keyframes, ~load_keyframes) and prepared (checked against the
+// camera, its yaws estimated: ~0.1-0.2 s a key-frame at 640x480) on a thread of its own as soon as
+// the camera's intrinsics are known; the image callback never waits for it.
 #include "servo_node.h"
+
+#include <algorithm>
+#include <thread>
 
 namespace hbvs_ros
 {
@@ -7,13 +13,77 @@ void ServoNode::loadKeyframes(const std::string& index)
 {
   hbvs::KeyframeSet set = hbvs::loadKeyframeSet(index, colour_input_, params_.path.feedforward);
   keyframes_ = std::move(set);
-  follower_.reset();  // built on the next image, with the camera's intrinsics and mount
+  follower_.reset();  // built on the next image once the set is prepared, with the camera's mount
   desired_ = keyframes_.images.front();
   ROS_INFO("hbvs_servo: path mode, %zu key-frames from %s", keyframes_.images.size(), index.c_str());
+  startPreparation();
+}
+
+void ServoNode::startPreparation()
+{
+  if (prepare_)
+    prepare_->progress.cancel = true;  // its thread stops at the next key-frame; its result is dropped
+  prepare_.reset();
+  follower_.reset();
+  if (!have_info_ || keyframes_.images.empty())
+    return;  // started again once both are there
+  auto job = std::make_shared<PrepareJob>();
+  job->progress.total = static_cast<int>(keyframes_.images.size());
+  job->started = std::chrono::steady_clock::now();
+  prepare_ = job;
+  // The thread owns copies (cv::Mat shares the pixels, which nobody writes) and the job.
+  std::thread([job, images = keyframes_.images, stamps = keyframes_.stamps, fp = fparams_, cam = intrinsics_,
+               ff = params_.path.feedforward] {
+    try
+    {
+      job->result = hbvs::prepareKeyframes(images, stamps, fp, cam, ff, &job->progress);
+    }
+    catch (const std::exception& e)
+    {
+      job->error = e.what();
+    }
+    job->finished = true;  // release: result and error are written before
+  }).detach();
+}
+
+bool ServoNode::keyframesReady(const std_msgs::Header& header)
+{
+  if (follower_)
+    return true;
+  if (!prepare_)
+  {
+    startPreparation();  // camera_info arrived since the set was loaded
+    if (!prepare_)
+      return false;
+  }
+  if (!prepare_->finished)
+  {
+    state_ = IDLE;
+    publishZero();
+    publishStatus(header, "preparing key-frames: " + std::to_string(prepare_->progress.done.load()) + " of " +
+                              std::to_string(prepare_->progress.total.load()));
+    return false;
+  }
+  if (!prepare_->error.empty())
+  {
+    path_error_ = "key-frame set unusable: " + prepare_->error;
+    prepare_.reset();
+    fault(path_error_, header);
+    return false;
+  }
+  if (!prepare_->reported)
+  {
+    prepare_->reported = true;
+    ROS_INFO("hbvs_servo: %d key-frames prepared in %.2f s", prepare_->progress.total.load(),
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - prepare_->started).count());
+  }
+  return true;
 }
 
 bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geometry_msgs::Twist& cmd)
 {
+  if (!keyframesReady(header))
+    return false;
   try
   {
     if (!follower_)
@@ -29,10 +99,15 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
       if (!lookupPose(params_.base_frame, header.frame_id, T_base_cam, why))
         throw std::invalid_argument(why);
       auto f = std::make_unique<hbvs::PathFollower>(fparams_, intrinsics_, cparams_, params_.path, T_base_cam);
-      f->setKeyframes(keyframes_.images, keyframes_.stamps);  // throws when they do not fit the camera
+      f->setPreparedKeyframes(prepare_->result);  // a few milliseconds: the slow part was prepared
+      if (f->untrustedIntervals() > 0)
+        ROS_WARN("hbvs_servo: %d of %d key-frame intervals have an untrusted yaw (confidence < "
+                 "keyframe_min_yaw_confidence = %.2f: something moved in view, or too little texture): no "
+                 "feed-forward there, the feedback law alone turns",
+                 f->untrustedIntervals(), f->size() - 1, params_.path.min_yaw_confidence);
       follower_ = std::move(f);
     }
-    const hbvs::PathCommand c = follower_->step(img);
+    const hbvs::PathCommand c = follower_->step(img, stampOf(header));
     result_ = follower_->result();
     desired_ = follower_->currentKeyframe();
     if (c.finished)
@@ -53,6 +128,16 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
   return true;
 }
 
+double ServoNode::stampOf(const std_msgs::Header& header)
+{
+  if (!header.stamp.isZero())
+    return header.stamp.toSec();
+  ROS_WARN_ONCE("hbvs_servo: images on %s have no stamp (0): path mode paces the key-frames on the time of "
+                "arrival instead; set the camera driver's stamps",
+                image_sub_.getTopic().c_str());
+  return ros::Time::now().toSec();
+}
+
 bool ServoNode::onLoadKeyframes(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res)
 {
   if (!params_.pioneer)
@@ -69,7 +154,8 @@ bool ServoNode::onLoadKeyframes(hbvs::SavePath::Request& req, hbvs::SavePath::Re
     if (state_ == CONVERGED || state_ == FAULT)
       state_ = IDLE;
     res.success = true;
-    res.message = "loaded " + std::to_string(keyframes_.images.size()) + " key-frames";
+    res.message = "loaded " + std::to_string(keyframes_.images.size()) + " key-frames" +
+                  (have_info_ ? "; preparing them (progress on ~status)" : "; prepared once camera_info arrives");
   }
   catch (const std::exception& e)
   {

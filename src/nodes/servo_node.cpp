@@ -166,8 +166,10 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
       c.cy != intrinsics_.cy || c.width != intrinsics_.width || c.height != intrinsics_.height)
   {
     intrinsics_ = c;
+    have_info_ = true;
     feature_dirty_ = true;
-    follower_.reset();  // path mode: rebuilt for the new camera on the next image (from key-frame 0)
+    if (path_mode_)
+      startPreparation();  // the set is prepared again for the new camera; the path restarts at key-frame 0
   }
   have_info_ = true;
 }
@@ -368,6 +370,12 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   t0_ = std::chrono::steady_clock::now();
   const auto t0 = t0_;
   last_image_ = ros::Time::now();
+  // On every way out: the watchdog measures the camera from here, not the node's own work.
+  struct Done
+  {
+    ros::Time& t;
+    ~Done() { t = ros::Time::now(); }
+  } done{last_done_};
   if (!path_error_.empty())
     return fault(path_error_, msg->header);
   if (!info_error_.empty())
@@ -482,7 +490,7 @@ void ServoNode::onWatchdog(const ros::TimerEvent&)
   const ros::Time now = ros::Time::now();
   if (last_image_.isZero())
     last_image_ = now;  // start counting from the first tick
-  const double age = (now - last_image_).toSec();
+  const double age = (now - std::max(last_image_, last_done_)).toSec();
   if (age > params_.image_timeout)
   {
     std_msgs::Header h;

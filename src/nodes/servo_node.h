@@ -80,6 +80,13 @@ private:
   /// Path mode, one image: the follower's command into `cmd`. Returns false when nothing is to be
   /// published (a fault was reported, or the path is finished).
   bool pathStep(const cv::Mat& img, const std_msgs::Header& header, geometry_msgs::Twist& cmd);
+  /// Path mode: (re)starts preparing the key-frame set for the current camera, off the image thread.
+  void startPreparation();
+  /// Path mode: true once the set is prepared; else the zero twist and the progress (or the fault)
+  /// are published here.
+  bool keyframesReady(const std_msgs::Header& header);
+  /// The image's stamp [s]; the time of arrival (warned once) when the driver leaves it at 0.
+  double stampOf(const std_msgs::Header& header);
   /// Positioning mode, one image: the camera twist `v` and the robot command `cmd`, the monitor
   /// updated. Returns false when nothing is to be published (a fault was reported, or the servo
   /// converged or stalled: the zero twist and status are published here).
@@ -122,7 +129,8 @@ private:
   std::string state_message_;  // why STALLED (shown on ~status until the next start or goal)
   bool servo_requested_ = false;
   uint32_t iteration_ = 0;
-  ros::Time last_image_;
+  ros::Time last_image_;   // arrival of the last image
+  ros::Time last_done_;    // end of the last image callback (the watchdog does not count the node's own work)
   hbvs::Twist last_v_ = hbvs::Twist::Zero();
   geometry_msgs::Twist last_cmd_;
   double last_time_ = 0.0;                         // image received -> twist published [s]
@@ -135,5 +143,15 @@ private:
   std::string path_error_;  // non-empty: the key-frame set is unusable, permanent fault
   hbvs::KeyframeSet keyframes_;
   std::unique_ptr<hbvs::PathFollower> follower_;
+  struct PrepareJob
+  {
+    hbvs::PrepareProgress progress;
+    std::atomic<bool> finished{false};  // set by its thread after result / error
+    hbvs::PreparedKeyframes result;
+    std::string error;
+    bool reported = false;
+    std::chrono::steady_clock::time_point started;
+  };
+  std::shared_ptr<PrepareJob> prepare_;  // the set being (or last) prepared for the current camera
 };
 }  // namespace hbvs_ros

@@ -70,10 +70,11 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
 
   hbvs::PathParams& k = p.path;
   k.forward_speed = required<double>(pnh, "forward_speed");
-  k.min_frames = required<int>(pnh, "keyframe_min_frames");
-  k.max_frames = required<int>(pnh, "keyframe_max_frames");
+  k.min_time = required<double>(pnh, "keyframe_min_time");
+  k.max_time = required<double>(pnh, "keyframe_max_time");
   k.switch_ratio = required<double>(pnh, "keyframe_switch_ratio");
-  k.end_frames = required<int>(pnh, "keyframe_end_frames");
+  k.end_time = required<double>(pnh, "keyframe_end_time");
+  k.min_yaw_confidence = required<double>(pnh, "keyframe_min_yaw_confidence");
   k.lookahead = required<double>(pnh, "keyframe_lookahead");
   k.decision_cells = required<double>(pnh, "keyframe_decision_cells");
   k.feedforward = required<bool>(pnh, "keyframe_feedforward");

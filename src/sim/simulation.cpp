@@ -190,7 +190,7 @@ PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics&
     PathCommand c;
     try
     {
-      c = follower.step(img);
+      c = follower.step(img, k * dt);
     }
     catch (const std::invalid_argument& e)
     {

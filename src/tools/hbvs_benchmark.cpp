@@ -95,14 +95,15 @@ void pathStep(benchmark::State& state)
   fp.type = "hog";
   fp.depth = 2.0;
   hbvs::PathParams pp;
-  pp.min_frames = 10000;  // stay on key-frame 0
-  pp.max_frames = 0;
+  pp.min_time = 3600.0;  // stay on key-frame 0
+  pp.max_time = 0.0;
   pp.lookahead = 1.0;
   hbvs::PathFollower f(fp, cam, hbvs::ControlParams(), pp, mount);
   f.setKeyframes(kfs, {0.0, 0.7});
+  double t = 0.0;
   for (auto _ : state)
   {
-    hbvs::PathCommand c = f.step(current);
+    hbvs::PathCommand c = f.step(current, t += 0.1);
     benchmark::DoNotOptimize(c);
   }
   state.SetLabel("hog 320x240, 2 key-frames");
@@ -119,7 +120,7 @@ void keyframeYaw(benchmark::State& state)
   r.render(s, cam, hbvs::UnicycleRobot(2.2, 0.0, 0.2, mount).cameraPose(), CV_8UC1, b);
   for (auto _ : state)
   {
-    double y = hbvs::estimateYaw(a, b, cam);
+    hbvs::YawEstimate y = hbvs::estimateYaw(a, b, cam);
     benchmark::DoNotOptimize(y);
   }
   state.SetLabel("320x240, per key-frame pair");

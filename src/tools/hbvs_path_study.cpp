@@ -10,7 +10,7 @@
 //     grid 1           1: starts at lateral {-0.1, 0, 0.1} m x yaw {-5, 0, 5} deg; 0: one start
 //     y0 0.05 yaw0 3   the start when grid is 0 [m], [deg]
 //     illumination 0.6 occluder 1
-//     gain 5 mu 0.1 max_angular 1 switch_ratio 0.9 min_frames 3 max_frames 10 end_frames 3
+//     gain 5 mu 0.1 max_angular 1 switch_ratio 0.9 min_time 0.3 max_time 1 end_time 0.3
 //     lookahead 1 decision_cells 0.75 feedforward 1 compensate_forward 1 depth 2 blur 2
 #include "hbvs/sim/simulation.h"
 
@@ -29,8 +29,8 @@ int main(int argc, char** argv)
 {
   std::map<std::string, double> a{{"speed", 0.3},        {"short", 0},        {"grid", 1},          {"y0", 0.05},
                                   {"yaw0", 3},           {"illumination", 0.6}, {"occluder", 1},    {"gain", 5},
-                                  {"mu", 0.1},           {"max_angular", 1},  {"switch_ratio", 0.9}, {"min_frames", 3},
-                                  {"max_frames", 10},    {"end_frames", 3},   {"lookahead", 1},     {"decision_cells", 0.75},
+                                  {"mu", 0.1},           {"max_angular", 1},  {"switch_ratio", 0.9}, {"min_time", 0.3},
+                                  {"max_time", 1.0},     {"end_time", 0.3},   {"lookahead", 1},     {"decision_cells", 0.75},
                                   {"feedforward", 1},    {"compensate_forward", 1}, {"depth", 2},   {"blur", 2}};
   if (argc % 2 == 0)
   {
@@ -73,9 +73,9 @@ int main(int argc, char** argv)
     PathParams pp;
     pp.forward_speed = a["speed"];
     pp.switch_ratio = a["switch_ratio"];
-    pp.min_frames = static_cast<int>(a["min_frames"]);
-    pp.max_frames = static_cast<int>(a["max_frames"]);
-    pp.end_frames = static_cast<int>(a["end_frames"]);
+    pp.min_time = a["min_time"];
+    pp.max_time = a["max_time"];
+    pp.end_time = a["end_time"];
     pp.lookahead = a["lookahead"];
     pp.decision_cells = a["decision_cells"];
     pp.feedforward = a["feedforward"] > 0;

@@ -89,9 +89,10 @@ TEST(NoAllocation, WarmPathStepsDoNotAllocateEvenWhenSwitching)
   f.setKeyframes(kfs, {0.0, 0.7, 1.4, 2.1});
   auto run = [&] {
     int switches = 0;
+    double t = 0.0;
     for (int k = 0; k < 4; ++k)
-      for (int i = 0; i < 4; ++i)
-        switches += f.step(kfs[k]).switched;
+      for (int i = 0; i < 4; ++i, t += 0.1)
+        switches += f.step(kfs[k], t).switched;
     return switches;
   };
   run();  // warm-up: buffers get their size

@@ -5,8 +5,10 @@
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <cstdio>
+#include <random>
 #include <stdexcept>
 
 using namespace hbvs;
@@ -48,9 +50,9 @@ PathParams pathParams()
   PathParams pp;
   pp.forward_speed = kSpeed;
   pp.switch_ratio = 0.9;
-  pp.min_frames = 3;
-  pp.max_frames = 10;
-  pp.end_frames = 3;
+  pp.min_time = 0.3;
+  pp.max_time = 1.0;
+  pp.end_time = 0.3;
   pp.lookahead = 1.0;
   return pp;
 }
@@ -81,11 +83,54 @@ TEST(PathFollower, EstimateYawOfRenderedRotations)
   const cv::Mat from = view(2.0, 0.1, 0.0);
   for (double deg : {-15.0, -8.0, -3.0, 0.0, 4.0, 10.0, 15.0})
   {
-    EXPECT_NEAR(estimateYaw(from, view(2.0, 0.1, deg * kDeg), kCam) / kDeg, deg, 0.3) << deg;
-    EXPECT_NEAR(estimateYaw(from, view(2.2, 0.1, deg * kDeg), kCam) / kDeg, deg, 0.5) << deg;
+    const YawEstimate turn = estimateYaw(from, view(2.0, 0.1, deg * kDeg), kCam);
+    const YawEstimate step = estimateYaw(from, view(2.2, 0.1, deg * kDeg), kCam);
+    EXPECT_NEAR(turn.yaw / kDeg, deg, 0.3) << deg;
+    EXPECT_NEAR(step.yaw / kDeg, deg, 0.5) << deg;
+    // a rigid scene: the cells agree, the estimate is trusted
+    EXPECT_GE(turn.confidence, 0.5) << deg;
+    EXPECT_GE(step.confidence, 0.5) << deg;
   }
   EXPECT_THROW(estimateYaw(from, cv::Mat(), kCam), std::invalid_argument);
   EXPECT_THROW(estimateYaw(from, cv::Mat(120, 160, CV_8UC1, cv::Scalar(0)), kCam), std::invalid_argument);
+}
+
+TEST(PathFollower, YawOfAStillCameraWithAMovingForegroundIsNotTrusted)
+{
+  // Two images of a still camera while an object crosses the view (the simulator's occluder,
+  // textured and flat gray, at several speeds): the yaw is not trusted, so no feed-forward turn is
+  // invented; the same images without the object give a trusted yaw of zero.
+  Renderer r;
+  std::mt19937 rng(1);
+  const Pose T = UnicycleRobot(2.0, 0.1, 0.0, kMount).cameraPose();
+  cv::Mat texture(64, 64, CV_32FC3);
+  cv::randu(texture, cv::Scalar::all(0.1), cv::Scalar::all(0.9));
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 2.0);
+  for (bool textured : {false, true})
+    for (double speed : {0.05, 0.1, 0.2})
+    {
+      ImageEffects fx;
+      fx.occluder = true;
+      fx.occluder_speed = speed;
+      fx.occluder_rect = cv::Rect2d(0.4, 0.15, 0.12, 0.45);
+      if (textured)
+        fx.occluder_texture = texture;
+      cv::Mat a, b;
+      r.render(corridor(), kCam, T, CV_8UC1, a, fx, 0.0, rng);
+      r.render(corridor(), kCam, T, CV_8UC1, b, fx, 0.5, rng);
+      const YawEstimate e = estimateYaw(a, b, kCam);
+      std::printf("[ yaw ] still camera, %s object at %.2f widths/s: yaw %.2f deg, confidence %.2f "
+                  "(peak %.2f, second %.2f, %d cells)\n",
+                  textured ? "textured" : "gray", speed, e.yaw / kDeg, e.confidence, e.peak, e.second_peak,
+                  e.agreeing_halves);
+      EXPECT_TRUE(std::abs(e.yaw) < 0.3 * kDeg || e.confidence < PathParams().min_yaw_confidence)
+          << (textured ? "textured" : "gray") << " at " << speed;
+    }
+  cv::Mat a;
+  r.render(corridor(), kCam, T, CV_8UC1, a);
+  const YawEstimate still = estimateYaw(a, a, kCam);
+  EXPECT_NEAR(still.yaw, 0.0, 1e-4);  // the sub-pixel parabola
+  EXPECT_GE(still.confidence, 0.9);
 }
 
 TEST(PathFollower, FeedforwardIsTheRecordedTurnRate)
@@ -118,62 +163,88 @@ TEST(PathFollower, CommandOnAKeyframeAndYawFeedbackSign)
   f.setKeyframes({rec.keyframes[k]});
   const BasePose2 b = rec.keyframe_poses[k];
   // the key-frame itself: nothing to correct, the forward speed as configured
-  PathCommand c = f.step(rec.keyframes[k]);
+  PathCommand c = f.step(rec.keyframes[k], 0.0);
   EXPECT_EQ(c.linear, kSpeed);
   EXPECT_EQ(c.angular, 0.0);
   // yawed left (counter-clockwise) of the key-frame: turn right, and vice versa
   for (double deg : {2.0, 5.0})
   {
     f.reset();
-    EXPECT_LT(f.step(view(b[0], b[1], b[2] + deg * kDeg)).angular, -0.01) << deg;
+    EXPECT_LT(f.step(view(b[0], b[1], b[2] + deg * kDeg), 0.0).angular, -0.01) << deg;
     f.reset();
-    EXPECT_GT(f.step(view(b[0], b[1], b[2] - deg * kDeg)).angular, 0.01) << deg;
+    EXPECT_GT(f.step(view(b[0], b[1], b[2] - deg * kDeg), 0.0).angular, 0.01) << deg;
   }
   // with the feed-forward (and no look-ahead), the key-frame itself commands exactly the recorded turn rate
   pp.feedforward = true;
   pp.lookahead = 0.0;
   PathFollower g(hogParams(), kCam, yawControl(), pp, kMount);
   g.setKeyframes(rec.keyframes, rec.keyframe_stamps);
-  EXPECT_EQ(g.step(rec.keyframes[0]).angular, g.feedforwardRate(0));
+  EXPECT_EQ(g.step(rec.keyframes[0], 0.0).angular, g.feedforwardRate(0));
 }
 
-TEST(PathFollower, SwitchesOneKeyframeAtATimeAndNeverBeforeMinFrames)
+TEST(PathFollower, SwitchesOneKeyframeAtATimeAndNeverBeforeMinTime)
 {
   const RecordedPath& rec = turnPath();
   PathParams pp = pathParams();
-  pp.max_frames = 0;
-  pp.min_frames = 3;
+  pp.max_time = 0.0;
+  pp.min_time = 0.3;
   PathFollower f(hogParams(), kCam, yawControl(), pp, kMount);
   f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
-  // The camera shows key-frame 1 for 5 frames: the follower moves on to it once min_frames frames
-  // have passed, and stays (nothing matches better than an exact match). Then it shows key-frame 3:
-  // the index may only grow one at a time, min_frames frames apart, up to 3 and not beyond.
+  // At 10 Hz the camera shows key-frame 1 for 5 frames: the follower moves on to it once 0.3 s have
+  // passed, and stays (nothing matches better than an exact match). Then it shows key-frame 3: the
+  // index may only grow one at a time, min_time apart, up to 3 and not beyond.
   std::vector<int> seq;
   for (int i = 0; i < 5; ++i)
-    seq.push_back(f.step(rec.keyframes[1]).keyframe);
-  EXPECT_EQ(seq, (std::vector<int>{0, 0, 1, 1, 1}));
-  int last_switch = 2;
+    seq.push_back(f.step(rec.keyframes[1], 0.1 * i).keyframe);
+  EXPECT_EQ(seq, (std::vector<int>{0, 0, 0, 1, 1}));
+  int last_switch = 3;
   for (int i = 5; i < 40; ++i)
   {
-    seq.push_back(f.step(rec.keyframes[3]).keyframe);
+    seq.push_back(f.step(rec.keyframes[3], 0.1 * i).keyframe);
     const int step = seq[i] - seq[i - 1];
     EXPECT_TRUE(step == 0 || step == 1) << "frame " << i;
     if (step == 1)
     {
-      EXPECT_GE(i - last_switch, pp.min_frames) << "frame " << i;
+      EXPECT_GE(0.1 * (i - last_switch), pp.min_time - 1e-9) << "frame " << i;
       last_switch = i;
     }
     EXPECT_LE(seq[i], 3);
   }
   EXPECT_EQ(seq.back(), 3);  // it did walk up to key-frame 3
-  // With max_frames, a view that keeps matching the current key-frame does not stall the robot.
-  pp.max_frames = 10;
+  // With max_time, a view that keeps matching the current key-frame does not stall the robot: at
+  // 10 Hz for 3.05 s, one key-frame a second.
+  pp.max_time = 1.0;
   PathFollower g(hogParams(), kCam, yawControl(), pp, kMount);
   g.setKeyframes(rec.keyframes, rec.keyframe_stamps);
   int k = 0;
-  for (int i = 0; i < 30; ++i)
-    k = g.step(rec.keyframes[0]).keyframe;
+  for (int i = 0; i <= 30; ++i)
+    k = g.step(rec.keyframes[0], 0.1 * i).keyframe;
   EXPECT_EQ(k, 3);
+}
+
+TEST(PathFollower, PacingFollowsTheStampsNotTheFrameRate)
+{
+  // The same 3 s of a view that keeps matching key-frame 0, at 10, 30 and 60 Hz and at 30 Hz with
+  // two frames in three dropped: max_time moves on one key-frame a second at every rate.
+  const RecordedPath& rec = turnPath();
+  PathParams pp = pathParams();
+  for (const auto& [rate, keep_every] : std::vector<std::pair<double, int>>{{10, 1}, {30, 1}, {60, 1}, {30, 3}})
+  {
+    PathFollower f(hogParams(), kCam, yawControl(), pp, kMount);
+    f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+    int k = 0;
+    for (int i = 0; i <= static_cast<int>(3.0 * rate); i += keep_every)
+      k = f.step(rec.keyframes[0], i / rate).keyframe;
+    EXPECT_EQ(k, 3) << rate << " Hz, every " << keep_every << " frame(s)";
+  }
+  // a replay that starts over (stamps go back) restarts the timers instead of switching at once
+  PathFollower f(hogParams(), kCam, yawControl(), pp, kMount);
+  f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  f.step(rec.keyframes[0], 100.0);
+  EXPECT_EQ(f.step(rec.keyframes[0], 0.0).keyframe, 0);
+  EXPECT_EQ(f.step(rec.keyframes[0], 0.5).keyframe, 0);
+  EXPECT_EQ(f.step(rec.keyframes[0], 1.0).keyframe, 1);
+  EXPECT_THROW(f.step(rec.keyframes[0], std::nan("")), std::invalid_argument);
 }
 
 TEST(PathFollower, NewFeatureParamsKeepThePlaceOnThePath)
@@ -182,18 +253,18 @@ TEST(PathFollower, NewFeatureParamsKeepThePlaceOnThePath)
   PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
   f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
   for (int i = 0; i < 5; ++i)
-    f.step(rec.keyframes[1]);
+    f.step(rec.keyframes[1], 0.1 * i);
   ASSERT_EQ(f.keyframe(), 1);
   FeatureParams fp = hogParams();
   fp.depth = 3.0;
   f.setFeatureParams(fp);
   EXPECT_EQ(f.keyframe(), 1);
-  const PathCommand c = f.step(rec.keyframes[1]);
+  const PathCommand c = f.step(rec.keyframes[1], 0.5);
   EXPECT_EQ(c.keyframe, 1);
   EXPECT_NEAR(f.result().cost, 0.0, 1e-12);  // still compared with key-frame 1
   fp.depth = -1.0;
   EXPECT_THROW(f.setFeatureParams(fp), std::invalid_argument);
-  EXPECT_EQ(f.step(rec.keyframes[1]).keyframe, 1);  // unchanged by the refused parameters
+  EXPECT_EQ(f.step(rec.keyframes[1], 0.6).keyframe, 1);  // unchanged by the refused parameters
 }
 
 TEST(PathFollower, FinishesAtTheLastKeyframe)
@@ -203,12 +274,13 @@ TEST(PathFollower, FinishesAtTheLastKeyframe)
   f.setKeyframes({rec.keyframes.end() - 2, rec.keyframes.end()},
                  {rec.keyframe_stamps.end() - 2, rec.keyframe_stamps.end()});
   const BasePose2 b = rec.keyframe_poses.back();
-  // approaching the last key-frame and driving past it: finished end_frames frames after the best view
+  // approaching the last key-frame and driving past it at 0.3 m/s (10 Hz): finished end_time after
+  // the best view
   bool finished = false;
-  double at = 0.0;
-  for (double d = -0.3; d < 0.5 && !finished; d += 0.03)
+  double at = 0.0, t = 0.0;
+  for (double d = -0.3; d < 0.5 && !finished; d += 0.03, t += 0.1)
   {
-    const PathCommand c = f.step(view(b[0] + d * std::cos(b[2]), b[1] + d * std::sin(b[2]), b[2]));
+    const PathCommand c = f.step(view(b[0] + d * std::cos(b[2]), b[1] + d * std::sin(b[2]), b[2]), t);
     finished = c.finished;
     at = d;
     if (finished)
@@ -220,16 +292,16 @@ TEST(PathFollower, FinishesAtTheLastKeyframe)
   EXPECT_TRUE(finished);
   EXPECT_NEAR(at, 3 * 0.03, 0.035);
   EXPECT_TRUE(f.finished());
-  EXPECT_TRUE(f.step(rec.keyframes.back()).finished);  // and stays so until reset()
+  EXPECT_TRUE(f.step(rec.keyframes.back(), t).finished);  // and stays so until reset()
   f.reset();
-  EXPECT_FALSE(f.step(rec.keyframes.back()).finished);
+  EXPECT_FALSE(f.step(rec.keyframes.back(), t).finished);
 }
 
 TEST(PathFollower, RejectsBadInput)
 {
   PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
   const cv::Mat good = view(2.0, 0.0, 0.0);
-  EXPECT_THROW(f.step(good), std::invalid_argument);  // no key-frames yet
+  EXPECT_THROW(f.step(good, 0.0), std::invalid_argument);  // no key-frames yet
   EXPECT_THROW(f.setKeyframes({}), std::invalid_argument);
   EXPECT_THROW(f.setKeyframes({good, good}, {0.0}), std::invalid_argument);        // a stamp per key-frame
   EXPECT_THROW(f.setKeyframes({good, good}, {1.0, 1.0}), std::invalid_argument);   // increasing
@@ -243,12 +315,14 @@ TEST(PathFollower, RejectsBadInput)
     EXPECT_NE(std::string(e.what()).find("key-frame 1"), std::string::npos) << e.what();
   }
   f.setKeyframes({good, good}, {0.0, 1.0});
-  EXPECT_THROW(f.step(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(f.step(cv::Mat(), 0.0), std::invalid_argument);
+  EXPECT_THROW(f.step(good, std::nan("")), std::invalid_argument);
   cv::Mat nan(kCam.height, kCam.width, CV_32FC1, cv::Scalar(std::nan("")));
-  EXPECT_THROW(f.step(nan), std::invalid_argument);
+  EXPECT_THROW(f.step(nan, 0.1), std::invalid_argument);
   // parameters
-  for (auto bad : {+[](PathParams& p) { p.switch_ratio = 0.0; }, +[](PathParams& p) { p.min_frames = 0; },
-                   +[](PathParams& p) { p.max_frames = -1; }, +[](PathParams& p) { p.end_frames = 0; },
+  for (auto bad : {+[](PathParams& p) { p.switch_ratio = 0.0; }, +[](PathParams& p) { p.min_time = -1.0; },
+                   +[](PathParams& p) { p.max_time = -1.0; }, +[](PathParams& p) { p.end_time = 0.0; },
+                   +[](PathParams& p) { p.min_time = std::nan(""); }, +[](PathParams& p) { p.min_yaw_confidence = 1.5; },
                    +[](PathParams& p) { p.lookahead = -1.0; }, +[](PathParams& p) { p.decision_cells = 0.0; },
                    +[](PathParams& p) { p.decision_cells = 1.5; }, +[](PathParams& p) { p.forward_speed = 1e9; },
                    +[](PathParams& p) { p.forward_speed = std::nan(""); }})
@@ -279,4 +353,48 @@ TEST(PathFollower, FollowsTheCorridorTurnUnderDimLightAndAnOccluder)
   EXPECT_EQ(r.reached, static_cast<int>(rec.keyframes.size()));
   EXPECT_LT(r.final_position_error, 0.15);
   EXPECT_LT(r.max_lateral_deviation, 0.2);
+}
+
+TEST(PathFollower, OpenLoopReplayOfTheRecordingCommandsTheRecordedTurnRate)
+{
+  // The recording itself played back at 30 Hz as the live stream (the camera moves exactly as
+  // recorded, whatever is commanded): in the turn the commanded yaw rate is the true one (0.3 rad/s
+  // at 0.3 m/s on the 1 m radius), on the straight legs about zero. Feed-forward and feedback must
+  // not add up to more than the recorded turn.
+  const double rate = 30.0;
+  static const ScriptedPath drive = loadScenePath(HBVS_SOURCE_DIR "/config/scenes/corridor.yaml", "turn");
+  const RecordedPath rec =
+      recordPath(corridor(), kCam, kMount, drive.segments, drive.origin, kSpeed, rate, 1.5, CV_8UC1, true);
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  Renderer r;
+  cv::Mat img;
+  double turn_sum = 0.0, straight_worst = 0.0;
+  int turn_n = 0;
+  for (size_t i = 0; i + 1 < rec.trajectory.size(); ++i)
+  {
+    const BasePose2& p = rec.trajectory[i];
+    r.render(corridor(), kCam, UnicycleRobot(p[0], p[1], p[2], kMount).cameraPose(), CV_8UC1, img);
+    const PathCommand c = f.step(img, i / rate);
+    if (c.finished)
+      break;
+    const double truth = (rec.trajectory[i + 1][2] - p[2]) * rate;
+    // well inside the turn / the straight legs (a key-frame interval away from the bends)
+    const double s = kSpeed * i / rate;
+    if (s > 4.0 + 0.3 && s < 4.0 + M_PI / 2 - 0.3)
+    {
+      turn_sum += c.angular;
+      ++turn_n;
+      EXPECT_NEAR(truth, 0.3, 1e-6);
+    }
+    else if ((s > 0.5 && s < 4.0 - 0.5) || (s > 4.0 + M_PI / 2 + 0.5 && s < 4.0 + M_PI / 2 + 2.5))
+      straight_worst = std::max(straight_worst, std::abs(c.angular));
+  }
+  ASSERT_GT(turn_n, 50);
+  const double turn_mean = turn_sum / turn_n;
+  std::printf("[ replay ] 30 Hz open loop: mean commanded yaw rate in the turn %.3f rad/s (truth 0.300), "
+              "worst on the straight legs %.3f rad/s\n",
+              turn_mean, straight_worst);
+  EXPECT_NEAR(turn_mean, 0.3, 0.06);
+  EXPECT_LT(straight_worst, 0.1);
 }
