@@ -36,15 +36,29 @@ cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
   cv_bridge::CvImageConstPtr cv;
   try
   {
-    // cv_bridge checks that step and data size agree with width, height and encoding.
-    cv = cv_bridge::toCvShare(msg, nullptr);
+    // cv_bridge checks that step and data size agree with width, height and encoding (it refuses
+    // a big-endian 16-bit image, which is converted below without it).
+    if (!(e == enc::MONO16 && msg.is_bigendian))
+      cv = cv_bridge::toCvShare(msg, nullptr);
   }
   catch (const cv_bridge::Exception& ex)
   {
     throw std::invalid_argument(std::string("malformed image: ") + ex.what());
   }
   cv::Mat out;
-  if (e == enc::MONO16)
+  if (e == enc::MONO16 && msg.is_bigendian)
+  {
+    // cv_bridge does not swap: read the big-endian words ourselves (high byte first)
+    out.create(static_cast<int>(msg.height), static_cast<int>(msg.width), CV_8UC1);
+    for (int y = 0; y < out.rows; ++y)
+    {
+      const uint8_t* row = msg.data.data() + static_cast<size_t>(y) * msg.step;
+      uint8_t* o = out.ptr<uint8_t>(y);
+      for (int x = 0; x < out.cols; ++x)
+        o[x] = static_cast<uint8_t>(std::min(255, (row[2 * x] * 256 + row[2 * x + 1] + 128) / 256));
+    }
+  }
+  else if (e == enc::MONO16)
     cv->image.convertTo(out, CV_8U, 1.0 / 256.0);
   else if (e == enc::MONO8 || e == enc::BGR8)
     out = cv->image.clone();
@@ -109,6 +123,26 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
 
 void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
 {
+  // The server clamps to the .cfg's ranges but lets NaN through; the core's ranges are the rule.
+  hbvs::ControlParams c = cparams_;
+  c.lambda = cfg.gain;
+  c.mu = cfg.mu;
+  hbvs::FeatureParams f = fparams_;
+  f.depth = cfg.depth;
+  try
+  {
+    c.validate();
+    f.validate();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    ROS_ERROR("hbvs_servo: dynamic_reconfigure refused (%s); keeping gain %g, mu %g, depth %g", e.what(),
+              cparams_.lambda, cparams_.mu, fparams_.depth);
+    cfg.gain = cparams_.lambda;  // the server reports the values in force
+    cfg.mu = cparams_.mu;
+    cfg.depth = fparams_.depth;
+    return;
+  }
   cparams_.lambda = cfg.gain;
   cparams_.mu = cfg.mu;
   damping_.reset(cfg.mu);
@@ -132,13 +166,6 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
 
 void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
 {
-  hbvs::CameraIntrinsics c;
-  c.fx = msg->K[0];
-  c.fy = msg->K[4];
-  c.cx = msg->K[2];
-  c.cy = msg->K[5];
-  c.width = static_cast<int>(msg->width);
-  c.height = static_cast<int>(msg->height);
   bool finite = true;
   for (double k : msg->K)
     finite = finite && std::isfinite(k);
@@ -147,6 +174,44 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
     info_error_ = "camera_info K contains NaN or Inf: fix the camera driver's calibration";
     return;
   }
+  for (double d : msg->D)
+    finite = finite && std::isfinite(d);
+  if (!finite)
+  {
+    info_error_ = "camera_info D (distortion) contains NaN or Inf: fix the camera driver's calibration";
+    return;
+  }
+  bool distorted = false;
+  for (double d : msg->D)
+    distorted = distorted || d != 0.0;
+  const std::string topic = image_sub_.getTopic();
+  const auto endsWith = [&](const std::string& tail) {
+    return topic.size() >= tail.size() && topic.compare(topic.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  if (distorted && !endsWith("image_rect") && !endsWith("image_rect_color") && !endsWith("image_rect_mono"))
+    ROS_WARN_ONCE("hbvs_servo: camera_info has a non-zero distortion D (model '%s') but hbvs_servo reads %s: the "
+                  "interaction matrix assumes undistorted images. Rectify first (image_proc) and remap image_raw to "
+                  "image_rect, e.g. roslaunch hbvs servo_camera.launch rectify:=true",
+                  msg->distortion_model.c_str(), topic.c_str());
+  // REP 104: K is for the full sensor; the images are the region of interest, then binned.
+  const int bx = std::max<int>(1, static_cast<int>(msg->binning_x)), by = std::max<int>(1, static_cast<int>(msg->binning_y));
+  const sensor_msgs::RegionOfInterest& roi = msg->roi;
+  const bool has_roi = roi.width > 0 && roi.height > 0;
+  if (has_roi && (roi.x_offset + roi.width > msg->width || roi.y_offset + roi.height > msg->height))
+  {
+    info_error_ = "camera_info roi (" + std::to_string(roi.x_offset) + ", " + std::to_string(roi.y_offset) + ", " +
+                  std::to_string(roi.width) + "x" + std::to_string(roi.height) + ") lies outside the " +
+                  std::to_string(msg->width) + "x" + std::to_string(msg->height) + " sensor: fix the driver's roi";
+    return;
+  }
+  const double ox = has_roi ? roi.x_offset : 0.0, oy = has_roi ? roi.y_offset : 0.0;
+  hbvs::CameraIntrinsics c;
+  c.fx = msg->K[0] / bx;
+  c.fy = msg->K[4] / by;
+  c.cx = (msg->K[2] - ox + 0.5) / bx - 0.5;
+  c.cy = (msg->K[5] - oy + 0.5) / by - 0.5;
+  c.width = static_cast<int>((has_roi ? roi.width : msg->width) / bx);
+  c.height = static_cast<int>((has_roi ? roi.height : msg->height) / by);
   if (msg->K[0] == 0.0)
   {
     info_error_ = "camera_info is uncalibrated (K[0] = 0): calibrate the camera and publish its intrinsics";
@@ -176,10 +241,16 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
 
 void ServoNode::rebuildFeature()
 {
-  feature_ = hbvs::Feature::create(fparams_, intrinsics_);
-  feature_dirty_ = false;
+  if (!desired_.empty() && (desired_.cols != intrinsics_.width || desired_.rows != intrinsics_.height))
+    throw std::invalid_argument("the desired image is " + std::to_string(desired_.cols) + "x" +
+                                std::to_string(desired_.rows) + " but camera_info now says " +
+                                std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
+                                ": set a desired image taken with this camera (~set_desired_image)");
+  auto f = hbvs::Feature::create(fparams_, intrinsics_);
   if (!desired_.empty())
-    feature_->setDesired(desired_);  // throws on a size mismatch: the caller reports it
+    f->setDesired(desired_);
+  feature_ = std::move(f);  // only once it is complete: a failure leaves it to be rebuilt next time
+  feature_dirty_ = false;
 }
 
 void ServoNode::setDesired(const cv::Mat& image)
@@ -302,6 +373,21 @@ void ServoNode::restart()
   damping_.reset(cparams_.mu);
   iteration_ = 0;
   state_message_.clear();
+}
+
+void ServoNode::shutdown(const std::string& why)
+{
+  servo_requested_ = false;
+  state_ = IDLE;
+  std_msgs::Header h;
+  h.stamp = ros::Time::now();
+  for (int i = 0; i < 3; ++i)
+  {
+    publishZero();
+    publishStatus(h, "shutting down (" + why + "): zero velocity commanded");
+    ros::WallDuration(0.05).sleep();  // the publisher threads send them before the node goes
+  }
+  ROS_INFO("hbvs_servo: %s: zero velocity commanded, shutting down", why.c_str());
 }
 
 void ServoNode::publishZero()

@@ -42,6 +42,9 @@ class ServoNode
 public:
   /// Reads and validates the parameters; throws std::invalid_argument naming the bad one.
   ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
+  /// Commands a zero twist, reports `why` on ~status (state idle) and waits a moment for both to go
+  /// out: called on SIGINT / SIGTERM and when a nodelet is unloaded.
+  void shutdown(const std::string& why);
 
 private:
   enum State : uint8_t

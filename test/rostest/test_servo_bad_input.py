@@ -41,13 +41,13 @@ def image_msg(a, encoding='bgr8'):
     return m
 
 
-def info_msg(K=None, w=W, h=H):
+def info_msg(K=None, w=W, h=H, D=None):
     c = CameraInfo()
     c.header.frame_id = 'camera_optical'
     c.width, c.height = w, h
     f = 0.5 * W / math.tan(math.radians(30))
     c.K = K if K is not None else [f, 0, (W - 1) / 2.0, 0, f, (H - 1) / 2.0, 0, 0, 1]
-    c.D = [0.0] * 5
+    c.D = D if D is not None else [0.0] * 5
     c.R = [1, 0, 0, 0, 1, 0, 0, 0, 1]
     c.P = [c.K[0], 0, c.K[2], 0, 0, c.K[4], c.K[5], 0, 0, 0, 1, 0]
     return c
@@ -164,6 +164,14 @@ class TestBadInput(unittest.TestCase):
                          ('mono16', (a[:, :, 1].astype(np.uint16) * 256)), ('mono8', a[:, :, 1])):
             s, cmd = n.send(image_msg(np.ascontiguousarray(img), enc), n=1)
             self.assertEqual(s.state, ServoStatus.SERVOING, '%s: %s' % (enc, s.message))
+        # big-endian mono16: the same image as little-endian gives the same cost
+        word = a[:, :, 1].astype(np.uint16) * 256 + 77
+        little, _ = n.send(image_msg(np.ascontiguousarray(word.astype('<u2')), 'mono16'), n=1)
+        big_msg = image_msg(np.ascontiguousarray(word.astype('>u2')), 'mono16')
+        big_msg.is_bigendian = 1
+        big, _ = n.send(big_msg, n=1)
+        self.assertEqual(big.state, ServoStatus.SERVOING, big.message)
+        self.assertAlmostEqual(big.cost, little.cost, places=9)
 
     def test_7_watchdog_zero_twist_without_images(self):
         n = self.gray
@@ -175,6 +183,47 @@ class TestBadInput(unittest.TestCase):
         self.assertEqual(n.status.state, ServoStatus.FAULT)
         self.assertIn('no image', n.status.message)
         self.assertTrue(n.cmds and is_zero(n.cmds[-1]))
+        self.expect_servoing(n)
+
+    def test_8_distortion_roi_binning_and_a_camera_change(self):
+        n = self.gray
+        d = [0.1, float('nan'), 0, 0, 0]
+        n.info.publish(info_msg(D=d))
+        time.sleep(0.3)
+        self.expect_fault(n, self.good, ['D (distortion)', 'NaN'])
+        # binning 2: the images are 80x60 with the intrinsics halved; the desired image (160x120)
+        # no longer fits, and the fault says so (not 'no desired image')
+        c = info_msg()
+        c.binning_x = c.binning_y = 2
+        n.info.publish(c)
+        time.sleep(0.3)
+        small = image_msg(np.ascontiguousarray(texture(0)[::2, ::2]))
+        self.expect_fault(n, small, ['desired image is 160x120', 'camera_info now says 80x60'])
+        # a region of interest: likewise cropped
+        c = info_msg()
+        c.roi.x_offset, c.roi.y_offset, c.roi.width, c.roi.height = 40, 30, 80, 60
+        n.info.publish(c)
+        time.sleep(0.3)
+        self.expect_fault(n, small, ['camera_info now says 80x60'])
+        c.roi.x_offset = 100  # beyond the sensor
+        n.info.publish(c)
+        time.sleep(0.3)
+        self.expect_fault(n, small, ['roi', 'outside'])
+        n.info.publish(info_msg())
+        time.sleep(0.3)
+        self.expect_servoing(n)
+
+    def test_9_nan_from_dynamic_reconfigure_is_refused(self):
+        import dynamic_reconfigure.client
+        n = self.gray
+        client = dynamic_reconfigure.client.Client('/gray/hbvs_servo', timeout=10)
+        before = client.get_configuration(timeout=10)
+        after = client.update_configuration({'gain': float('nan'), 'mu': 0.2})
+        self.assertEqual(after['gain'], before['gain'])  # the node kept its values ...
+        self.assertEqual(after['mu'], before['mu'])      # ... all of them (one update is one change)
+        self.expect_servoing(n)
+        after = client.update_configuration({'gain': 2.0})
+        self.assertEqual(after['gain'], 2.0)
         self.expect_servoing(n)
 
 
