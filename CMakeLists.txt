@@ -12,7 +12,7 @@ add_compile_options(-Wall -Wextra -Werror)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp std_msgs std_srvs sensor_msgs geometry_msgs rosgraph_msgs image_transport cv_bridge
-  tf2 tf2_ros tf2_eigen rosbag message_generation dynamic_reconfigure)
+  tf2 tf2_ros tf2_eigen rosbag message_generation dynamic_reconfigure nodelet pluginlib)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -58,13 +58,18 @@ target_link_libraries(hbvs_sim_core PUBLIC hbvs_core)
 # ---- ROS nodes (thin wrappers) ----
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
-add_executable(hbvs_sim src/nodes/hbvs_sim_node.cpp src/nodes/sim_node.cpp)
-target_link_libraries(hbvs_sim hbvs_sim_core ${catkin_LIBRARIES})
-add_dependencies(hbvs_sim ${PROJECT_NAME}_generate_messages_cpp)
-add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp src/nodes/servo_node.cpp src/nodes/servo_params.cpp
-  src/nodes/positioning_mode.cpp src/nodes/path_mode.cpp)
-target_link_libraries(hbvs_servo hbvs_core ${catkin_LIBRARIES})
-add_dependencies(hbvs_servo ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
+# The nodes' classes, once: linked by the executables and the nodelets.
+add_library(hbvs_nodes src/nodes/servo_node.cpp src/nodes/servo_params.cpp src/nodes/positioning_mode.cpp
+  src/nodes/path_mode.cpp src/nodes/sim_node.cpp)
+target_link_libraries(hbvs_nodes hbvs_sim_core ${catkin_LIBRARIES} Threads::Threads)
+add_dependencies(hbvs_nodes ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
+add_executable(hbvs_sim src/nodes/hbvs_sim_node.cpp)
+target_link_libraries(hbvs_sim hbvs_nodes)
+add_executable(hbvs_servo src/nodes/hbvs_servo_node.cpp)
+target_link_libraries(hbvs_servo hbvs_nodes)
+# hbvs/ServoNodelet, hbvs/SimNodelet (nodelet_plugins.xml)
+add_library(hbvs_nodelets src/nodes/nodelets.cpp)
+target_link_libraries(hbvs_nodelets hbvs_nodes)
 
 # ---- Convergence study (no ROS) ----
 add_executable(hbvs_study src/tools/hbvs_study.cpp)
@@ -83,12 +88,13 @@ if(benchmark_FOUND)
   target_compile_definitions(hbvs_benchmark PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
 
-install(TARGETS hbvs_core hbvs_sim_core hbvs_sim hbvs_servo hbvs_study hbvs_path_study
+install(TARGETS hbvs_core hbvs_sim_core hbvs_nodes hbvs_nodelets hbvs_sim hbvs_servo hbvs_study hbvs_path_study
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/hbvs/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config data DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The Python nodes and tools the launch files and users run (one directory: they import each other).
 catkin_install_python(PROGRAMS scripts/hbvs_positioning.py scripts/hbvs_keyframes.py scripts/hbvs_visual_path.py
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -116,8 +122,8 @@ if(CATKIN_ENABLE_TESTING)
 
   find_package(rostest REQUIRED)
   # rostests start the nodes: make sure they are built (catkin_make run_tests builds tests only).
-  add_custom_target(hbvs_rostest_deps DEPENDS hbvs_sim hbvs_servo)
-  foreach(t sim sim_realtime servo_bad_input servo_shutdown servo_pioneer servo_output_frame keyframes servo_keyframes_bad visual_path)
+  add_custom_target(hbvs_rostest_deps DEPENDS hbvs_sim hbvs_servo hbvs_nodelets)
+  foreach(t sim sim_realtime servo_bad_input servo_shutdown servo_nodelets servo_pioneer servo_output_frame keyframes servo_keyframes_bad visual_path)
     add_rostest(test/rostest/${t}.test DEPENDENCIES hbvs_rostest_deps)
   endforeach()
   foreach(f intensity hs_synth hs hog photometric)

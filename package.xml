@@ -28,6 +28,8 @@
   <depend>tf2_eigen</depend>
   <depend>rosbag</depend>
   <depend>dynamic_reconfigure</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
@@ -35,6 +37,7 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>roslaunch</exec_depend>
+  <exec_depend>image_proc</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
@@ -43,4 +46,8 @@
   <test_depend>rostest</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>benchmark</test_depend>
+
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

@@ -8,6 +8,8 @@ int main(int argc, char** argv)
   try
   {
     hbvs_ros::SimNode node(nh, pnh);
+    ros::AsyncSpinner spinner(2);  // commands and services, beside the render loop
+    spinner.start();
     node.run();
   }
   catch (const std::exception& e)

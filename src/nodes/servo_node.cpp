@@ -61,7 +61,7 @@ cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
   else if (e == enc::MONO16)
     cv->image.convertTo(out, CV_8U, 1.0 / 256.0);
   else if (e == enc::MONO8 || e == enc::BGR8)
-    out = cv->image.clone();
+    out = cv->image;  // no copy: the message's pixels (valid while the caller holds the message)
   else if (e == enc::RGB8)
     cv::cvtColor(cv->image, out, cv::COLOR_RGB2BGR);
   else if (e == enc::BGRA8)

@@ -251,15 +251,20 @@ bool SimNode::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&)
   return true;
 }
 
+void SimNode::stop()
+{
+  stop_ = true;
+  std::lock_guard<std::mutex> lock(mutex_);
+  cmd_cv_.notify_all();
+}
+
 void SimNode::run()
 {
-  ros::AsyncSpinner spinner(2);
-  spinner.start();
   const double dt = 1.0 / rate_;
   if (lockstep_)
   {
     sim_time_ = 1.0;  // ros::Time(0) would mean "no time yet" to the other nodes
-    while (ros::ok())
+    while (ros::ok() && !stop_)
     {
       const ros::Time stamp(sim_time_);
       rosgraph_msgs::Clock c;
@@ -275,7 +280,7 @@ void SimNode::run()
         // Wait (wall clock) for the reply to this frame; none within the timeout: zero twist.
         std::unique_lock<std::mutex> lock(mutex_);
         const bool got = cmd_cv_.wait_for(lock, std::chrono::duration<double>(lockstep_timeout_),
-                                          [&] { return cmd_count_ > before || !ros::ok(); });
+                                          [&] { return cmd_count_ > before || !ros::ok() || stop_; });
         if (!got)
           cmd_.setZero();
       }
@@ -285,7 +290,7 @@ void SimNode::run()
   else
   {
     ros::WallRate rate(rate_);
-    while (ros::ok())
+    while (ros::ok() && !stop_)
     {
       publishFrame(ros::Time::now());
       rate.sleep();

@@ -13,6 +13,7 @@
 #include <std_srvs/Empty.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -26,8 +27,12 @@ class SimNode
 public:
   /// Reads and validates the parameters; throws std::invalid_argument naming the bad one.
   SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh);
-  /// Runs until shutdown (lockstep or real-time loop).
+  /// Runs until shutdown or stop() (lockstep or real-time loop). The callbacks (commands, services)
+  /// are served by whoever spins the node handles' queue (hbvs_sim: an AsyncSpinner; the nodelet: the
+  /// manager); they may run concurrently with the loop and each other.
   void run();
+  /// Makes run() return (from another thread).
+  void stop();
 
 private:
   void step(double dt);
@@ -69,5 +74,6 @@ private:
   uint64_t cmd_count_ = 0;
   double sim_time_ = 0.0;
   uint32_t frame_ = 0;
+  std::atomic<bool> stop_{false};
 };
 }  // namespace hbvs_ros
