@@ -123,10 +123,15 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # rostests start the nodes: make sure they are built (catkin_make run_tests builds tests only).
   add_custom_target(hbvs_rostest_deps DEPENDS hbvs_sim hbvs_servo hbvs_nodelets)
-  foreach(t sim sim_realtime servo_bad_input servo_shutdown servo_nodelets servo_pioneer servo_output_frame keyframes servo_keyframes_bad visual_path)
+  foreach(t sim sim_realtime servo_bad_input servo_shutdown servo_nodelets servo_camera servo_pioneer servo_output_frame keyframes servo_keyframes_bad visual_path)
     add_rostest(test/rostest/${t}.test DEPENDENCIES hbvs_rostest_deps)
   endforeach()
   foreach(f intensity hs_synth hs hog photometric)
     add_rostest(test/rostest/servo_closed_loop.test ARGS feature:=${f} DEPENDENCIES hbvs_rostest_deps)
   endforeach()
+  # hbvs installed into a temporary prefix; the key-frame tool, the nodelets and a short positioning
+  # demo run from there alone (test/install/test_install.sh).
+  catkin_run_tests_target("install" "hbvs_install" "install-hbvs.xml"
+    COMMAND "${PROJECT_SOURCE_DIR}/test/install/test_install.sh ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/install-hbvs.xml ${CMAKE_BINARY_DIR}"
+    DEPENDENCIES hbvs_rostest_deps hbvs_study hbvs_path_study)
 endif()

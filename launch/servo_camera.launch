@@ -1,0 +1,47 @@
+<!-- hbvs_servo on a real camera: any driver publishing <camera>/<image> and <camera>/camera_info.
+     Runs in one nodelet manager (zero-copy images; give the driver's manager with manager:=... and
+     start_manager:=false to share it): image_proc/rectify (rectify:=true) turns the driver's image
+     into <camera>/image_rect, and hbvs/ServoNodelet servoes on it. The desired image comes from a
+     file (desired_image:=/path.png) or the services (~set_desired_image, ~load_desired_image); the
+     servo moves only after ~start (or autostart:=true).
+       roslaunch hbvs servo_camera.launch camera:=/my_cam robot:=gantry output_frame:=base_link
+     Stop: rosservice call /my_cam/hbvs_servo/start false (zero twist), or Ctrl-C (zero twist, then exit).
+     Safety: max_linear / max_angular (servo_config) saturate every twist; no image for
+     image_timeout seconds commands zero. -->
+<launch>
+  <arg name="camera" default="/camera"/>             <!-- the driver's namespace -->
+  <arg name="image" default="image_raw"/>            <!-- its image topic in that namespace (e.g. image_color) -->
+  <arg name="rectify" default="true"/>               <!-- false: the driver's images are already rectified -->
+  <arg name="robot" default="gantry"/>               <!-- gantry: 6-DoF twist; pioneer: yaw rate of base_frame -->
+  <arg name="feature" default="hog"/>                <!-- hog survives light changes; hs needs a colour image -->
+  <arg name="depth" default="0.8"/>                  <!-- the scene's mean depth [m] -->
+  <arg name="desired_image" default=""/>
+  <arg name="output_frame" default=""/>              <!-- gantry: "" publishes the camera twist -->
+  <arg name="base_frame" default="base_link"/>
+  <arg name="cmd_vel" default="/cmd_vel"/>
+  <arg name="autostart" default="false"/>
+  <arg name="servo_config" default="$(find hbvs)/config/servo.yaml"/>
+  <arg name="manager" default="hbvs_manager"/>
+  <arg name="start_manager" default="true"/>
+
+  <group ns="$(arg camera)">
+    <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
+    <node if="$(arg rectify)" pkg="nodelet" type="nodelet" name="hbvs_rectify"
+          args="load image_proc/rectify $(arg manager)">
+      <remap from="image_mono" to="$(arg image)"/>
+    </node>
+    <node pkg="nodelet" type="nodelet" name="hbvs_servo" args="load hbvs/ServoNodelet $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg servo_config)"/>
+      <param name="feature" value="$(arg feature)"/>
+      <param name="robot" value="$(arg robot)"/>
+      <param name="depth" value="$(arg depth)"/>
+      <param name="desired_image" value="$(arg desired_image)"/>
+      <param name="output_frame" value="$(arg output_frame)"/>
+      <param name="base_frame" value="$(arg base_frame)"/>
+      <param name="autostart" value="$(arg autostart)"/>
+      <remap if="$(arg rectify)" from="image_raw" to="image_rect"/>
+      <remap unless="$(arg rectify)" from="image_raw" to="$(arg image)"/>
+      <remap from="cmd_vel" to="$(arg cmd_vel)"/>
+    </node>
+  </group>
+</launch>
