@@ -42,7 +42,8 @@ void ServoNode::startPreparation()
     {
       job->error = e.what();
     }
-    job->finished = true;  // release: result and error are written before
+    job->took = std::chrono::duration<double>(std::chrono::steady_clock::now() - job->started).count();
+    job->finished = true;  // release: result, error and took are written before
   }).detach();
 }
 
@@ -74,8 +75,8 @@ bool ServoNode::keyframesReady(const std_msgs::Header& header)
   if (!prepare_->reported)
   {
     prepare_->reported = true;
-    ROS_INFO("hbvs_servo: %d key-frames prepared in %.2f s", prepare_->progress.total.load(),
-             std::chrono::duration<double>(std::chrono::steady_clock::now() - prepare_->started).count());
+    ROS_INFO("hbvs_servo: %d key-frames prepared in %.2f s (off the image thread)", prepare_->progress.total.load(),
+             prepare_->took);
   }
   return true;
 }

@@ -156,6 +156,7 @@ private:
     std::string error;
     bool reported = false;
     std::chrono::steady_clock::time_point started;
+    double took = 0.0;  // [s], written by its thread
   };
   std::shared_ptr<PrepareJob> prepare_;  // the set being (or last) prepared for the current camera
 };

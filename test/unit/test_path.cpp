@@ -120,12 +120,42 @@ TEST(PathFollower, YawOfAStillCameraWithAMovingForegroundIsNotTrusted)
       r.render(corridor(), kCam, T, CV_8UC1, b, fx, 0.5, rng);
       const YawEstimate e = estimateYaw(a, b, kCam);
       std::printf("[ yaw ] still camera, %s object at %.2f widths/s: yaw %.2f deg, confidence %.2f "
-                  "(peak %.2f, second %.2f, %d cells)\n",
+                  "(peak %.2f, second %.2f, %d of 4 halves agree)\n",
                   textured ? "textured" : "gray", speed, e.yaw / kDeg, e.confidence, e.peak, e.second_peak,
                   e.agreeing_halves);
       EXPECT_TRUE(std::abs(e.yaw) < 0.3 * kDeg || e.confidence < PathParams().min_yaw_confidence)
           << (textured ? "textured" : "gray") << " at " << speed;
     }
+  // Key-frames "recorded" by a still camera while a textured object crosses the view: the
+  // follower's feed-forward invents no turn.
+  ImageEffects fx;
+  fx.occluder = true;
+  fx.occluder_speed = 0.2;
+  fx.occluder_rect = cv::Rect2d(0.3, 0.15, 0.12, 0.45);
+  fx.occluder_texture = texture;
+  std::vector<cv::Mat> kfs(6);
+  std::vector<double> stamps;
+  for (size_t k = 0; k < kfs.size(); ++k)
+  {
+    r.render(corridor(), kCam, T, CV_8UC1, kfs[k], fx, 0.5 * k, rng);
+    stamps.push_back(0.5 * k);
+  }
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  f.setKeyframes(kfs, stamps);
+  for (int k = 0; k < f.size(); ++k)
+    EXPECT_LT(std::abs(f.feedforwardRate(k)), 0.3 * kDeg / 0.5) << "key-frame " << k;
+  // ... which is the confidence's doing: trusting every estimate, the object's motion feeds forward
+  PathParams trusting = pathParams();
+  trusting.min_yaw_confidence = 0.0;
+  PathFollower g(hogParams(), kCam, yawControl(), trusting, kMount);
+  g.setKeyframes(kfs, stamps);
+  double invented = 0.0;
+  for (int k = 0; k < g.size(); ++k)
+    invented = std::max(invented, std::abs(g.feedforwardRate(k)));
+  std::printf("[ yaw ] still camera, object crossing: feed-forward up to %.3f rad/s trusting every estimate, "
+              "%d of %d intervals untrusted with the default confidence\n",
+              invented, f.untrustedIntervals(), f.size() - 1);
+  EXPECT_GT(invented, 0.3 * kDeg / 0.5);
   cv::Mat a;
   r.render(corridor(), kCam, T, CV_8UC1, a);
   const YawEstimate still = estimateYaw(a, a, kCam);
