@@ -27,6 +27,15 @@ void ServoNode::startPreparation()
   follower_.reset();
   if (!have_info_ || keyframes_.images.empty())
     return;  // started again once both are there
+  const cv::Mat& k0 = keyframes_.images.front();
+  if (k0.cols != intrinsics_.width || k0.rows != intrinsics_.height)
+  {
+    path_error_ = "key-frame set unusable: key-frame 0 is " + std::to_string(k0.cols) + "x" + std::to_string(k0.rows) +
+                  " but the camera's images are " + std::to_string(intrinsics_.width) + "x" +
+                  std::to_string(intrinsics_.height) + ": record the key-frames with this camera and resolution";
+    return;
+  }
+  path_error_.clear();
   auto job = std::make_shared<PrepareJob>();
   job->progress.total = static_cast<int>(keyframes_.images.size());
   job->started = std::chrono::steady_clock::now();
@@ -55,7 +64,11 @@ bool ServoNode::keyframesReady(const std_msgs::Header& header)
   {
     startPreparation();  // camera_info arrived since the set was loaded
     if (!prepare_)
+    {
+      if (!path_error_.empty())
+        fault(path_error_, header);
       return false;
+    }
   }
   if (!prepare_->finished)
   {
@@ -89,12 +102,6 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
   {
     if (!follower_)
     {
-      const cv::Mat& k0 = keyframes_.images.front();
-      if (k0.cols != intrinsics_.width || k0.rows != intrinsics_.height)
-        throw std::invalid_argument("key-frame set unusable: key-frame 0 is " + std::to_string(k0.cols) + "x" +
-                                    std::to_string(k0.rows) + " but the camera's images are " +
-                                    std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
-                                    ": record the key-frames with this camera and resolution");
       hbvs::Pose T_base_cam;
       std::string why;
       if (!lookupPose(params_.base_frame, header.frame_id, T_base_cam, why))

@@ -66,6 +66,7 @@ log=$(run "timeout 240 roslaunch -p $port hbvs positioning_demo.launch feature:=
 grep -q 'converged=true' <<<"$log"
 record positioning_demo $? "$log"
 
+mkdir -p "$(dirname "$out")"
 {
   echo '<?xml version="1.0" encoding="UTF-8"?>'
   echo "<testsuite name=\"install\" tests=\"${#cases[@]}\" failures=\"$fail\">"
