@@ -236,37 +236,57 @@ void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
   if (in.empty() || (in.type() != CV_32FC1 && in.type() != CV_32FC3))
     throw std::invalid_argument("pyrDownFloat needs a CV_32FC1 or CV_32FC3 image");
   const int ch = in.channels(), W = in.cols, H = in.rows, w = (W + 1) / 2, h = (H + 1) / 2;
-  // Horizontal pass at every input row, only at the kept columns.
-  tmp.create(H, w, in.type());
-  for (int r = 0; r < H; ++r)
-  {
-    const float* p = in.ptr<float>(r);
-    float* o = tmp.ptr<float>(r);
-    for (int u = 0; u < w; ++u)
-    {
-      const int c = 2 * u;
-      const int c0 = std::max(c - 2, 0), c1 = std::max(c - 1, 0), c3 = std::min(c + 1, W - 1),
-                c4 = std::min(c + 2, W - 1);
-      for (int k = 0; k < ch; ++k)
-        o[ch * u + k] = (p[ch * c0 + k] + p[ch * c4 + k] + 4.f * (p[ch * c1 + k] + p[ch * c3 + k]) +
-                         6.f * p[ch * c + k]) *
-                        (1.f / 16.f);
-    }
-  }
-  // Vertical pass at the kept rows.
-  out.create(h, w, in.type());
-  const int n = w * ch;
+  // Vertical pass first, at the kept rows only and over whole contiguous rows (vectorised), then
+  // the horizontal pass on half as many rows; replicated borders.
+  tmp.create(h, W, in.type());
+  const int n = W * ch;
   for (int v = 0; v < h; ++v)
   {
     const int r = 2 * v;
-    const float* a = tmp.ptr<float>(std::max(r - 2, 0));
-    const float* b = tmp.ptr<float>(std::max(r - 1, 0));
-    const float* c = tmp.ptr<float>(r);
-    const float* d = tmp.ptr<float>(std::min(r + 1, H - 1));
-    const float* e = tmp.ptr<float>(std::min(r + 2, H - 1));
-    float* o = out.ptr<float>(v);
+    const float* __restrict a = in.ptr<float>(std::max(r - 2, 0));
+    const float* __restrict b = in.ptr<float>(std::max(r - 1, 0));
+    const float* __restrict c = in.ptr<float>(r);
+    const float* __restrict d = in.ptr<float>(std::min(r + 1, H - 1));
+    const float* __restrict e = in.ptr<float>(std::min(r + 2, H - 1));
+    float* __restrict o = tmp.ptr<float>(v);
     for (int i = 0; i < n; ++i)
       o[i] = (a[i] + e[i] + 4.f * (b[i] + d[i]) + 6.f * c[i]) * (1.f / 16.f);
+  }
+  out.create(h, w, in.type());
+  // interior outputs u: 2u - 2 >= 0 and 2u + 2 <= W - 1, no clamping
+  const int u0 = 1, u1 = std::max(u0, (W - 3) / 2 + 1);
+  auto edge = [&](const float* p, float* o, int u) {
+    const int c = 2 * u;
+    const int c0 = std::max(c - 2, 0), c1 = std::max(c - 1, 0), c3 = std::min(c + 1, W - 1), c4 = std::min(c + 2, W - 1);
+    for (int k = 0; k < ch; ++k)
+      o[ch * u + k] =
+          (p[ch * c0 + k] + p[ch * c4 + k] + 4.f * (p[ch * c1 + k] + p[ch * c3 + k]) + 6.f * p[ch * c + k]) * (1.f / 16.f);
+  };
+  for (int v = 0; v < h; ++v)
+  {
+    const float* __restrict p = tmp.ptr<float>(v);
+    float* __restrict o = out.ptr<float>(v);
+    for (int u = 0; u < std::min(u0, w); ++u)
+      edge(p, o, u);
+    if (ch == 1)
+    {
+      for (int u = u0; u < std::min(u1, w); ++u)
+      {
+        const float* q = p + 2 * u;
+        o[u] = (q[-2] + q[2] + 4.f * (q[-1] + q[1]) + 6.f * q[0]) * (1.f / 16.f);
+      }
+    }
+    else
+    {
+      for (int u = u0; u < std::min(u1, w); ++u)
+        for (int k = 0; k < 3; ++k)
+        {
+          const float* q = p + 3 * 2 * u + k;
+          o[3 * u + k] = (q[-6] + q[6] + 4.f * (q[-3] + q[3]) + 6.f * q[0]) * (1.f / 16.f);
+        }
+    }
+    for (int u = std::max(u1, u0); u < w; ++u)
+      edge(p, o, u);
   }
 }
 

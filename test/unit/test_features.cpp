@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "hbvs/feature.h"
 #include "hbvs/control_law.h"
 #include "hbvs/image_ops.h"
@@ -272,6 +273,38 @@ TEST_P(InteractionMatrixOnAPyramidLevel, MatchesFiniteDifferences)
 
 INSTANTIATE_TEST_SUITE_P(HistogramFeatures, InteractionMatrixOnAPyramidLevel, ::testing::ValuesIn(kHistograms),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+TEST(Pyramid, PyrDownFloatIsTheClampedBinomialFilter)
+{
+  // Against the definition: out(v, u) = sum_ij k_i k_j in(clamp(2v + i), clamp(2u + j)), k = [1 4 6 4 1] / 16,
+  // for even and odd sizes, gray and BGR, down to 5 px wide.
+  const float k[5] = {1.f / 16, 4.f / 16, 6.f / 16, 4.f / 16, 1.f / 16};
+  cv::RNG rng(3);
+  for (const cv::Size sz : {cv::Size(64, 48), cv::Size(33, 17), cv::Size(5, 6), cv::Size(6, 5)})
+    for (int ch : {1, 3})
+    {
+      cv::Mat in(sz, CV_32FC(ch)), out, tmp;
+      rng.fill(in, cv::RNG::UNIFORM, 0.0, 255.0);
+      pyrDownFloat(in, out, tmp);
+      ASSERT_EQ(out.cols, (sz.width + 1) / 2);
+      ASSERT_EQ(out.rows, (sz.height + 1) / 2);
+      double worst = 0.0;
+      for (int v = 0; v < out.rows; ++v)
+        for (int u = 0; u < out.cols; ++u)
+          for (int c = 0; c < ch; ++c)
+          {
+            double ref = 0.0;
+            for (int i = -2; i <= 2; ++i)
+              for (int j = -2; j <= 2; ++j)
+              {
+                const int r = std::clamp(2 * v + i, 0, sz.height - 1), q = std::clamp(2 * u + j, 0, sz.width - 1);
+                ref += k[i + 2] * k[j + 2] * in.ptr<float>(r)[q * ch + c];
+              }
+            worst = std::max(worst, std::abs(ref - out.ptr<float>(v)[u * ch + c]));
+          }
+      EXPECT_LT(worst, 1e-3) << sz << " " << ch << " channel(s)";  // float rounding of values up to 255
+    }
+}
 
 TEST(Pyramid, LevelsAndIntrinsics)
 {
