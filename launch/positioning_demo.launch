@@ -13,6 +13,8 @@
   <arg name="gain" default="5.0"/>
   <arg name="blur_sigma" default="6.0"/>
   <arg name="damping" default="adaptive"/>
+  <arg name="pyramid_level" default="0"/>      <!-- -1: automatic (config/servo.yaml) -->
+  <arg name="parallel_cells" default="false"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
@@ -28,6 +30,8 @@
     <param name="gain" value="$(arg gain)"/>
     <param name="blur_sigma" value="$(arg blur_sigma)"/>
     <param name="damping" value="$(arg damping)"/>
+    <param name="pyramid_level" value="$(arg pyramid_level)"/>
+    <param name="parallel_cells" value="$(arg parallel_cells)"/>
   </node>
   <node pkg="hbvs" type="hbvs_positioning.py" name="hbvs_positioning" output="screen" required="true">
     <rosparam param="start" subst_value="true">$(arg start)</rosparam>

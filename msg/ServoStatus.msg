@@ -19,7 +19,9 @@ float64 noise_ratio          # mean residual / its frame-to-frame noise over the
 float64 goal_linear          # translation the undamped Gauss-Newton step says is left to the goal [m] (hbvs::gaussNewtonStep)
 float64 goal_angular         # ... and rotation [rad]
 uint32 iteration             # images processed since servoing started
-float64 computation_time     # feature + control law [s]
+float64 computation_time     # image received -> twist published, this image [s]
+float64 latency_median       # ... median over the last 256 twists published while servoing [s]
+float64 latency_p90          # ... and their 90th percentile [s]
 geometry_msgs/Twist camera_velocity  # camera optical frame [m/s, rad/s]
 geometry_msgs/Twist command          # what was published on cmd_vel (robot frame)
 bool converged

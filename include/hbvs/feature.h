@@ -56,6 +56,9 @@ struct FeatureParams
   /// kMinWorkBlur px of blur remain (pyramidLevel). Range [-1, 4]; needs blur_sigma^2 >=
   /// pyramidVariance(level) (the blur the pyramid itself applies, in full-resolution px^2).
   int pyramid_level = 0;
+  /// Histogram features: compute the cells on all cores (cv::parallel_for_); the result is the
+  /// same to the last bit as on one thread. false: one thread, and no allocation once warm.
+  bool parallel_cells = false;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --

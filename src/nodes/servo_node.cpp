@@ -521,6 +521,7 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   last_cmd_ = cmd;
   cmd_pub_.publish(cmd);
   last_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  latencies_[latency_count_++ % latencies_.size()] = last_time_;
   publishStatus(msg->header, "");
   if (error_pub_.getNumSubscribers() > 0)
     publishErrorImage(msg->header, img);
@@ -561,6 +562,18 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.goal_angular = monitor_.goalAngular();
   s.iteration = iteration_;
   s.computation_time = last_time_;
+  const size_t n = std::min(latency_count_, latencies_.size());
+  if (n > 0)
+  {
+    std::copy(latencies_.begin(), latencies_.begin() + n, latency_scratch_.begin());
+    auto at = [&](double q) {
+      auto it = latency_scratch_.begin() + static_cast<long>(std::min(n - 1, static_cast<size_t>(q * n)));
+      std::nth_element(latency_scratch_.begin(), it, latency_scratch_.begin() + n);
+      return *it;
+    };
+    s.latency_median = at(0.5);
+    s.latency_p90 = at(0.9);
+  }
   s.camera_velocity = tf2::toMsg(last_v_);
   s.command = last_cmd_;
   s.converged = state_ == CONVERGED;

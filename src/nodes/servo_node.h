@@ -25,6 +25,7 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <array>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -139,6 +140,9 @@ private:
   hbvs::Twist last_v_ = hbvs::Twist::Zero();
   geometry_msgs::Twist last_cmd_;
   double last_time_ = 0.0;                         // image received -> twist published [s]
+  std::array<double, 256> latencies_{};            // the last ones while servoing (a ring) ...
+  std::array<double, 256> latency_scratch_{};      // ... and a copy for the percentiles (no allocation)
+  size_t latency_count_ = 0;
   std::chrono::steady_clock::time_point t0_;       // when the current image was received
   bool colour_input_ = false;  // the feature needs colour
 

@@ -14,6 +14,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.cell_overlap = required<double>(pnh, "cell_overlap");
   f.depth = required<double>(pnh, "depth");
   f.blur_sigma = required<double>(pnh, "blur_sigma");
+  f.pyramid_level = required<int>(pnh, "pyramid_level");
+  f.parallel_cells = required<bool>(pnh, "parallel_cells");
   f.hellinger = required<bool>(pnh, "hellinger");
   f.hellinger_epsilon = required<double>(pnh, "hellinger_epsilon");
   f.hs_saturation_low = required<double>(pnh, "hs_saturation_low");

@@ -38,6 +38,8 @@ void servoIteration(benchmark::State& state, const std::string& type)
   fp.type = type;
   fp.blur_sigma = 2.0 * w / 320.0;
   fp.pyramid_level = static_cast<int>(state.range(1));  // 0: full resolution, -1: automatic
+  fp.parallel_cells = state.range(2) != 0;               // 1: the cells on every core
+  cv::setNumThreads(fp.parallel_cells ? cv::getNumberOfCPUs() : 1);
   auto f = hbvs::Feature::create(fp, cam);
   hbvs::Renderer r;
   cv::Mat desired, current;
@@ -56,7 +58,9 @@ void servoIteration(benchmark::State& state, const std::string& type)
   }
   state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.blur_sigma).substr(0, 3) +
                  " px, worked at " + std::to_string(f->workCamera().width) + "x" +
-                 std::to_string(f->workCamera().height));
+                 std::to_string(f->workCamera().height) +
+                 (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : ""));
+  cv::setNumThreads(1);
 }
 
 void render(benchmark::State& state)
@@ -136,11 +140,12 @@ int main(int argc, char** argv)
   cv::setNumThreads(1);  // single core, as the numbers in the README
   for (const std::string& name : hbvs::featureNames())
     benchmark::RegisterBenchmark(("servoIteration/" + name).c_str(), servoIteration, name)
-        ->ArgNames({"width", "pyramid"})
-        ->Args({320, 0})
-        ->Args({640, 0})
-        ->Args({640, -1})
-        ->Args({1280, -1})
+        ->ArgNames({"width", "pyramid", "parallel"})
+        ->Args({320, 0, 0})
+        ->Args({640, 0, 0})
+        ->Args({640, -1, 0})
+        ->Args({640, -1, 1})
+        ->Args({1280, -1, 0})
         ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -1,4 +1,3 @@
-#include <algorithm>
 #include "hbvs/feature.h"
 #include "hbvs/control_law.h"
 #include "hbvs/image_ops.h"
@@ -7,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <numeric>
 
@@ -367,4 +367,37 @@ TEST(Features, IlluminationGainInvarianceOfHogAndHs)
     else
       EXPECT_LT(res.cost, 1e-6) << t << " is not invariant to a global gain";
   }
+}
+
+TEST(Parallel, CellsOnSeveralThreadsGiveTheSameBits)
+{
+  // parallel_cells: the same error, interaction matrix and cost to the last bit as one thread.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat desired, current;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, -0.005, 0.01, 0.02, -0.01, 0.03), CV_8UC3, current);
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(4);
+  for (const std::string& name : histogramFeatureNames())
+  {
+    FeatureParams p;
+    p.type = name;
+    FeatureResult one, many;
+    auto a = Feature::create(p, cam);
+    p.parallel_cells = true;
+    auto b = Feature::create(p, cam);
+    a->setDesired(desired);
+    b->setDesired(desired);
+    a->compute(current, one);
+    b->compute(current, many);
+    EXPECT_GT(one.cost, 0.0) << name;
+    EXPECT_EQ(one.cost, many.cost) << name;
+    EXPECT_EQ(one.valid_cells, many.valid_cells) << name;
+    EXPECT_TRUE(one.error == many.error) << name;
+    EXPECT_TRUE(one.L == many.L) << name;
+    EXPECT_TRUE(one.H == many.H) << name;
+  }
+  cv::setNumThreads(threads);
 }

@@ -41,6 +41,8 @@
 #include "hbvs/bspline.h"
 #include "hbvs/feature.h"
 
+#include <opencv2/core/utility.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -147,8 +149,11 @@ public:
     pstar_.assign(static_cast<size_t>(n) * nbins_, 0.0);
     wstar_.assign(n, 0.0);
     textured_.assign(n, 0);
-    p_.assign(nbins_, 0.0);
-    gcoef_.assign(nbins_, 0.0);
+    // per-cell scratch, so that cells can run on several threads without sharing anything
+    p_.assign(static_cast<size_t>(n) * nbins_, 0.0);
+    gcoef_.assign(static_cast<size_t>(n) * nbins_, 0.0);
+    rho_.assign(n, 0.0);
+    valid_.assign(n, 0);
     xs_.resize(w.width);
     ys_.resize(w.height);
     for (int u = 0; u < w.width; ++u)
@@ -185,21 +190,37 @@ public:
     out.valid_cells = 0;
     out.cost = 0.0;
     fillValues();
+    // Each cell writes only its own error, row and scratch: the cells may run on several threads
+    // (parallel_cells) and the result is the same to the last bit; the sums below run in order.
+    const auto cells = [&](const cv::Range& range) {
+      for (int k = range.start; k < range.end; ++k)
+      {
+        Vector6 row;
+        int valid = 0;
+        double rho = cell(cells_[k], &pstar_[k * nbins_], textured_[k] ? wstar_[k] : 0.0, &p_[k * nbins_],
+                          &gcoef_[k * nbins_], row, valid);
+        rho_[k] = rho;
+        valid_[k] = static_cast<char>(valid);
+        if (params_.hellinger)
+        {
+          // e = sqrt(rho + eps^2) - eps, de/dr = drho/dr / (2 sqrt(rho + eps^2)).
+          const double eps = params_.hellinger_epsilon;
+          const double s = std::sqrt(rho + eps * eps);
+          row = s > 1e-12 ? Vector6(row / (2.0 * s)) : Vector6::Zero();
+          rho = s - eps;
+        }
+        out.error[k] = rho;
+        out.L.row(k) = row.transpose();
+      }
+    };
+    if (params_.parallel_cells)
+      cv::parallel_for_(cv::Range(0, n), cells, n);
+    else
+      cells(cv::Range(0, n));
     for (int k = 0; k < n; ++k)
     {
-      Vector6 row;
-      double rho = cell(cells_[k], &pstar_[k * nbins_], textured_[k] ? wstar_[k] : 0.0, row, out.valid_cells);
-      out.cost += rho;
-      if (params_.hellinger)
-      {
-        // e = sqrt(rho + eps^2) - eps, de/dr = drho/dr / (2 sqrt(rho + eps^2)).
-        const double eps = params_.hellinger_epsilon;
-        const double s = std::sqrt(rho + eps * eps);
-        row = s > 1e-12 ? Vector6(row / (2.0 * s)) : Vector6::Zero();
-        rho = s - eps;
-      }
-      out.error[k] = rho;
-      out.L.row(k) = row.transpose();
+      out.cost += rho_[k];
+      out.valid_cells += valid_[k];
     }
     out.H.noalias() = out.L.transpose() * out.L;
     out.g.noalias() = out.L.transpose() * out.error;
@@ -310,10 +331,10 @@ private:
   }
 
   /// Distance of one cell, eq. (9), and its 1x6 interaction row.
-  double cell(const cv::Rect& rc, const double* pstar, double wstar, Vector6& L, int& valid)
+  double cell(const cv::Rect& rc, const double* pstar, double wstar, double* p, double* gcoef, Vector6& L,
+              int& valid) const
   {
     L.setZero();
-    double* p = p_.data();
     const double W = histogram(rc, p);
     // A cell whose histogram is undefined in either image (hs: no saturated pixel; hog: no
     // gradient) carries no information: zero error, zero row; counted out of valid_cells.
@@ -327,10 +348,10 @@ private:
       rho += (sp - sq) * (sp - sq);
       // Empty bin: p = 0 and every phi' = 0 with it, so the term vanishes; near-empty bins stay
       // finite because dp/dr ~ sqrt(p) at the edge of the B-spline support.
-      gcoef_[i] = p[i] > 1e-14 ? 1.0 - sq / sp : 0.0;
-      gamma += gcoef_[i] * p[i];
+      gcoef[i] = p[i] > 1e-14 ? 1.0 - sq / sp : 0.0;
+      gamma += gcoef[i] * p[i];
     }
-    const double* g = gcoef_.data();
+    const double* g = gcoef;
     const double iz = 1.0 / params_.depth;
     const int n2 = ax2_.n;
     for (int r = rc.y; r < rc.y + rc.height; ++r)
@@ -408,6 +429,8 @@ private:
   int border_ = 0;
   std::vector<cv::Rect> cells_;
   std::vector<double> pstar_, wstar_, p_, gcoef_, xs_, ys_;
+  std::vector<double> rho_;     // per cell: its distance (the cost's terms, summed in order)
+  std::vector<char> valid_;     // per cell: its histogram is defined in both images
   std::vector<char> textured_;  // per cell of the desired image: texture() >= kMinCellTexture
   cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
 };
