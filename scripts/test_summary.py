@@ -48,6 +48,14 @@ def main():
             errors = int(root.get('errors', '0') or 0) + int(root.get('failures', '0') or 0)
             print('ERROR  %s: no test case recorded (errors=%d)' % (suite, errors))
             failed += 1
+    if log and os.path.exists(log):
+        # A test runner that crashed stops make before the tests after it: they leave no result
+        # file, so the count above cannot see them.
+        import re
+        broken = [l.strip() for l in open(log, errors='replace') if re.search(r'make(\[\d+\])?: \*\*\* .*Error', l)]
+        for l in broken[:5]:
+            print('ERROR  run_tests stopped: %s' % l)
+        failed += 1 if broken else 0
     if not files:
         print('ERROR  no test results found in %s' % results_dir)
         if log and os.path.exists(log):

@@ -19,7 +19,7 @@ record() {  # name status(0 ok) message
     cases+=("<testcase classname=\"install\" name=\"$1\"/>")
   else
     cases+=("<testcase classname=\"install\" name=\"$1\"><failure message=\"$1 failed\">$msg</failure></testcase>")
-    fail=1
+    fail=$((fail + 1))
   fi
 }
 
@@ -69,7 +69,7 @@ record positioning_demo $? "$log"
 mkdir -p "$(dirname "$out")"
 {
   echo '<?xml version="1.0" encoding="UTF-8"?>'
-  echo "<testsuite name=\"install\" tests=\"${#cases[@]}\" failures=\"$fail\">"
+  echo "<testsuite name=\"install\" tests=\"${#cases[@]}\" failures=\"$fail\" errors=\"0\" skipped=\"0\">"
   printf '%s\n' "${cases[@]}"
   echo '</testsuite>'
 } > "$out"
