@@ -43,17 +43,29 @@ T required(const ros::NodeHandle& pnh, const std::string& name)
   return value;
 }
 
-/// A list of doubles of the given length (throws naming the parameter otherwise).
-inline std::vector<double> paramVector(const ros::NodeHandle& pnh, const std::string& name, const std::vector<double>& def)
+/// A list of `n` finite doubles (throws naming the parameter otherwise).
+inline std::vector<double> checkedVector(const std::string& name, const std::vector<double>& v, size_t n)
 {
-  std::vector<double> v = param(pnh, name, def);
-  if (v.size() != def.size())
-    throw std::invalid_argument("parameter ~" + name + " needs " + std::to_string(def.size()) + " numbers, got " +
+  if (v.size() != n)
+    throw std::invalid_argument("parameter ~" + name + " needs " + std::to_string(n) + " numbers, got " +
                                 std::to_string(v.size()));
   for (double x : v)
     if (!std::isfinite(x))
       throw std::invalid_argument("parameter ~" + name + " contains a non-finite number");
   return v;
+}
+
+/// An optional list of doubles of the length of `def` (a parameter the config YAML documents as
+/// optional, e.g. the simulator's reference pose: the initial pose unless set).
+inline std::vector<double> paramVector(const ros::NodeHandle& pnh, const std::string& name, const std::vector<double>& def)
+{
+  return checkedVector(name, param(pnh, name, def), def.size());
+}
+
+/// A list of `n` doubles that must be set (required<>, then checkedVector).
+inline std::vector<double> requiredVector(const ros::NodeHandle& pnh, const std::string& name, size_t n)
+{
+  return checkedVector(name, required<std::vector<double>>(pnh, name), n);
 }
 
 /// hbvs::requireRange for the private parameter ~name.

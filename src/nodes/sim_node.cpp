@@ -28,7 +28,7 @@ geometry_msgs::TransformStamped toTf(const hbvs::Pose& T, const ros::Time& stamp
 
 SimNode::SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh), it_(nh)
 {
-  const std::string robot = param<std::string>(pnh, "robot", "gantry");
+  const std::string robot = required<std::string>(pnh, "robot");
   if (robot != "gantry" && robot != "pioneer")
     throw std::invalid_argument("parameter ~robot = '" + robot + "': valid are gantry, pioneer");
   pioneer_ = robot == "pioneer";
@@ -38,48 +38,48 @@ SimNode::SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh)
     throw std::invalid_argument("parameters ~scene (a scene YAML file) and ~data_dir (its textures' folder) are required");
   scene_ = hbvs::loadScene(scene, data_dir);
 
-  const int width = param(pnh, "width", 640), height = param(pnh, "height", 480);
-  const double hfov = param(pnh, "hfov_deg", 60.0);
+  const int width = required<int>(pnh, "width"), height = required<int>(pnh, "height");
+  const double hfov = required<double>(pnh, "hfov_deg");
   requireRange("width", width, 16, 8192);
   requireRange("height", height, 16, 8192);
   requireRange("hfov_deg", hfov, 1.0, 170.0);
   cam_ = hbvs::CameraIntrinsics::fromFov(width, height, hfov);
-  rate_ = param(pnh, "rate", 30.0);
+  rate_ = required<double>(pnh, "rate");
   requireRange("rate", rate_, 0.1, 1000.0);
-  lockstep_ = param(pnh, "lockstep", true);
-  lockstep_timeout_ = param(pnh, "lockstep_timeout", 1.0);
+  lockstep_ = required<bool>(pnh, "lockstep");
+  lockstep_timeout_ = required<double>(pnh, "lockstep_timeout");
   requireRange("lockstep_timeout", lockstep_timeout_, 0.001, 60.0);
-  cmd_timeout_ = param(pnh, "cmd_timeout", 0.5);
+  cmd_timeout_ = required<double>(pnh, "cmd_timeout");
   requireRange("cmd_timeout", cmd_timeout_, 0.0, 60.0);
-  const std::string enc = param<std::string>(pnh, "encoding", "bgr8");
+  const std::string enc = required<std::string>(pnh, "encoding");
   if (enc != "bgr8" && enc != "mono8")
     throw std::invalid_argument("parameter ~encoding = '" + enc + "': valid are bgr8, mono8");
   colour_ = enc == "bgr8";
-  world_frame_ = param<std::string>(pnh, "world_frame", "world");
-  base_frame_ = param<std::string>(pnh, "base_frame", "base_link");
-  camera_frame_ = param<std::string>(pnh, "camera_frame", "camera_optical");
+  world_frame_ = required<std::string>(pnh, "world_frame");
+  base_frame_ = required<std::string>(pnh, "base_frame");
+  camera_frame_ = required<std::string>(pnh, "camera_frame");
   if (world_frame_ == base_frame_ || base_frame_ == camera_frame_ || world_frame_ == camera_frame_)
     throw std::invalid_argument("~world_frame, ~base_frame and ~camera_frame must be distinct");
 
-  const double max_lin = param(pnh, "max_linear", 0.0), max_ang = param(pnh, "max_angular", 0.0);
+  const double max_lin = required<double>(pnh, "max_linear"), max_ang = required<double>(pnh, "max_angular");
   requireRange("max_linear", max_lin, 0.0, 100.0);
   requireRange("max_angular", max_ang, 0.0, 100.0);
 
-  effects_.illumination = param(pnh, "illumination", 1.0);
+  effects_.illumination = required<double>(pnh, "illumination");
   requireRange("illumination", effects_.illumination, 0.0, 10.0);
-  illum_ramp_ = param(pnh, "illumination_ramp", 0.0);
+  illum_ramp_ = required<double>(pnh, "illumination_ramp");
   requireRange("illumination_ramp", illum_ramp_, -10.0, 10.0);
-  effects_.noise_sigma = param(pnh, "noise_sigma", 0.0);
+  effects_.noise_sigma = required<double>(pnh, "noise_sigma");
   requireRange("noise_sigma", effects_.noise_sigma, 0.0, 100.0);
-  effects_.occluder = param(pnh, "occluder", false);
-  effects_.occluder_speed = param(pnh, "occluder_speed", 0.1);
+  effects_.occluder = required<bool>(pnh, "occluder");
+  effects_.occluder_speed = required<double>(pnh, "occluder_speed");
   requireRange("occluder_speed", effects_.occluder_speed, -10.0, 10.0);
-  rng_.seed(static_cast<unsigned>(param(pnh, "seed", 1)));
+  rng_.seed(static_cast<unsigned>(required<int>(pnh, "seed")));
 
   if (pioneer_)
   {
-    const auto b = paramVector(pnh, "initial_base", {0.0, 0.0, 0.0});
-    const auto m = paramVector(pnh, "camera_mount", {0.1, 0.3});
+    const auto b = requiredVector(pnh, "initial_base", 3);
+    const auto m = requiredVector(pnh, "camera_mount", 2);
     initial_x_ = b[0];
     initial_y_ = b[1];
     initial_yaw_ = b[2] * M_PI / 180.0;
@@ -93,7 +93,7 @@ SimNode::SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh)
   }
   else
   {
-    const auto p = paramVector(pnh, "initial_pose", {0.0, 0.0, -0.8, 0.0, 0.0, 0.0});
+    const auto p = requiredVector(pnh, "initial_pose", 6);
     initial_pose_ = poseFromParam(p);
     gantry_ = std::make_unique<hbvs::GantryCamera>(initial_pose_);
     gantry_->max_linear = max_lin;
