@@ -12,6 +12,8 @@ pyramid_level: 0         # work on the image reduced 2^level times, intrinsics s
                          # blur_sigma^2 >= (4^level - 1) / 3). 3-4x faster at 640x480, but not the default: from
                          # the paper's start hog loses its basin at levels 1-2 (docs/results.md)
 parallel_cells: false    # histogram cells on all cores (the same twist to the last bit; one thread: no allocation)
+interaction_matrix: current  # histograms: current (the paper's: the derivative at the current image) | esm (the mean
+                         # of the current and the desired images' derivatives of sqrt(p); docs/results.md)
 hellinger: true          # error of a cell: smoothed Hellinger distance sqrt(rho + eps^2) - eps (true) or Matusita rho, eq. (9) (false)
 hellinger_epsilon: 0.002 # eps of the smoothed Hellinger distance
 hs_saturation_low: 0.05  # hs, hs_synth: hue is weighted by a smoothstep of saturation, 0 below this ...

@@ -15,6 +15,7 @@
   <arg name="damping" default="adaptive"/>
   <arg name="pyramid_level" default="0"/>      <!-- -1: automatic (config/servo.yaml) -->
   <arg name="parallel_cells" default="false"/>
+  <arg name="interaction_matrix" default="current"/>  <!-- current | esm -->
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
@@ -32,6 +33,7 @@
     <param name="damping" value="$(arg damping)"/>
     <param name="pyramid_level" value="$(arg pyramid_level)"/>
     <param name="parallel_cells" value="$(arg parallel_cells)"/>
+    <param name="interaction_matrix" value="$(arg interaction_matrix)"/>
   </node>
   <node pkg="hbvs" type="hbvs_positioning.py" name="hbvs_positioning" output="screen" required="true">
     <rosparam param="start" subst_value="true">$(arg start)</rosparam>

@@ -59,6 +59,11 @@ struct FeatureParams
   /// Histogram features: compute the cells on all cores (cv::parallel_for_); the result is the
   /// same to the last bit as on one thread. false: one thread, and no allocation once warm.
   bool parallel_cells = false;
+  /// Histogram features, interaction matrix. false (the paper's): the derivative at the current
+  /// image. true: ESM-like, the mean of the derivatives of the bins' square roots at the current and
+  /// at the desired image (the latter computed once with the desired image), which second-order
+  /// minimisation uses to widen the basin and straighten the path.
+  bool esm = false;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
@@ -123,6 +128,14 @@ public:
   /// Normalised histogram of cell `cell` of the desired image (empty for photometric), for
   /// inspection and tests. Bins are row-major (hue, saturation) for hs.
   virtual std::vector<double> desiredHistogram(int cell) const
+  {
+    (void)cell;
+    return {};
+  }
+  /// d p*(i) / dr of cell `cell` of the desired image: the derivative of its normalised histogram
+  /// under a camera twist r (bins x 6, bins as desiredHistogram), computed by setDesired when
+  /// FeatureParams::esm is set (empty otherwise, and for photometric).
+  virtual Eigen::MatrixXd desiredJacobian(int cell) const
   {
     (void)cell;
     return {};

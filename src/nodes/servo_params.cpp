@@ -16,6 +16,11 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.blur_sigma = required<double>(pnh, "blur_sigma");
   f.pyramid_level = required<int>(pnh, "pyramid_level");
   f.parallel_cells = required<bool>(pnh, "parallel_cells");
+  const std::string matrix = required<std::string>(pnh, "interaction_matrix");
+  if (matrix != "current" && matrix != "esm")
+    throw std::invalid_argument("parameter ~interaction_matrix = '" + matrix +
+                                "': valid are current (the paper's), esm");
+  f.esm = matrix == "esm";
   f.hellinger = required<bool>(pnh, "hellinger");
   f.hellinger_epsilon = required<double>(pnh, "hellinger_epsilon");
   f.hs_saturation_low = required<double>(pnh, "hs_saturation_low");

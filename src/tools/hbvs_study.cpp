@@ -52,6 +52,7 @@ struct Options
   int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
   double overlap = 0.0;                                     // FeatureParams::cell_overlap
   int pyramid = 0;                                          // FeatureParams::pyramid_level
+  bool esm = false;                                         // FeatureParams::esm
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -96,6 +97,8 @@ Options (defaults are the paper's where it gives them):
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
   --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (0)     --bins N (0: the paper's)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic) (0)
+  --matrix current|esm the interaction matrix at the current image (the paper's) or the mean of the
+                       current and desired images' (FeatureParams::esm) (current)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
@@ -300,6 +303,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   fp.cell_overlap = o.overlap;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
+  fp.esm = o.esm;
   auto feature = Feature::create(fp, cam);
   ControlParams cp;
   cp.lambda = o.gain;
@@ -453,6 +457,13 @@ int main(int argc, char** argv)
           o.start.push_back(num(x.c_str(), "--start"));
         if (o.start.size() != 6)
           throw std::invalid_argument("--start needs 6 numbers x,y,z,rx,ry,rz [m, deg]");
+      }
+      else if (a == "--matrix")
+      {
+        const std::string d = next();
+        if (d != "current" && d != "esm")
+          throw std::invalid_argument("--matrix: current or esm, got '" + d + "'");
+        o.esm = d == "esm";
       }
       else if (a == "--damping")
       {

@@ -401,3 +401,139 @@ TEST(Parallel, CellsOnSeveralThreadsGiveTheSameBits)
   }
   cv::setNumThreads(threads);
 }
+
+// esm: the desired image's bin Jacobian dp*/dr (which the ESM-like matrix averages in) against
+// central finite differences of the desired histograms, stacked over all cells and bins. Single bins
+// are a harder target than the cell rows above: besides the model's approximations, pixels crossing
+// a cell's border move mass between bins that the optical-flow model does not see, and on the smooth
+// 32-bin intensity and 10-bin HOG histograms that flux is a larger share of a bin's change (measured
+// cosines 0.84-0.99 for intensity and 0.87-0.95 for hog, 0.97-0.999 for hs_synth and hs). Hence the
+// floor 0.8 here; that the code is the exact contraction partner of the validated rows is checked
+// to rounding by Esm.BinJacobianContractsToTheCurrentImageRow.
+class DesiredJacobian : public ::testing::TestWithParam<std::string>
+{
+};
+
+TEST_P(DesiredJacobian, MatchesFiniteDifferences)
+{
+  const std::string t = GetParam();
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  const Pose desired = hbvs_test::desiredPose();
+  FeatureParams p = paramsFor(t);
+  p.esm = true;
+  Renderer r;
+  auto histogramsAt = [&](const Pose& T) {
+    cv::Mat img;
+    r.render(s, cam, T, CV_32FC3, img);
+    auto f = Feature::create(p, cam);
+    f->setDesired(img);
+    std::vector<double> all;
+    for (int k = 0; k < f->size(); ++k)
+    {
+      const std::vector<double> h = f->desiredHistogram(k);
+      all.insert(all.end(), h.begin(), h.end());
+    }
+    return Eigen::Map<const Eigen::VectorXd>(all.data(), static_cast<Eigen::Index>(all.size())).eval();
+  };
+  cv::Mat dimg;
+  r.render(s, cam, desired, CV_32FC3, dimg);
+  auto f = Feature::create(p, cam);
+  f->setDesired(dimg);
+  const int nb = static_cast<int>(f->desiredHistogram(0).size());
+  Eigen::MatrixXd D(nb * f->size(), 6);
+  for (int k = 0; k < f->size(); ++k)
+  {
+    const Eigen::MatrixXd Dk = f->desiredJacobian(k);
+    ASSERT_EQ(Dk.rows(), nb);
+    D.middleRows(k * nb, nb) = Dk;
+  }
+  const char* names[6] = {"vx", "vy", "vz", "wx", "wy", "wz"};
+  for (int j = 0; j < 6; ++j)
+  {
+    Twist xi = Twist::Zero();
+    xi[j] = 1e-3;
+    const Eigen::VectorXd fd = (histogramsAt(desired * se3Exp(xi, 1.0)) - histogramsAt(desired * se3Exp(-xi, 1.0))) / 2e-3;
+    const double cosine = D.col(j).dot(fd) / (D.col(j).norm() * fd.norm());
+    const double ratio = D.col(j).norm() / fd.norm();
+    std::printf("[ dp*/dr %-11s ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", t.c_str(), names[j], cosine, ratio);
+    EXPECT_GE(cosine, 0.8) << t << " " << names[j];
+    EXPECT_GT(ratio, 0.75) << t << " " << names[j];
+    EXPECT_LT(ratio, 1.33) << t << " " << names[j];
+  }
+  // and without esm nothing is computed
+  EXPECT_EQ(Feature::create(paramsFor(t), cam)->desiredJacobian(0).size(), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Esm, DesiredJacobian, ::testing::ValuesIn(histogramFeatureNames()));
+
+TEST(Esm, AtTheGoalAndNearItTheMatrixIsTheMeanOfBothSides)
+{
+  // Near the goal the ESM-like rows stay close to the current-image ones (both sides are nearly
+  // equal), and the law still points to the goal: g . (current-image g) > 0.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat dimg, cimg;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_32FC3, dimg);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.003, -0.002, 0.004, 0.3 * kDeg, -0.2 * kDeg, 0.4 * kDeg),
+           CV_32FC3, cimg);
+  for (const std::string& t : histogramFeatureNames())
+  {
+    FeatureParams p = paramsFor(t);
+    auto plain = Feature::create(p, cam);
+    p.esm = true;
+    auto esm = Feature::create(p, cam);
+    plain->setDesired(dimg);
+    esm->setDesired(dimg);
+    FeatureResult a, b;
+    plain->compute(cimg, a);
+    esm->compute(cimg, b);
+    EXPECT_EQ(a.error, b.error) << t;  // the error is the same; only the matrix differs
+    const double rel = (a.L - b.L).norm() / a.L.norm();
+    EXPECT_GT(rel, 0.0) << t;
+    EXPECT_LT(rel, 0.5) << t;
+    EXPECT_GT(a.g.dot(b.g), 0.0) << t;
+    b.cost = 0;
+    esm->compute(dimg, b);
+    EXPECT_NEAR(b.g.norm(), 0.0, 1e-12) << t;  // at the goal: nothing to correct
+  }
+}
+
+TEST(Esm, BinJacobianContractsToTheCurrentImageRow)
+{
+  // The per-bin Jacobian of an image, contracted with g(i) = 1 - sqrt(p2(i) / p1(i)), is exactly the
+  // interaction row the current-image law computes for that image against another one: the two
+  // codes agree to rounding (the row itself is checked against finite differences above).
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat i1, i2;
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg),
+           CV_32FC3, i1);
+  r.render(s, cam, hbvs_test::desiredPose(), CV_32FC3, i2);
+  for (const std::string& t : histogramFeatureNames())
+  {
+    FeatureParams p = paramsFor(t);
+    p.hellinger = false;  // the raw drho/dr rows
+    auto plain = Feature::create(p, cam);
+    plain->setDesired(i2);
+    FeatureResult res;
+    plain->compute(i1, res);
+    p.esm = true;
+    auto at1 = Feature::create(p, cam);
+    at1->setDesired(i1);
+    double worst = 0.0;
+    for (int k = 0; k < plain->size(); ++k)
+    {
+      const std::vector<double> p1 = at1->desiredHistogram(k), p2 = plain->desiredHistogram(k);
+      const Eigen::MatrixXd D = at1->desiredJacobian(k);
+      Vector6 row = Vector6::Zero();
+      for (size_t b = 0; b < p1.size(); ++b)
+        if (p1[b] > 1e-14)
+          row += (1.0 - std::sqrt(p2[b] / p1[b])) * D.row(static_cast<Eigen::Index>(b)).transpose();
+      worst = std::max(worst, (row - res.L.row(k).transpose()).norm() / std::max(1e-12, res.L.row(k).norm()));
+    }
+    EXPECT_LT(worst, 1e-9) << t;
+  }
+}

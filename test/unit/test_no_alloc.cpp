@@ -46,12 +46,13 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
   r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
   for (const std::string& t : featureNames())
-    for (int level : {0, 1})
+    for (int level : {0, 1, 2})  // 2: level 0 with the ESM-like matrix
   {
     FeatureParams p;
     p.type = t;
-    p.blur_sigma = level == 0 ? 2.0 : 2.5;  // level 1 needs blur_sigma >= 1 px
-    p.pyramid_level = level;
+    p.blur_sigma = level == 1 ? 2.5 : 2.0;  // level 1 needs blur_sigma >= 1 px
+    p.pyramid_level = level == 1 ? 1 : 0;
+    p.esm = level == 2;
     auto f = Feature::create(p, cam);
     f->setDesired(desired);
     FeatureResult res;
@@ -67,7 +68,8 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
       ASSERT_TRUE(v.allFinite());
       monitor.update(res, v, cp.dof_mask);
     }
-    EXPECT_EQ(g_allocs.load() - before, 0) << t << " at pyramid level " << level << ": heap allocations in a warm iteration";
+    EXPECT_EQ(g_allocs.load() - before, 0) << t << (level == 2 ? " with esm" : " at pyramid level " + std::to_string(level))
+                                           << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);
   }
 }

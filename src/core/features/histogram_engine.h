@@ -154,6 +154,11 @@ public:
     gcoef_.assign(static_cast<size_t>(n) * nbins_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
+    if (params_.esm)
+    {
+      dstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
+      rows_.assign(static_cast<size_t>(nbins_), RowSums());
+    }
     xs_.resize(w.width);
     ys_.resize(w.height);
     for (int u = 0; u < w.width; ++u)
@@ -174,6 +179,8 @@ public:
     {
       wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_]);
       textured_[k] = texture(cells_[k]) >= kMinCellTexture;
+      if (params_.esm)
+        binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
     }
     has_desired_ = true;
   }
@@ -225,6 +232,19 @@ public:
     out.H.noalias() = out.L.transpose() * out.L;
     out.g.noalias() = out.L.transpose() * out.error;
     out.residual = out.error.squaredNorm();
+  }
+
+  Eigen::MatrixXd desiredJacobian(int cell) const override
+  {
+    if (cell < 0 || cell >= size())
+      throw std::invalid_argument("cell " + std::to_string(cell) + " out of range [0, " + std::to_string(size()) + ")");
+    if (dstar_.empty())
+      return {};
+    Eigen::MatrixXd D(nbins_, 6);
+    for (int i = 0; i < nbins_; ++i)
+      for (int j = 0; j < 6; ++j)
+        D(i, j) = dstar_[(static_cast<size_t>(cell) * nbins_ + i) * 6 + j];
+    return D;
   }
 
   std::vector<double> desiredHistogram(int cell) const override
@@ -420,7 +440,98 @@ private:
       rs.fold(ys_[r], iz, L);
     }
     L /= W;
+    if (params_.esm)
+    {
+      // ESM-like: the derivative of sqrt(p) replaced by the mean of the current one and the desired
+      // image's. drho/dr = sum_i 2 (sqrt p_i - sqrt p*_i) d sqrt(q_i)/dr; at the desired image
+      // d sqrt(p*_i)/dr = dp*_i/dr / (2 sqrt p*_i), so its part is sum_i (sqrt(p_i / p*_i) - 1) dp*_i/dr.
+      const double* D = dstar_.data() + (&pstar[0] - pstar_.data()) * 6;
+      Vector6 Ls = Vector6::Zero();
+      for (int i = 0; i < nbins_; ++i)
+        if (pstar[i] > 1e-14)
+        {
+          const double c = std::sqrt(p[i] / pstar[i]) - 1.0;
+          for (int j = 0; j < 6; ++j)
+            Ls[j] += c * D[i * 6 + j];
+        }
+      L = 0.5 * (L + Ls);
+    }
     return rho;
+  }
+
+  /// dp(i)/dr of a cell of the image the values were filled from, with its histogram p and W
+  /// (bins x 6, row-major into D): 1/W sum_x [w phi'(v - i) dv/dr + phi(v - i) dw/dr] - p(i)/W dW/dr.
+  void binJacobian(const cv::Rect& rc, const double* p, double W, double* D)
+  {
+    std::fill(D, D + static_cast<size_t>(nbins_) * 6, 0.0);
+    if (!(W > 1e-9))
+      return;
+    const double iz = 1.0 / params_.depth;
+    const int n2 = ax2_.n;
+    std::vector<Vector6> Lb(nbins_, Vector6::Zero());  // setDesired only: may allocate
+    Vector6 LW = Vector6::Zero();
+    std::vector<char> touched(nbins_, 0);
+    for (int r = rc.y; r < rc.y + rc.height; ++r)
+    {
+      std::fill(rows_.begin(), rows_.end(), RowSums());
+      std::fill(touched.begin(), touched.end(), 0);
+      RowSums rw;
+      const float* vr = vals_.ptr<float>(r);
+      for (int c = rc.x; c < rc.x + rc.width; ++c)
+      {
+        const double w = vr[3 * c + 2];
+        if (!(w > 0.0))
+          continue;
+        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
+        Coef d1, d2, dw;
+        model_.coef(r, c, d1, d2, dw);
+        const SplineWeights s1 = splineWeights(v1);
+        const double x = xs_[c];
+        auto add = [&](int bin, double a1, double a2, double b) {
+          // per-pixel derivative of w phi(v - i): a1 dv1/dr + a2 dv2/dr + b dw/dr
+          Coef t;
+          t.a = a1 * d1.a + a2 * d2.a + b * dw.a;
+          t.b = a1 * d1.b + a2 * d2.b + b * dw.b;
+          rows_[bin].add(t, x);
+          if constexpr (M::kFlow)
+          {
+            t.c1 = a1 * d1.c1 + a2 * d2.c1 + b * dw.c1;
+            t.c2 = a1 * d1.c2 + a2 * d2.c2 + b * dw.c2;
+            t.c3 = a1 * d1.c3 + a2 * d2.c3 + b * dw.c3;
+            t.c4 = a1 * d1.c4 + a2 * d2.c4 + b * dw.c4;
+            rows_[bin].addFlow(t, x);
+          }
+          touched[bin] = 1;
+        };
+        if constexpr (M::kJoint)
+        {
+          const SplineWeights s2 = splineWeights(v2);
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+              add(ax1_(s1.i0 + a) * n2 + ax2_(s2.i0 + b), w * s1.dw[a] * s2.w[b], w * s1.w[a] * s2.dw[b],
+                  M::kWeighted ? s1.w[a] * s2.w[b] : 0.0);
+        }
+        else
+        {
+          for (int a = 0; a < 3; ++a)
+            add(ax1_(s1.i0 + a), w * s1.dw[a], 0.0, M::kWeighted ? s1.w[a] : 0.0);
+        }
+        if constexpr (M::kWeighted)
+        {
+          rw.add(dw, x);
+          if constexpr (M::kFlow)
+            rw.addFlow(dw, x);
+        }
+      }
+      for (int i = 0; i < nbins_; ++i)
+        if (touched[i])
+          rows_[i].fold(ys_[r], iz, Lb[i]);
+      if constexpr (M::kWeighted)
+        rw.fold(ys_[r], iz, LW);
+    }
+    for (int i = 0; i < nbins_; ++i)
+      for (int j = 0; j < 6; ++j)
+        D[i * 6 + j] = (Lb[i][j] - p[i] * LW[j]) / W;
   }
 
   M model_;
@@ -430,6 +541,8 @@ private:
   std::vector<cv::Rect> cells_;
   std::vector<double> pstar_, wstar_, p_, gcoef_, xs_, ys_;
   std::vector<double> rho_;     // per cell: its distance (the cost's terms, summed in order)
+  std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
+  std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
   std::vector<char> valid_;     // per cell: its histogram is defined in both images
   std::vector<char> textured_;  // per cell of the desired image: texture() >= kMinCellTexture
   cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
