@@ -39,6 +39,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
   fp.blur_sigma = 2.0 * w / 320.0;
   fp.pyramid_level = static_cast<int>(state.range(1));  // 0: full resolution, -1: automatic
   fp.parallel_cells = state.range(2) != 0;               // 1: the cells on every core
+  fp.esm = state.range(3) != 0;                          // 1: the ESM-like interaction matrix
   cv::setNumThreads(fp.parallel_cells ? cv::getNumberOfCPUs() : 1);
   auto f = hbvs::Feature::create(fp, cam);
   hbvs::Renderer r;
@@ -59,7 +60,8 @@ void servoIteration(benchmark::State& state, const std::string& type)
   state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.blur_sigma).substr(0, 3) +
                  " px, worked at " + std::to_string(f->workCamera().width) + "x" +
                  std::to_string(f->workCamera().height) +
-                 (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : ""));
+                 (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +
+                 (fp.esm ? ", esm" : ""));
   cv::setNumThreads(1);
 }
 
@@ -140,12 +142,13 @@ int main(int argc, char** argv)
   cv::setNumThreads(1);  // single core, as the numbers in the README
   for (const std::string& name : hbvs::featureNames())
     benchmark::RegisterBenchmark(("servoIteration/" + name).c_str(), servoIteration, name)
-        ->ArgNames({"width", "pyramid", "parallel"})
-        ->Args({320, 0, 0})
-        ->Args({640, 0, 0})
-        ->Args({640, -1, 0})
-        ->Args({640, -1, 1})
-        ->Args({1280, -1, 0})
+        ->ArgNames({"width", "pyramid", "parallel", "esm"})
+        ->Args({320, 0, 0, 0})
+        ->Args({320, 0, 0, 1})
+        ->Args({640, 0, 0, 0})
+        ->Args({640, -1, 0, 0})
+        ->Args({640, -1, 1, 0})
+        ->Args({1280, -1, 0, 0})
         ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
