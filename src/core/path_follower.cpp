@@ -88,7 +88,8 @@ YawEstimate estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntr
   YawEstimate est;
   // The band, at x0 in `to`, was at x in `from`: the scene moved by x0 - x, to the right when the
   // camera turned left.
-  est.yaw = std::atan2(x0 - whole.x, camera.fx);
+  const double whole_dx = x0 - whole.x;
+  est.yaw = std::atan2(whole_dx, camera.fx);
   est.peak = whole.peak;
   est.second_peak = whole.second;
   // The band's upper, lower, left and right halves, each searched on its own: a rotation of the
@@ -96,7 +97,6 @@ YawEstimate estimateYaw(const cv::Mat& from, const cv::Mat& to, const CameraIntr
   // an object moving in front of the scene shifts the halves it covers differently. Halves, not
   // smaller cells: a corridor's repetitive texture fools small templates.
   const double tolerance = std::max(2.0, 0.02 * camera.width);
-  const double whole_dx = x0 - whole.x;
   const cv::Rect halves[4] = {{x0, y0, w, h / 2}, {x0, y0 + h / 2, w, h - h / 2}, {x0, y0, w / 2, h},
                               {x0 + w / 2, y0, w - w / 2, h}};
   for (const cv::Rect& q : halves)

@@ -174,16 +174,17 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
     info_error_ = "camera_info K contains NaN or Inf: fix the camera driver's calibration";
     return;
   }
+  bool distorted = false;
   for (double d : msg->D)
+  {
     finite = finite && std::isfinite(d);
+    distorted = distorted || d != 0.0;
+  }
   if (!finite)
   {
     info_error_ = "camera_info D (distortion) contains NaN or Inf: fix the camera driver's calibration";
     return;
   }
-  bool distorted = false;
-  for (double d : msg->D)
-    distorted = distorted || d != 0.0;
   const std::string topic = image_sub_.getTopic();
   const auto endsWith = [&](const std::string& tail) {
     return topic.size() >= tail.size() && topic.compare(topic.size() - tail.size(), tail.size(), tail) == 0;

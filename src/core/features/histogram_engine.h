@@ -113,6 +113,44 @@ struct RowSums
   }
 };
 
+/// Adds to `rs` a pixel's term a1 dv1/dr + a2 dv2/dr + b dw/dr, from the model's derivative
+/// coefficients (the terms M's flags rule out are skipped): the one assembly behind the
+/// current-image rows (cell) and the per-bin Jacobian (binJacobian).
+template <class M>
+inline void addPixelTerm(RowSums& rs, double a1, double a2, double b, const Coef& d1, const Coef& d2, const Coef& dw,
+                         double x)
+{
+  Coef t;
+  t.a = a1 * d1.a;
+  t.b = a1 * d1.b;
+  if constexpr (M::kJoint)
+  {
+    t.a += a2 * d2.a;
+    t.b += a2 * d2.b;
+  }
+  if constexpr (M::kWeighted)
+  {
+    t.a += b * dw.a;
+    t.b += b * dw.b;
+  }
+  rs.add(t, x);
+  if constexpr (M::kFlow)
+  {
+    t.c1 = a1 * d1.c1 + b * dw.c1;
+    t.c2 = a1 * d1.c2 + b * dw.c2;
+    t.c3 = a1 * d1.c3 + b * dw.c3;
+    t.c4 = a1 * d1.c4 + b * dw.c4;
+    if constexpr (M::kJoint)
+    {
+      t.c1 += a2 * d2.c1;
+      t.c2 += a2 * d2.c2;
+      t.c3 += a2 * d2.c3;
+      t.c4 += a2 * d2.c4;
+    }
+    rs.addFlow(t, x);
+  }
+}
+
 /// C1 smoothstep from 0 at lo to 1 at hi; ds its derivative.
 inline double smoothstep(double s, double lo, double hi, double& ds)
 {
@@ -410,32 +448,7 @@ private:
           if constexpr (M::kWeighted)
             beta = g0 * s1.w[0] + g1 * s1.w[1] + g2 * s1.w[2];
         }
-        alpha1 *= w;
-        alpha2 *= w;
-        Coef t;
-        const double bw = beta - gamma;
-        t.a = alpha1 * d1.a;
-        t.b = alpha1 * d1.b;
-        if constexpr (M::kJoint)
-        {
-          t.a += alpha2 * d2.a;
-          t.b += alpha2 * d2.b;
-        }
-        if constexpr (M::kWeighted)
-        {
-          t.a += bw * dw.a;
-          t.b += bw * dw.b;
-        }
-        const double x = xs_[c];
-        rs.add(t, x);
-        if constexpr (M::kFlow)
-        {
-          t.c1 = alpha1 * d1.c1 + bw * dw.c1;
-          t.c2 = alpha1 * d1.c2 + bw * dw.c2;
-          t.c3 = alpha1 * d1.c3 + bw * dw.c3;
-          t.c4 = alpha1 * d1.c4 + bw * dw.c4;
-          rs.addFlow(t, x);
-        }
+        addPixelTerm<M>(rs, alpha1 * w, alpha2 * w, beta - gamma, d1, d2, dw, xs_[c]);
       }
       rs.fold(ys_[r], iz, L);
     }
@@ -488,19 +501,8 @@ private:
         const SplineWeights s1 = splineWeights(v1);
         const double x = xs_[c];
         auto add = [&](int bin, double a1, double a2, double b) {
-          // per-pixel derivative of w phi(v - i): a1 dv1/dr + a2 dv2/dr + b dw/dr
-          Coef t;
-          t.a = a1 * d1.a + a2 * d2.a + b * dw.a;
-          t.b = a1 * d1.b + a2 * d2.b + b * dw.b;
-          rows_[bin].add(t, x);
-          if constexpr (M::kFlow)
-          {
-            t.c1 = a1 * d1.c1 + a2 * d2.c1 + b * dw.c1;
-            t.c2 = a1 * d1.c2 + a2 * d2.c2 + b * dw.c2;
-            t.c3 = a1 * d1.c3 + a2 * d2.c3 + b * dw.c3;
-            t.c4 = a1 * d1.c4 + a2 * d2.c4 + b * dw.c4;
-            rows_[bin].addFlow(t, x);
-          }
+          // per-pixel derivative of w phi(v - i)
+          addPixelTerm<M>(rows_[bin], a1, a2, b, d1, d2, dw, x);
           touched[bin] = 1;
         };
         if constexpr (M::kJoint)
