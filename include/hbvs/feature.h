@@ -49,7 +49,7 @@ struct FeatureParams
   int grid_cols = 6;         ///< cells along the image width. Range [1, 64].
   double cell_overlap = 0.0; ///< each cell grows by this fraction of its size on every side. Range [0, 0.5].
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
-  double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 10].
+  double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 32] (12 px suits 1280x960).
   /// Work on the image reduced 2^level times (pyrDownFloat), with the intrinsics scaled and the
   /// rest of blur_sigma applied there: after a blur of sigma px the image holds no more detail
   /// than at that resolution. 0: full resolution; -1: the deepest level at which at least
@@ -162,7 +162,7 @@ protected:
   int level_ = 0;              ///< working pyramid level
   double work_sigma_ = 0.0;    ///< blur left to apply at the working level [px]
   CameraIntrinsics work_;      ///< intrinsics at the working level
-  cv::Mat pyr_[5], pyr_tmp_;   ///< float input and its pyramid levels
+  cv::Mat pyr_[5], pyr_tmp_, pyr_tmp8_;  ///< float input and its pyramid levels; scratch
   CameraIntrinsics camera_;
   bool has_desired_ = false;
 };

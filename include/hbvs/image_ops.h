@@ -40,6 +40,10 @@ namespace hbvs
 /// (2u, 2v), so the intrinsics halve (fx/2, cx/2). Hand-written (cv::pyrDown allocates its row
 /// buffers on every call); `tmp` is the caller's scratch buffer, so a warm call does not allocate.
 void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp);
+/// pyrDownFloat of a CV_8UC1 / CV_8UC3 image converted to float, without the conversion: the same
+/// result to the last bit (the sums are exact in 16-bit integers and the scalings are powers of 2),
+/// into a CV_32FC1 / CV_32FC3 `out`; `tmp` (CV_16U) is the caller's scratch buffer.
+void pyrDown8u(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp);
 
 /// Variance [full-resolution px^2] of the blur that `level` pyrDownFloat steps apply: (4^level - 1) / 3.
 double pyramidVariance(int level);

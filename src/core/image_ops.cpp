@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace hbvs
 {
@@ -231,63 +232,83 @@ void bgrToHsv(const cv::Mat& bgr, cv::Mat& hue, cv::Mat& sat, cv::Mat& val)
 
 namespace hbvs
 {
-void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
+namespace
 {
-  if (in.empty() || (in.type() != CV_32FC1 && in.type() != CV_32FC3))
-    throw std::invalid_argument("pyrDownFloat needs a CV_32FC1 or CV_32FC3 image");
+// One level of the 5-tap binomial pyramid: the vertical pass first, at the kept rows only and
+// over whole contiguous rows, into `tmp` of type Acc; then, row by row, the horizontal pass at every
+// column (contiguous, so vectorised; the stride-2 form is not) into tmp's last row, and every other
+// column of it to the float output. Replicated borders. Each pass sums a + e + 4 (b + d) + 6 c;
+// float sums are scaled by 1/16 per pass, integer ones (exact) only at the end, by `scale`.
+template <class In, class Acc>
+void pyrDownImpl(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp, int acc_type, float scale)
+{
+  constexpr bool kInt = std::is_integral_v<Acc>;
   const int ch = in.channels(), W = in.cols, H = in.rows, w = (W + 1) / 2, h = (H + 1) / 2;
-  // Vertical pass first, at the kept rows only and over whole contiguous rows (vectorised), then
-  // the horizontal pass on half as many rows; replicated borders.
-  tmp.create(h, W, in.type());
+  tmp.create(h + 1, W, CV_MAKETYPE(acc_type, ch));
   const int n = W * ch;
   for (int v = 0; v < h; ++v)
   {
     const int r = 2 * v;
-    const float* __restrict a = in.ptr<float>(std::max(r - 2, 0));
-    const float* __restrict b = in.ptr<float>(std::max(r - 1, 0));
-    const float* __restrict c = in.ptr<float>(r);
-    const float* __restrict d = in.ptr<float>(std::min(r + 1, H - 1));
-    const float* __restrict e = in.ptr<float>(std::min(r + 2, H - 1));
-    float* __restrict o = tmp.ptr<float>(v);
+    const In* __restrict a = in.ptr<In>(std::max(r - 2, 0));
+    const In* __restrict b = in.ptr<In>(std::max(r - 1, 0));
+    const In* __restrict c = in.ptr<In>(r);
+    const In* __restrict d = in.ptr<In>(std::min(r + 1, H - 1));
+    const In* __restrict e = in.ptr<In>(std::min(r + 2, H - 1));
+    Acc* __restrict o = tmp.ptr<Acc>(v);
     for (int i = 0; i < n; ++i)
-      o[i] = (a[i] + e[i] + 4.f * (b[i] + d[i]) + 6.f * c[i]) * (1.f / 16.f);
+    {
+      if constexpr (kInt)
+        o[i] = static_cast<Acc>(a[i] + e[i] + 4 * (b[i] + d[i]) + 6 * c[i]);
+      else
+        o[i] = (a[i] + e[i] + 4.f * (b[i] + d[i]) + 6.f * c[i]) * (1.f / 16.f);
+    }
   }
-  out.create(h, w, in.type());
-  // interior outputs u: 2u - 2 >= 0 and 2u + 2 <= W - 1, no clamping
-  const int u0 = 1, u1 = std::max(u0, (W - 3) / 2 + 1);
-  auto edge = [&](const float* p, float* o, int u) {
-    const int c = 2 * u;
-    const int c0 = std::max(c - 2, 0), c1 = std::max(c - 1, 0), c3 = std::min(c + 1, W - 1), c4 = std::min(c + 2, W - 1);
-    for (int k = 0; k < ch; ++k)
-      o[ch * u + k] =
-          (p[ch * c0 + k] + p[ch * c4 + k] + 4.f * (p[ch * c1 + k] + p[ch * c3 + k]) + 6.f * p[ch * c + k]) * (1.f / 16.f);
-  };
+  out.create(h, w, CV_MAKETYPE(CV_32F, ch));
+  Acc* __restrict full = tmp.ptr<Acc>(h);
+  const float hs = kInt ? scale : 1.f / 16.f;
   for (int v = 0; v < h; ++v)
   {
-    const float* __restrict p = tmp.ptr<float>(v);
+    const Acc* __restrict p = tmp.ptr<Acc>(v);
+    // columns within 2 of a border, clamped
+    auto clamped = [&](int col) {
+      const int c0 = std::max(col - 2, 0), c1 = std::max(col - 1, 0), c3 = std::min(col + 1, W - 1),
+                c4 = std::min(col + 2, W - 1);
+      for (int k = 0; k < ch; ++k)
+        full[ch * col + k] = static_cast<Acc>(p[ch * c0 + k] + p[ch * c4 + k] + 4 * (p[ch * c1 + k] + p[ch * c3 + k]) +
+                                              6 * p[ch * col + k]);
+    };
+    for (int col = 0; col < std::min(2, W); ++col)
+      clamped(col);
+    const int i1 = (W - 2) * ch;  // interior: columns 2 .. W - 3
+    for (int i = 2 * ch; i < i1; ++i)
+      full[i] = static_cast<Acc>(p[i - 2 * ch] + p[i + 2 * ch] + 4 * (p[i - ch] + p[i + ch]) + 6 * p[i]);
+    for (int col = std::max(2, W - 2); col < W; ++col)
+      clamped(col);
     float* __restrict o = out.ptr<float>(v);
-    for (int u = 0; u < std::min(u0, w); ++u)
-      edge(p, o, u);
     if (ch == 1)
-    {
-      for (int u = u0; u < std::min(u1, w); ++u)
-      {
-        const float* q = p + 2 * u;
-        o[u] = (q[-2] + q[2] + 4.f * (q[-1] + q[1]) + 6.f * q[0]) * (1.f / 16.f);
-      }
-    }
+      for (int u = 0; u < w; ++u)
+        o[u] = static_cast<float>(full[2 * u]) * hs;
     else
-    {
-      for (int u = u0; u < std::min(u1, w); ++u)
+      for (int u = 0; u < w; ++u)
         for (int k = 0; k < 3; ++k)
-        {
-          const float* q = p + 3 * 2 * u + k;
-          o[3 * u + k] = (q[-6] + q[6] + 4.f * (q[-3] + q[3]) + 6.f * q[0]) * (1.f / 16.f);
-        }
-    }
-    for (int u = std::max(u1, u0); u < w; ++u)
-      edge(p, o, u);
+          o[3 * u + k] = static_cast<float>(full[6 * u + k]) * hs;
   }
+}
+}  // namespace
+
+void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
+{
+  if (in.empty() || (in.type() != CV_32FC1 && in.type() != CV_32FC3))
+    throw std::invalid_argument("pyrDownFloat needs a CV_32FC1 or CV_32FC3 image");
+  pyrDownImpl<float, float>(in, out, tmp, CV_32F, 1.f);
+}
+
+void pyrDown8u(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
+{
+  if (in.empty() || (in.type() != CV_8UC1 && in.type() != CV_8UC3))
+    throw std::invalid_argument("pyrDown8u needs a CV_8UC1 or CV_8UC3 image");
+  // Exact in 16 bits: a vertical sum is at most 16 x 255, a horizontal one 256 x 255 = 65280.
+  pyrDownImpl<uchar, ushort>(in, out, tmp, CV_16U, 1.f / 256.f);
 }
 
 double pyramidVariance(int level)

@@ -11,6 +11,7 @@
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include <cstdlib>
 #include <string>
@@ -30,13 +31,21 @@ const hbvs::Scene& scene()
   return s;
 }
 
+// The node's blur at 640x480 (config/servo.yaml's blur_sigma, the one source of the defaults),
+// scaled with the image width so that every size sees the same scene detail.
+double defaultBlur640()
+{
+  static const double b = YAML::LoadFile(dataDir() + "/../config/servo.yaml")["blur_sigma"].as<double>();
+  return b;
+}
+
 void servoIteration(benchmark::State& state, const std::string& type)
 {
   const int w = static_cast<int>(state.range(0)), h = w * 3 / 4;
   const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(w, h, 60.0);
   hbvs::FeatureParams fp;
   fp.type = type;
-  fp.blur_sigma = 2.0 * w / 320.0;
+  fp.blur_sigma = defaultBlur640() * w / 640.0;
   fp.pyramid_level = static_cast<int>(state.range(1));  // 0: full resolution, -1: automatic
   fp.parallel_cells = state.range(2) != 0;               // 1: the cells on every core
   fp.esm = state.range(3) != 0;                          // 1: the ESM-like interaction matrix

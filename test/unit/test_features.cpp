@@ -306,6 +306,28 @@ TEST(Pyramid, PyrDownFloatIsTheClampedBinomialFilter)
     }
 }
 
+TEST(Pyramid, PyrDown8uIsPyrDownFloatOfTheBytesToTheLastBit)
+{
+  // The 8-bit first level (no conversion pass) must give the float path's bits, extremes included.
+  cv::RNG rng(5);
+  for (const cv::Size sz : {cv::Size(64, 48), cv::Size(33, 17), cv::Size(5, 6), cv::Size(6, 5)})
+    for (int ch : {1, 3})
+    {
+      cv::Mat in(sz, CV_8UC(ch)), f, ref, out, tmp;
+      rng.fill(in, cv::RNG::UNIFORM, 0, 256);
+      in.row(0).setTo(cv::Scalar::all(255));
+      in.col(sz.width - 1).setTo(cv::Scalar::all(255));
+      in.convertTo(f, CV_32F);
+      pyrDownFloat(f, ref, tmp);
+      pyrDown8u(in, out, tmp);
+      ASSERT_EQ(out.type(), ref.type());
+      ASSERT_EQ(out.size(), ref.size());
+      EXPECT_EQ(cv::norm(out, ref, cv::NORM_INF), 0.0) << sz << " " << ch << " channel(s)";
+    }
+  cv::Mat f32(4, 4, CV_32FC1, cv::Scalar(1)), out, tmp;
+  EXPECT_THROW(pyrDown8u(f32, out, tmp), std::invalid_argument);
+}
+
 TEST(Pyramid, LevelsAndIntrinsics)
 {
   // pyrDownFloat keeps the input's pixel (2u, 2v) at (u, v): a linear ramp stays exact inside.

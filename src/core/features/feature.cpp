@@ -18,7 +18,7 @@ void FeatureParams::validate() const
   requireRange("grid_cols", grid_cols, 1, 64);
   requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
   requireAbove("depth", depth, 0.0, 1e6, "m");
-  requireRange("blur_sigma", blur_sigma, 0.0, 10.0, "px");
+  requireRange("blur_sigma", blur_sigma, 0.0, 32.0, "px");
   requireRange("hs_saturation_low", hs_saturation_low, 0.0, 1.0);
   requireRange("hs_saturation_high", hs_saturation_high, 0.0, 1.0);
   require(hs_saturation_low < hs_saturation_high, "hs_saturation_low/high = " + showNumber(hs_saturation_low) + "/" +
@@ -121,11 +121,19 @@ Feature::Feature(const FeatureParams& params, const CameraIntrinsics& camera) : 
 
 const cv::Mat& Feature::workImage(const cv::Mat& image)
 {
-  if (colour_)
+  int l = 0;
+  if (level_ > 0 && image.depth() == CV_8U && (colour_ || image.channels() == 1))
+  {
+    // 8-bit input of the feature's channels: the first level straight from the bytes (pyrDown8u,
+    // the same bits as converting first), which reads a quarter of the memory.
+    pyrDown8u(image, pyr_[1], pyr_tmp8_);
+    l = 1;
+  }
+  else if (colour_)
     toBgrFloat(image, pyr_[0]);
   else
     toGrayFloat(image, pyr_[0]);
-  for (int l = 0; l < level_; ++l)
+  for (; l < level_; ++l)
     pyrDownFloat(pyr_[l], pyr_[l + 1], pyr_tmp_);
   return pyr_[level_];
 }

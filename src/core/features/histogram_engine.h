@@ -180,6 +180,10 @@ public:
     ax1_.init(nb, M::kCyclic1);
     ax2_.init(M::kJoint ? nb : 1, M::kCyclic2);
     nbins_ = M::kJoint ? nb * nb : nb;
+    // Padded bin grids: a pixel's three B-spline bins per axis, i0 .. i0 + 2 with i0 in [-1, n - 1],
+    // are at fixed offsets from i0 + 1 there, so the hot loops need no index map (Axis) per bin.
+    np2_ = M::kJoint ? nb + 3 : 1;
+    npad_ = (nb + 3) * np2_;
     border_ = featureBorder(params_);
     const CameraIntrinsics& w = work_;
     cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.cell_overlap, border_);
@@ -190,6 +194,7 @@ public:
     // per-cell scratch, so that cells can run on several threads without sharing anything
     p_.assign(static_cast<size_t>(n) * nbins_, 0.0);
     gcoef_.assign(static_cast<size_t>(n) * nbins_, 0.0);
+    pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
     if (params_.esm)
@@ -215,7 +220,7 @@ public:
     fillValues();
     for (size_t k = 0; k < cells_.size(); ++k)
     {
-      wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_]);
+      wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_], &pad_[k * npad_]);
       textured_[k] = texture(cells_[k]) >= kMinCellTexture;
       if (params_.esm)
         binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
@@ -243,7 +248,7 @@ public:
         Vector6 row;
         int valid = 0;
         double rho = cell(cells_[k], &pstar_[k * nbins_], textured_[k] ? wstar_[k] : 0.0, &p_[k * nbins_],
-                          &gcoef_[k * nbins_], row, valid);
+                          &gcoef_[k * nbins_], &pad_[k * npad_], row, valid);
         rho_[k] = rho;
         valid_[k] = static_cast<char>(valid);
         if (params_.hellinger)
@@ -343,12 +348,13 @@ private:
     return W > 0.0 ? sum / W : 0.0;
   }
 
-  /// Pass 1: p(i) = 1/W sum w phi(v - i). Returns W.
-  double histogram(const cv::Rect& rc, double* p) const
+  /// Pass 1: p(i) = 1/W sum w phi(v - i), accumulated on the padded grid `pad` (npad_), then
+  /// folded onto the bins (clamped axes onto their end bins, cyclic ones around). Returns W.
+  double histogram(const cv::Rect& rc, double* p, double* pad) const
   {
-    std::fill(p, p + nbins_, 0.0);
+    std::fill(pad, pad + npad_, 0.0);
     double W = 0.0;
-    const int n2 = ax2_.n;
+    const int np2 = np2_;
     for (int r = rc.y; r < rc.y + rc.height; ++r)
     {
       const float* vr = vals_.ptr<float>(r);
@@ -363,22 +369,29 @@ private:
         if constexpr (M::kJoint)
         {
           const SplineWeights s2 = splineWeights(v2);
-          for (int a = 0; a < 3; ++a)
+          double* q = pad + (s1.i0 + 1) * np2 + (s2.i0 + 1);
+          for (int a = 0; a < 3; ++a, q += np2)
           {
-            double* row = p + ax1_(s1.i0 + a) * n2;
             const double wa = w * s1.w[a];
-            for (int b = 0; b < 3; ++b)
-              row[ax2_(s2.i0 + b)] += wa * s2.w[b];
+            q[0] += wa * s2.w[0];
+            q[1] += wa * s2.w[1];
+            q[2] += wa * s2.w[2];
           }
         }
         else
         {
-          p[ax1_(s1.i0)] += w * s1.w[0];
-          p[ax1_(s1.i0 + 1)] += w * s1.w[1];
-          p[ax1_(s1.i0 + 2)] += w * s1.w[2];
+          double* q = pad + (s1.i0 + 1);
+          q[0] += w * s1.w[0];
+          q[1] += w * s1.w[1];
+          q[2] += w * s1.w[2];
         }
       }
     }
+    std::fill(p, p + nbins_, 0.0);
+    const int n1p = npad_ / np2, n2 = ax2_.n;
+    for (int a = 0; a < n1p; ++a)
+      for (int b = 0; b < np2; ++b)
+        p[ax1_(a - 1) * n2 + (M::kJoint ? ax2_(b - 1) : 0)] += pad[a * np2 + b];
     if (W > 0.0)
     {
       const double inv = 1.0 / W;
@@ -389,11 +402,11 @@ private:
   }
 
   /// Distance of one cell, eq. (9), and its 1x6 interaction row.
-  double cell(const cv::Rect& rc, const double* pstar, double wstar, double* p, double* gcoef, Vector6& L,
-              int& valid) const
+  double cell(const cv::Rect& rc, const double* pstar, double wstar, double* p, double* gcoef, double* pad,
+              Vector6& L, int& valid) const
   {
     L.setZero();
-    const double W = histogram(rc, p);
+    const double W = histogram(rc, p, pad);
     // A cell whose histogram is undefined in either image (hs: no saturated pixel; hog: no
     // gradient) carries no information: zero error, zero row; counted out of valid_cells.
     if (!(W > 1e-9) || !(wstar > 1e-9))
@@ -409,9 +422,13 @@ private:
       gcoef[i] = p[i] > 1e-14 ? 1.0 - sq / sp : 0.0;
       gamma += gcoef[i] * p[i];
     }
-    const double* g = gcoef;
+    // g on the padded grid (each padded bin holds the g of the bin it folds onto)
+    const int np2 = np2_, n1p = npad_ / np2_, n2 = ax2_.n;
+    for (int a = 0; a < n1p; ++a)
+      for (int b = 0; b < np2; ++b)
+        pad[a * np2 + b] = gcoef[ax1_(a - 1) * n2 + (M::kJoint ? ax2_(b - 1) : 0)];
+    const double* g = pad;
     const double iz = 1.0 / params_.depth;
-    const int n2 = ax2_.n;
     for (int r = rc.y; r < rc.y + rc.height; ++r)
     {
       RowSums rs;
@@ -428,22 +445,22 @@ private:
         double alpha1 = 0, alpha2 = 0, beta = 0;
         if constexpr (M::kJoint)
         {
+          // alpha1 = s1.dw' G s2.w, alpha2 = s1.w' G s2.dw, beta = s1.w' G s2.w over the 3x3 bins G
           const SplineWeights s2 = splineWeights(v2);
-          for (int a = 0; a < 3; ++a)
+          const double* q = g + (s1.i0 + 1) * np2 + (s2.i0 + 1);
+          for (int a = 0; a < 3; ++a, q += np2)
           {
-            const double* grow = g + ax1_(s1.i0 + a) * n2;
-            for (int b = 0; b < 3; ++b)
-            {
-              const double gi = grow[ax2_(s2.i0 + b)];
-              alpha1 += gi * s1.dw[a] * s2.w[b];
-              alpha2 += gi * s1.w[a] * s2.dw[b];
-              beta += gi * s1.w[a] * s2.w[b];
-            }
+            const double tw = q[0] * s2.w[0] + q[1] * s2.w[1] + q[2] * s2.w[2];
+            const double td = q[0] * s2.dw[0] + q[1] * s2.dw[1] + q[2] * s2.dw[2];
+            alpha1 += s1.dw[a] * tw;
+            beta += s1.w[a] * tw;
+            alpha2 += s1.w[a] * td;
           }
         }
         else
         {
-          const double g0 = g[ax1_(s1.i0)], g1 = g[ax1_(s1.i0 + 1)], g2 = g[ax1_(s1.i0 + 2)];
+          const double* q = g + (s1.i0 + 1);
+          const double g0 = q[0], g1 = q[1], g2 = q[2];
           alpha1 = g0 * s1.dw[0] + g1 * s1.dw[1] + g2 * s1.dw[2];
           if constexpr (M::kWeighted)
             beta = g0 * s1.w[0] + g1 * s1.w[1] + g2 * s1.w[2];
@@ -539,9 +556,10 @@ private:
   M model_;
   Axis ax1_, ax2_;
   int nbins_ = 0;
+  int np2_ = 1, npad_ = 0;  // padded bin grid: (bins + 3) x np2_ (np2_ = bins + 3 for joint histograms, else 1)
   int border_ = 0;
   std::vector<cv::Rect> cells_;
-  std::vector<double> pstar_, wstar_, p_, gcoef_, xs_, ys_;
+  std::vector<double> pstar_, wstar_, p_, gcoef_, pad_, xs_, ys_;
   std::vector<double> rho_;     // per cell: its distance (the cost's terms, summed in order)
   std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
