@@ -2,9 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+
+// The whole-row loops below are written for the vectoriser; on x86-64 they are also compiled for
+// AVX2 and the CPU picks the version at load time (GCC function multi-versioning), so the package
+// stays portable (no -march) and still uses the wider registers where they exist. Integer and
+// plain float arithmetic only (no FMA in either version): both give the same bits.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define HBVS_WIDE_LOOPS __attribute__((target_clones("avx2", "default")))
+#else
+#define HBVS_WIDE_LOOPS
+#endif
 
 namespace hbvs
 {
@@ -75,7 +86,8 @@ int blurRadius(double sigma)
   return sigma > 0.0 ? static_cast<int>(std::ceil(3.0 * sigma)) : 0;
 }
 
-void gaussianBlur(const cv::Mat& in, cv::Mat& out, double sigma, cv::Mat& tmp, std::vector<float>& kernel)
+HBVS_WIDE_LOOPS void gaussianBlur(const cv::Mat& in, cv::Mat& out, double sigma, cv::Mat& tmp,
+                                  std::vector<float>& kernel)
 {
   if (sigma <= 0.0)
   {
@@ -240,11 +252,13 @@ namespace
 // column of it to the float output. Replicated borders. Each pass sums a + e + 4 (b + d) + 6 c;
 // float sums are scaled by 1/16 per pass, integer ones (exact) only at the end, by `scale`.
 template <class In, class Acc>
-void pyrDownImpl(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp, int acc_type, float scale)
+HBVS_WIDE_LOOPS void pyrDownImpl(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp, int acc_type, float scale)
 {
   constexpr bool kInt = std::is_integral_v<Acc>;
   const int ch = in.channels(), W = in.cols, H = in.rows, w = (W + 1) / 2, h = (H + 1) / 2;
-  tmp.create(h + 1, W, CV_MAKETYPE(acc_type, ch));
+  // rows 0 .. h-1: the vertical pass; row h: a row filtered horizontally; row h+1: its kept columns.
+  // Two spare values after row h for the 4-value moves of the last pixel (the row is 2 w ch >= w ch + 2).
+  tmp.create(h + 3, W, CV_MAKETYPE(acc_type, ch));
   const int n = W * ch;
   for (int v = 0; v < h; ++v)
   {
@@ -265,6 +279,7 @@ void pyrDownImpl(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp, int acc_type, fl
   }
   out.create(h, w, CV_MAKETYPE(CV_32F, ch));
   Acc* __restrict full = tmp.ptr<Acc>(h);
+  Acc* __restrict dec = tmp.ptr<Acc>(h + 1);
   const float hs = kInt ? scale : 1.f / 16.f;
   for (int v = 0; v < h; ++v)
   {
@@ -284,14 +299,17 @@ void pyrDownImpl(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp, int acc_type, fl
       full[i] = static_cast<Acc>(p[i - 2 * ch] + p[i + 2 * ch] + 4 * (p[i - ch] + p[i + ch]) + 6 * p[i]);
     for (int col = std::max(2, W - 2); col < W; ++col)
       clamped(col);
-    float* __restrict o = out.ptr<float>(v);
+    // every other column into `dec` (a plain copy; 3 channels as one 4-value move whose fourth
+    // value the next pixel overwrites), then one contiguous, vectorised conversion to float
     if (ch == 1)
       for (int u = 0; u < w; ++u)
-        o[u] = static_cast<float>(full[2 * u]) * hs;
+        dec[u] = full[2 * u];
     else
       for (int u = 0; u < w; ++u)
-        for (int k = 0; k < 3; ++k)
-          o[3 * u + k] = static_cast<float>(full[6 * u + k]) * hs;
+        std::memcpy(dec + 3 * u, full + 6 * u, 4 * sizeof(Acc));
+    float* __restrict o = out.ptr<float>(v);
+    for (int i = 0; i < w * ch; ++i)
+      o[i] = static_cast<float>(dec[i]) * hs;
   }
 }
 }  // namespace
