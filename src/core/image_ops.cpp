@@ -7,15 +7,7 @@
 #include <string>
 #include <type_traits>
 
-// The whole-row loops below are written for the vectoriser; on x86-64 they are also compiled for
-// AVX2 and the CPU picks the version at load time (GCC function multi-versioning), so the package
-// stays portable (no -march) and still uses the wider registers where they exist. Integer and
-// plain float arithmetic only (no FMA in either version): both give the same bits.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define HBVS_WIDE_LOOPS __attribute__((target_clones("avx2", "default")))
-#else
-#define HBVS_WIDE_LOOPS
-#endif
+#include "hbvs/wide_loops.h"
 
 namespace hbvs
 {

@@ -2,25 +2,50 @@
 // warp rounds sub-pixel positions to 1/32 px, which near the goal is the size of the final errors.
 #include "hbvs/sim/renderer.h"
 #include "hbvs/image_ops.h"
+#include "hbvs/wide_loops.h"
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace hbvs
 {
+namespace
+{
+// Texel positions (s, q) and depths z of the pixels u0 .. u1-1 of a row, from the homography's
+// row (hx + gx u, hy + gy u, hw + gw u) = (s, q, 1) / z; z <= 0 or not finite: behind the
+// camera or at infinity. Independent per pixel: vectorised, divisions included (exact in IEEE
+// arithmetic, so the AVX2 version gives the same bits).
+HBVS_WIDE_LOOPS void texelRow(int u0, int u1, double hx, double hy, double hw, double gx, double gy, double gw,
+                              float* __restrict sr, float* __restrict qr, float* __restrict zr)
+{
+  for (int u = u0; u < u1; ++u)
+  {
+    const double inv = 1.0 / (hw + gw * u);
+    zr[u] = static_cast<float>(inv);
+    sr[u] = static_cast<float>((hx + gx * u) * inv);
+    qr[u] = static_cast<float>((hy + gy * u) * inv);
+  }
+}
+}  // namespace
+
 void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam)
 {
   const int W = cam.width, H = cam.height;
   rad_.create(H, W, CV_32FC3);
   zbuf_.create(H, W, CV_32FC1);
-  rad_.setTo(scene.background);
-  zbuf_.setTo(0.f);
-  const Eigen::Matrix3d K = cam.K(), Kinv = K.inverse();
+  zbuf_.setTo(0.f);  // 0: no plane yet; the background is filled in at the end, where it stays 0
+  covered_.assign(H, 0);  // per row: pixels a plane drew
+  const Eigen::Matrix3d K = cam.K();
   const Pose T_cam_world = T_world_cam.inverse();
   for (const Plane& pl : scene.planes)
   {
+    const cv::Mat& tex = pl.texture;
+    if (tex.type() != CV_32FC3 || tex.cols < 2 || tex.rows < 2)
+      throw std::invalid_argument("render: plane textures must be CV_32FC3, at least 2x2 texels");
     const Pose T = T_cam_world * pl.T_world_plane;
     const Eigen::Matrix3d R = T.linear();
     const Eigen::Vector3d t = T.translation();
@@ -36,12 +61,9 @@ void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, c
     if (std::fabs(KA.determinant()) < 1e-12)
       continue;  // seen edge-on
     const Eigen::Matrix3d G = KA.inverse();
-    // Inverse depth along pixel rays: 1/Z = n . K^-1 (u, v, 1) / (n . t), linear in (u, v).
-    const Eigen::Vector3d nrm = R.col(2);
-    const double nt = nrm.dot(t);
-    if (std::fabs(nt) < 1e-12)
-      continue;  // the camera centre lies on the plane
-    const Eigen::Vector3d iz = (Kinv.transpose() * nrm) / nt;
+    // The camera centre on the plane: the plane is seen edge-on (its image is a line).
+    if (std::fabs(R.col(2).dot(t)) < 1e-12)
+      continue;
     // Only the plane's image bounding box needs visiting when all its corners are in front.
     int u0 = 0, u1 = W, v0 = 0, v1 = H;
     {
@@ -71,56 +93,112 @@ void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, c
     }
     const bool tiled = pl.repeat_x > 1 || pl.repeat_y > 1;
     const float smax = TW - 1, qmax = TH - 1;
+    // Texel (s, q) of a pixel inside the texture, one bin away from its last row and column: the
+    // common case, with no clamping. The rest (the half-texel fringe, tile seams) takes `edge`.
+    auto edge = [&](float s, float q, int& s0, int& q0, int& s1, int& q1, float& a, float& b) {
+      if (!(s >= -0.5f && s <= smax + 0.5f && q >= -0.5f && q <= qmax + 0.5f))
+        return false;
+      const float sc = std::min(std::max(s, 0.f), smax), qc = std::min(std::max(q, 0.f), qmax);
+      s0 = static_cast<int>(sc);
+      q0 = static_cast<int>(qc);
+      if (tiled)
+      {
+        a = sc - s0;
+        b = qc - q0;
+        s0 %= tw;
+        q0 %= th;
+        s1 = (s0 + 1) % tw;  // bilinear across the tile seam wraps
+        q1 = (q0 + 1) % th;
+      }
+      else
+      {
+        s0 = std::min(s0, tw - 2);
+        q0 = std::min(q0, th - 2);
+        a = sc - s0;
+        b = qc - q0;
+        s1 = s0 + 1;
+        q1 = q0 + 1;
+      }
+      return true;
+    };
+    // The fast path reads each texel as 4 floats (its BGR and the next texel's B, unused), so it
+    // keeps one texel away from the last column: every read stays inside the texel's row.
+    const float sfast = tiled ? 0.f : tw - 2.f, qfast = tiled ? 0.f : th - 1.f;
+    const uchar* tdata = tex.data;
+    const size_t tstep = tex.step;
+    srow_.resize(W);
+    qrow_.resize(W);
+    zrow_.resize(W);
+    float* __restrict sr = srow_.data();
+    float* __restrict qr = qrow_.data();
+    float* __restrict zr = zrow_.data();
+    const double gx = G(0, 0), gy = G(1, 0), gw = G(2, 0);
     for (int v = v0; v < v1; ++v)
     {
-      float* out = rad_.ptr<float>(v);
-      float* zb = zbuf_.ptr<float>(v);
-      double hx = G(0, 0) * u0 + G(0, 1) * v + G(0, 2), hy = G(1, 0) * u0 + G(1, 1) * v + G(1, 2),
-             hw = G(2, 0) * u0 + G(2, 1) * v + G(2, 2);
-      double izv = iz[0] * u0 + iz[1] * v + iz[2];
-      for (int u = u0; u < u1; ++u, hx += G(0, 0), hy += G(1, 0), hw += G(2, 0), izv += iz[0])
+      float* __restrict out = rad_.ptr<float>(v);
+      float* __restrict zb = zbuf_.ptr<float>(v);
+      // G (u, v, 1) = (s, q, 1) / Z: the third coordinate is the inverse depth of the pixel's ray.
+      // First the texel positions and depths of the whole row (independent, vectorised divisions),
+      // then the texture reads.
+      const double hx = G(0, 1) * v + G(0, 2), hy = G(1, 1) * v + G(1, 2), hw = G(2, 1) * v + G(2, 2);
+      texelRow(u0, u1, hx, hy, hw, gx, gy, gw, sr, qr, zr);
+      int drawn = 0;
+      for (int u = u0; u < u1; ++u)
       {
-        if (!(izv > 0.0))
-          continue;  // behind the camera
-        const float z = static_cast<float>(1.0 / izv);
+        const float z = zr[u];
+        if (!(z > 0.f && z < std::numeric_limits<float>::infinity()))
+          continue;  // behind the camera, or the ray parallel to the plane
         if (zb[u] > 0.f && zb[u] <= z)
           continue;  // a nearer plane already drew here
-        const double inv = 1.0 / hw;
-        const float s = static_cast<float>(hx * inv), q = static_cast<float>(hy * inv);
-        if (!(s >= -0.5f && s <= smax + 0.5f && q >= -0.5f && q <= qmax + 0.5f))
-          continue;
-        const float sc = std::min(std::max(s, 0.f), smax), qc = std::min(std::max(q, 0.f), qmax);
-        int s0 = static_cast<int>(sc), q0 = static_cast<int>(qc);
-        int s1, q1;
-        float a, b;
-        if (tiled)
+        const float s = sr[u], q = qr[u];
+        if (s >= 0.f && q >= 0.f && s < sfast && q < qfast)
         {
-          a = sc - s0;
-          b = qc - q0;
-          s0 %= tw;
-          q0 %= th;
-          s1 = (s0 + 1) % tw;  // bilinear across the tile seam wraps
-          q1 = (q0 + 1) % th;
+          const int s0 = static_cast<int>(s), q0 = static_cast<int>(q);
+          const float* r0 = reinterpret_cast<const float*>(tdata + q0 * tstep) + 3 * s0;
+          const float* r1 = reinterpret_cast<const float*>(tdata + (q0 + 1) * tstep) + 3 * s0;
+          // one 4-lane expression per texel
+          const cv::v_float32x4 wa = cv::v_setall_f32(s - s0), wb = cv::v_setall_f32(q - q0);
+          const cv::v_float32x4 t00 = cv::v_load(r0), t01 = cv::v_load(r0 + 3);
+          const cv::v_float32x4 t10 = cv::v_load(r1), t11 = cv::v_load(r1 + 3);
+          const cv::v_float32x4 top = t00 + (t01 - t00) * wa, bottom = t10 + (t11 - t10) * wa;
+          float o[4];
+          cv::v_store(o, top + (bottom - top) * wb);
+          out[3 * u] = o[0];
+          out[3 * u + 1] = o[1];
+          out[3 * u + 2] = o[2];
         }
         else
         {
-          s0 = std::min(s0, tw - 2);
-          q0 = std::min(q0, th - 2);
-          a = sc - s0;
-          b = qc - q0;
-          s1 = s0 + 1;
-          q1 = q0 + 1;
+          int s0, q0, s1, q1;
+          float a, b;
+          if (!edge(s, q, s0, q0, s1, q1, a, b))
+            continue;
+          const float* t00 = tex.ptr<float>(q0) + 3 * s0;
+          const float* t01 = tex.ptr<float>(q0) + 3 * s1;
+          const float* t10 = tex.ptr<float>(q1) + 3 * s0;
+          const float* t11 = tex.ptr<float>(q1) + 3 * s1;
+          for (int k = 0; k < 3; ++k)
+          {
+            const float top = t00[k] + (t01[k] - t00[k]) * a, bottom = t10[k] + (t11[k] - t10[k]) * a;
+            out[3 * u + k] = top + (bottom - top) * b;
+          }
         }
-        const float* t00 = pl.texture.ptr<float>(q0) + 3 * s0;
-        const float* t01 = pl.texture.ptr<float>(q0) + 3 * s1;
-        const float* t10 = pl.texture.ptr<float>(q1) + 3 * s0;
-        const float* t11 = pl.texture.ptr<float>(q1) + 3 * s1;
-        const float w00 = (1 - a) * (1 - b), w01 = a * (1 - b), w10 = (1 - a) * b, w11 = a * b;
-        for (int k = 0; k < 3; ++k)
-          out[3 * u + k] = w00 * t00[k] + w01 * t01[k] + w10 * t10[k] + w11 * t11[k];
+        drawn += zb[u] == 0.f;
         zb[u] = z;
       }
+      covered_[v] += drawn;
     }
+  }
+  const cv::Vec3f bg = scene.background;
+  for (int v = 0; v < H; ++v)
+  {
+    if (covered_[v] == W)
+      continue;  // every pixel of the row sees a plane
+    const float* zb = zbuf_.ptr<float>(v);
+    cv::Vec3f* out = rad_.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < W; ++u)
+      if (zb[u] == 0.f)
+        out[u] = bg;
   }
 }
 

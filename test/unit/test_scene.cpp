@@ -4,6 +4,7 @@
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <opencv2/imgproc.hpp>
 
 using namespace hbvs;
@@ -105,6 +106,80 @@ TEST(Renderer, BackgroundAndNearestPlaneWins)
   // Looking away: background only, and no stale data from the previous frame.
   r.render(s, cam, poseFromXyzRpy(0, 0, 0, 0, M_PI, 0), CV_8UC1, b);
   EXPECT_EQ(cv::countNonZero(b != 7), 0);
+}
+
+TEST(Renderer, EveryPixelIsTheBilinearTexelItsRayHits)
+{
+  // Against the definition, in double precision: the pixel's ray meets the plane at texel (s, q);
+  // the colour is the bilinear blend of the four texels around it (clamped at the texture's edge,
+  // nothing outside the half-texel fringe). Random smooth texture, oblique and rolled views.
+  const CameraIntrinsics cam = hbvs_test::camera(160, 120);
+  Scene sc;
+  sc.background = cv::Vec3f(3, 5, 7);
+  Plane pl;
+  cv::Mat small(12, 16, CV_32FC3);
+  cv::RNG rng(11);
+  rng.fill(small, cv::RNG::UNIFORM, 0.0, 255.0);
+  cv::resize(small, pl.texture, cv::Size(160, 120), 0, 0, cv::INTER_CUBIC);
+  pl.width = 0.8;
+  pl.height = 0.6;
+  sc.planes.push_back(pl);
+  const cv::Mat& tex = sc.planes[0].texture;
+  const int tw = tex.cols, th = tex.rows;
+  Renderer r;
+  for (const Pose& T : {poseFromXyzRpy(0.01, -0.02, -0.9, 0.02, -0.03, 0.1),
+                        poseFromXyzRpy(0.3, 0.1, -0.6, 0.4, -0.5, 0.9), poseFromXyzRpy(0, 0, -0.25, 0, 0, 0)})
+  {
+    cv::Mat img;
+    r.render(sc, cam, T, CV_32FC3, img);
+    const Pose Tcw = T.inverse();
+    const Eigen::Matrix3d R = Tcw.linear();
+    const Eigen::Vector3d t = Tcw.translation();
+    double worst = 0.0;
+    int inside = 0;
+    for (int v = 0; v < cam.height; ++v)
+      for (int u = 0; u < cam.width; ++u)
+      {
+        // ray d in the camera frame, plane z_world = 0: point = C + lambda d_world
+        const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+        const Eigen::Vector3d C = -R.transpose() * t, dw = R.transpose() * d;
+        const double lambda = -C.z() / dw.z();
+        const Eigen::Vector3d P = C + lambda * dw;
+        const double s = (P.x() + 0.5 * pl.width) / pl.width * tw - 0.5;
+        const double q = (P.y() + 0.5 * pl.height) / pl.height * th - 0.5;
+        cv::Vec3d ref(3, 5, 7);
+        if (lambda > 0 && s >= -0.5 && s <= tw - 0.5 && q >= -0.5 && q <= th - 0.5)
+        {
+          const double sc2 = std::clamp(s, 0.0, tw - 1.0), qc = std::clamp(q, 0.0, th - 1.0);
+          const int s0 = std::min(static_cast<int>(sc2), tw - 2), q0 = std::min(static_cast<int>(qc), th - 2);
+          const double a = sc2 - s0, b = qc - q0;
+          ref = cv::Vec3d(tex.at<cv::Vec3f>(q0, s0)) * (1 - a) * (1 - b) +
+                cv::Vec3d(tex.at<cv::Vec3f>(q0, s0 + 1)) * a * (1 - b) +
+                cv::Vec3d(tex.at<cv::Vec3f>(q0 + 1, s0)) * (1 - a) * b + cv::Vec3d(tex.at<cv::Vec3f>(q0 + 1, s0 + 1)) * a * b;
+          ++inside;
+          // a pixel whose ray grazes the half-texel fringe may fall either side in float: skip it
+          if (std::abs(s + 0.5) < 1e-3 || std::abs(s - tw + 0.5) < 1e-3 || std::abs(q + 0.5) < 1e-3 ||
+              std::abs(q - th + 0.5) < 1e-3)
+            continue;
+          EXPECT_NEAR(r.depth().at<float>(v, u), (R * P + t).z(), 1e-5);
+        }
+        const cv::Vec3f px = img.at<cv::Vec3f>(v, u);
+        for (int k = 0; k < 3; ++k)
+          worst = std::max(worst, std::abs(px[k] - ref[k]));
+      }
+    EXPECT_GT(inside, 1000);
+    EXPECT_LT(worst, 2e-3) << "gray levels";  // float texel positions: ~1e-4 texel
+  }
+  // Another texture on the same plane, same size: the renderer must see it (no stale texels):
+  // the same image as a fresh renderer's, and not the old one.
+  cv::Mat a, b, fresh;
+  const Pose T0 = poseFromXyzRpy(0, 0, -0.9, 0, 0, 0);
+  r.render(sc, cam, T0, CV_8UC3, a);
+  sc.planes[0].texture = 255.0 - sc.planes[0].texture;
+  r.render(sc, cam, T0, CV_8UC3, b);
+  Renderer().render(sc, cam, T0, CV_8UC3, fresh);
+  EXPECT_EQ(cv::norm(b, fresh, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(a, b, cv::NORM_INF), 100.0);
 }
 
 TEST(Renderer, EffectsAreDeterministicAndScaleIllumination)

@@ -5,6 +5,7 @@
 #include "hbvs/sim/scene.h"
 
 #include <random>
+#include <vector>
 
 namespace hbvs
 {
@@ -36,6 +37,8 @@ public:
 private:
   void renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam);
   void convert(int type, cv::Mat& out) const;
+  std::vector<float> srow_, qrow_, zrow_;  // one row's texel positions and depths
+  std::vector<int> covered_;               // per row: pixels that see a plane
   cv::Mat rad_;   // CV_32FC3
   cv::Mat zbuf_;  // CV_32FC1, depth
 };
