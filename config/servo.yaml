@@ -7,10 +7,10 @@ grid_rows: 6             # cells along the height (paper: 6 x 6)
 grid_cols: 6
 cell_overlap: 0.0        # each cell grows by this fraction of its size on every side [0, 0.5]
 blur_sigma: 6.0          # Gaussian pre-smoothing [px] before the central-difference derivatives (6 px suits 640x480)
-pyramid_level: 0         # work on the image reduced 2^level times, intrinsics scaled, the rest of the blur there
-                         # (0: full resolution; -1: the deepest level leaving >= 1 px of blur; 1-4; needs
-                         # blur_sigma^2 >= (4^level - 1) / 3). 3-4x faster at 640x480, but not the default: from
-                         # the paper's start hog loses its basin at levels 1-2 (docs/results.md)
+pyramid_level: -1        # work on the image reduced 2^level times, intrinsics scaled, the rest of the blur there
+                         # (-1: the deepest level leaving >= 1 px of blur, 160x120 for 640x480 at 6 px; 0: full
+                         # resolution; 1-4; needs blur_sigma^2 >= (4^level - 1) / 3). -1 is 10-20x faster at
+                         # 640x480 with the study's basin within noise (docs/results.md)
 parallel_cells: false    # histogram cells on all cores (the same twist to the last bit; one thread: no allocation)
 interaction_matrix: current  # histograms: current (the paper's: the derivative at the current image) | esm (the mean
                          # of the current and the desired images' derivatives of sqrt(p); docs/results.md)

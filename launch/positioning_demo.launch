@@ -13,7 +13,7 @@
   <arg name="gain" default="5.0"/>
   <arg name="blur_sigma" default="6.0"/>
   <arg name="damping" default="adaptive"/>
-  <arg name="pyramid_level" default="0"/>      <!-- -1: automatic (config/servo.yaml) -->
+  <arg name="pyramid_level" default="-1"/>     <!-- -1: automatic (config/servo.yaml's); 0: full resolution -->
   <arg name="parallel_cells" default="false"/>
   <arg name="interaction_matrix" default="current"/>  <!-- current | esm -->
   <param name="/use_sim_time" value="true"/>

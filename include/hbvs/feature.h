@@ -55,7 +55,8 @@ struct FeatureParams
   /// than at that resolution. 0: full resolution; -1: the deepest level at which at least
   /// kMinWorkBlur px of blur remain (pyramidLevel). Range [-1, 4]; needs blur_sigma^2 >=
   /// pyramidVariance(level) (the blur the pyramid itself applies, in full-resolution px^2).
-  int pyramid_level = 0;
+  /// Default -1, as config/servo.yaml: a blur under ~2.2 px stays at full resolution.
+  int pyramid_level = -1;
   /// Histogram features: compute the cells on all cores (cv::parallel_for_); the result is the
   /// same to the last bit as on one thread. false: one thread, and no allocation once warm.
   bool parallel_cells = false;
@@ -162,7 +163,7 @@ protected:
   int level_ = 0;              ///< working pyramid level
   double work_sigma_ = 0.0;    ///< blur left to apply at the working level [px]
   CameraIntrinsics work_;      ///< intrinsics at the working level
-  cv::Mat pyr_[5], pyr_tmp_, pyr_tmp8_;  ///< float input and its pyramid levels; scratch
+  cv::Mat pyr_[5], pyr_tmp_[4], pyr_tmp8_;  ///< float input and its pyramid levels; scratch per level
   CameraIntrinsics camera_;
   bool has_desired_ = false;
 };

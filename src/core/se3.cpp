@@ -9,12 +9,15 @@ namespace hbvs
 {
 void CameraIntrinsics::validate() const
 {
-  require(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy),
-          "camera intrinsics: fx, fy, cx, cy must be finite (is camera_info calibrated?)");
-  require(fx > 0.0 && fy > 0.0, "camera intrinsics: fx = " + showNumber(fx) + ", fy = " + showNumber(fy) +
-                                    " px: both must be > 0 (an all-zero K means an uncalibrated camera)");
-  require(width >= 8 && height >= 8, "camera intrinsics: image size " + std::to_string(width) + "x" +
-                                         std::to_string(height) + " px: both must be >= 8");
+  // messages built only on failure: a valid camera is checked without allocating (every render)
+  if (!(std::isfinite(fx) && std::isfinite(fy) && std::isfinite(cx) && std::isfinite(cy)))
+    require(false, "camera intrinsics: fx, fy, cx, cy must be finite (is camera_info calibrated?)");
+  if (!(fx > 0.0 && fy > 0.0))
+    require(false, "camera intrinsics: fx = " + showNumber(fx) + ", fy = " + showNumber(fy) +
+                       " px: both must be > 0 (an all-zero K means an uncalibrated camera)");
+  if (!(width >= 8 && height >= 8))
+    require(false, "camera intrinsics: image size " + std::to_string(width) + "x" + std::to_string(height) +
+                       " px: both must be >= 8");
 }
 
 Eigen::Matrix3d CameraIntrinsics::K() const

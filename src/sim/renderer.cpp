@@ -7,6 +7,7 @@
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -37,7 +38,8 @@ void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, c
   const int W = cam.width, H = cam.height;
   rad_.create(H, W, CV_32FC3);
   zbuf_.create(H, W, CV_32FC1);
-  zbuf_.setTo(0.f);  // 0: no plane yet; the background is filled in at the end, where it stays 0
+  for (int v = 0; v < H; ++v)  // 0: no plane yet; the background is filled in at the end, where it stays 0
+    std::fill(zbuf_.ptr<float>(v), zbuf_.ptr<float>(v) + W, 0.f);  // (cv::Mat::setTo allocates)
   covered_.assign(H, 0);  // per row: pixels a plane drew
   const Eigen::Matrix3d K = cam.K();
   const Pose T_cam_world = T_world_cam.inverse();

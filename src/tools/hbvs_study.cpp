@@ -51,7 +51,7 @@ struct Options
   bool hellinger = true;                                    // FeatureParams::hellinger
   int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
   double overlap = 0.0;                                     // FeatureParams::cell_overlap
-  int pyramid = 0;                                          // FeatureParams::pyramid_level
+  int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
@@ -96,7 +96,8 @@ Options (defaults are the paper's where it gives them):
   --engage F           adapt once the residual is below F x its first value (0.01; 1: from the start)
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
   --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (0)     --bins N (0: the paper's)
-  --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic) (0)
+  --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
+                       which is full resolution for blurs under ~2.2 px; 0: full resolution) (-1)
   --matrix current|esm the interaction matrix at the current image (the paper's) or the mean of the
                        current and desired images' (FeatureParams::esm) (current)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,

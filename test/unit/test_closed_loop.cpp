@@ -63,6 +63,7 @@ TEST_P(PaperStart, AdaptiveDampingConvergesWithin300Iterations)
   fp.type = t;
   fp.depth = 0.8;
   fp.blur_sigma = 6.0;
+  fp.pyramid_level = 0;  // full resolution: on the default level (160x120 here) hog does not make it (docs/results.md)
   auto f = Feature::create(fp, cam);
   ControlParams cp;
   cp.lambda = 5.0;

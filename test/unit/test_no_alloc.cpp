@@ -46,12 +46,12 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
   r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
   for (const std::string& t : featureNames())
-    for (int level : {0, 1, 2})  // 2: level 0 with the ESM-like matrix
+    for (int level : {0, 1, 2, 3})  // 2: level 0 with the ESM-like matrix; 3: the automatic level (2 here)
   {
     FeatureParams p;
     p.type = t;
-    p.blur_sigma = level == 1 ? 2.5 : 2.0;  // level 1 needs blur_sigma >= 1 px
-    p.pyramid_level = level == 1 ? 1 : 0;
+    p.blur_sigma = level == 1 ? 2.5 : level == 3 ? 5.0 : 2.0;  // level 1 needs blur_sigma >= 1 px
+    p.pyramid_level = level == 1 ? 1 : level == 3 ? -1 : 0;
     p.esm = level == 2;
     auto f = Feature::create(p, cam);
     f->setDesired(desired);
@@ -68,10 +68,27 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
       ASSERT_TRUE(v.allFinite());
       monitor.update(res, v, cp.dof_mask);
     }
-    EXPECT_EQ(g_allocs.load() - before, 0) << t << (level == 2 ? " with esm" : " at pyramid level " + std::to_string(level))
+    if (level == 3)
+    {
+      ASSERT_EQ(f->pyramidLevel(), 2);
+    }
+    EXPECT_EQ(g_allocs.load() - before, 0) << t << (level == 2 ? " with esm" : " at pyramid level " + std::to_string(f->pyramidLevel()))
                                            << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);
   }
+}
+
+TEST(NoAllocation, WarmRenderDoesNotAllocate)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat img;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, img);
+  const long before = g_allocs.load();
+  for (int k = 0; k < 5; ++k)
+    r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.001 * k, 0, 0, 0, 0.01 * k, 0), CV_8UC3, img);
+  EXPECT_EQ(g_allocs.load() - before, 0) << "heap allocations in a warm render";
 }
 
 TEST(NoAllocation, WarmPathStepsDoNotAllocateEvenWhenSwitching)

@@ -134,7 +134,7 @@ const cv::Mat& Feature::workImage(const cv::Mat& image)
   else
     toGrayFloat(image, pyr_[0]);
   for (; l < level_; ++l)
-    pyrDownFloat(pyr_[l], pyr_[l + 1], pyr_tmp_);
+    pyrDownFloat(pyr_[l], pyr_[l + 1], pyr_tmp_[l]);  // a scratch buffer per level: no reallocation
   return pyr_[level_];
 }
 void Feature::checkImage(const cv::Mat& image, const char* what) const
