@@ -53,7 +53,7 @@ struct FeatureParams
   /// Work on the image reduced 2^level times (pyrDownFloat), with the intrinsics scaled and the
   /// rest of blur_sigma applied there: after a blur of sigma px the image holds no more detail
   /// than at that resolution. 0: full resolution; -1: the deepest level at which at least
-  /// kMinWorkBlur px of blur remain (pyramidLevel). Range [-1, 4]; needs blur_sigma^2 >=
+  /// kMinWorkBlur px of blur remain and cells keep kMinAutoCell px (pyramidLevel). Range [-1, 4]; needs blur_sigma^2 >=
   /// pyramidVariance(level) (the blur the pyramid itself applies, in full-resolution px^2).
   /// Default -1, as config/servo.yaml: a blur under ~2.2 px stays at full resolution.
   int pyramid_level = -1;
@@ -180,17 +180,21 @@ constexpr double kMinCellTexture = 0.01;
 
 /// Blur [px at the working level] that pyramid_level = -1 leaves at least.
 constexpr double kMinWorkBlur = 1.0;
-/// The working pyramid level of `params` (resolves -1). Throws std::invalid_argument when the
-/// level blurs more than blur_sigma.
-int pyramidLevel(const FeatureParams& params);
+/// Cell side [px at the working level, inside the border] that pyramid_level = -1 keeps at least
+/// (so that a small image with a strong blur stays at full resolution).
+constexpr int kMinAutoCell = 16;
+/// The working pyramid level of `params` for width x height input images: pyramid_level, or for
+/// -1 the deepest level (<= 4) that leaves >= kMinWorkBlur px of blur and cells of >= kMinAutoCell px.
+/// (FeatureParams::validate refuses a level that blurs more than blur_sigma.)
+int pyramidLevel(const FeatureParams& params, int width, int height);
 /// The blur [px at the working level] applied after the pyramid: sqrt(sigma^2 - pyramidVariance) / 2^level.
-double workBlur(const FeatureParams& params);
+double workBlur(const FeatureParams& params, int level);
 /// The intrinsics of an image reduced `level` times by pyrDownFloat.
 CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level);
 
 /// The cell rectangles of a grid over the usable image (a margin of `border` pixels, where
 /// derivatives are not defined, is excluded).
 std::vector<cv::Rect> cellGrid(int width, int height, int rows, int cols, double overlap, int border);
-/// Margin [px at the working level] a feature leaves at the image border for its filters.
-int featureBorder(const FeatureParams& params);
+/// Margin [px at pyramid level `level`] a feature leaves at the image border for its filters.
+int featureBorder(const FeatureParams& params, int level);
 }  // namespace hbvs

@@ -347,14 +347,19 @@ TEST(Pyramid, LevelsAndIntrinsics)
   EXPECT_EQ(c2.height, 120);
   EXPECT_DOUBLE_EQ(c2.fx, cam.fx / 4);
   EXPECT_DOUBLE_EQ(c2.cx, cam.cx / 4);
-  // Automatic level: the deepest with >= kMinWorkBlur px of blur left (6 px at 640x480: level 2).
+  // Automatic level: the deepest with >= kMinWorkBlur px of blur left (6 px at 640x480: level 2)
+  // and cells of >= kMinAutoCell px (a 160x120 image at 6 px stays at full resolution).
   FeatureParams p;
   p.blur_sigma = 6.0;
   p.pyramid_level = -1;
-  EXPECT_EQ(pyramidLevel(p), 2);
-  EXPECT_NEAR(workBlur(p), std::sqrt(36.0 - 5.0) / 4.0, 1e-12);
+  EXPECT_EQ(pyramidLevel(p, 640, 480), 2);
+  EXPECT_NEAR(workBlur(p, 2), std::sqrt(36.0 - 5.0) / 4.0, 1e-12);
+  EXPECT_EQ(pyramidLevel(p, 160, 120), 0);
+  EXPECT_EQ(pyramidLevel(p, 320, 240), 1);
+  p.blur_sigma = 12.0;
+  EXPECT_EQ(pyramidLevel(p, 1280, 960), 3);
   p.blur_sigma = 1.5;
-  EXPECT_EQ(pyramidLevel(p), 0);
+  EXPECT_EQ(pyramidLevel(p, 640, 480), 0);
   // A level that blurs more than blur_sigma is refused, naming both.
   p.pyramid_level = 3;
   try

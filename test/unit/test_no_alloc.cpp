@@ -46,12 +46,12 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
   r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
   for (const std::string& t : featureNames())
-    for (int level : {0, 1, 2, 3})  // 2: level 0 with the ESM-like matrix; 3: the automatic level (2 here)
+    for (int level : {0, 1, 2, 3})  // 2: level 0 with the ESM-like matrix; 3: level 2 (two pyramid steps)
   {
     FeatureParams p;
     p.type = t;
     p.blur_sigma = level == 1 ? 2.5 : level == 3 ? 5.0 : 2.0;  // level 1 needs blur_sigma >= 1 px
-    p.pyramid_level = level == 1 ? 1 : level == 3 ? -1 : 0;
+    p.pyramid_level = level == 1 ? 1 : level == 3 ? 2 : 0;
     p.esm = level == 2;
     auto f = Feature::create(p, cam);
     f->setDesired(desired);

@@ -27,34 +27,45 @@ void FeatureParams::validate() const
   requireRange("hog_min_gradient", hog_min_gradient, 0.0, 255.0, "gray levels/px");
   requireRange("hog_relative_gradient", hog_relative_gradient, 0.0, 10.0);
   requireRange("pyramid_level", pyramid_level, -1, 4);
-  pyramidLevel(*this);  // throws when the level blurs more than blur_sigma
+  if (pyramid_level >= 0)
+  {
+    const double v = pyramidVariance(pyramid_level);
+    require(blur_sigma * blur_sigma >= v - 1e-12,
+            "pyramid_level = " + std::to_string(pyramid_level) + " blurs by " + showNumber(std::sqrt(v)) +
+                " px already: blur_sigma (" + showNumber(blur_sigma) +
+                " px) must be at least that, or choose a lower level (-1: automatic)");
+  }
 }
 
-int pyramidLevel(const FeatureParams& params)
+int pyramidLevel(const FeatureParams& params, int width, int height)
 {
-  const double s2 = params.blur_sigma * params.blur_sigma;
   if (params.pyramid_level >= 0)
-  {
-    const double v = pyramidVariance(params.pyramid_level);
-    require(s2 >= v - 1e-12, "pyramid_level = " + std::to_string(params.pyramid_level) + " blurs by " +
-                                 showNumber(std::sqrt(v)) + " px already: blur_sigma (" + showNumber(params.blur_sigma) +
-                                 " px) must be at least that, or choose a lower level (-1: automatic)");
     return params.pyramid_level;
-  }
+  const double s2 = params.blur_sigma * params.blur_sigma;
   int level = 0;
   for (int l = 1; l <= 4; ++l)
   {
     const double rest = s2 - pyramidVariance(l);
-    if (rest > 0.0 && std::sqrt(rest) / std::pow(2.0, l) >= kMinWorkBlur)
+    if (!(rest > 0.0 && std::sqrt(rest) / std::pow(2.0, l) >= kMinWorkBlur))
+      continue;
+    // ... and cells of at least kMinAutoCell px inside the border at that level
+    int w = width, h = height;
+    for (int k = 0; k < l; ++k)
+    {
+      w = (w + 1) / 2;
+      h = (h + 1) / 2;
+    }
+    const int b = featureBorder(params, l);
+    if ((w - 2 * b) / params.grid_cols >= kMinAutoCell && (h - 2 * b) / params.grid_rows >= kMinAutoCell)
       level = l;
   }
   return level;
 }
 
-double workBlur(const FeatureParams& params)
+double workBlur(const FeatureParams& params, int level)
 {
-  const int l = pyramidLevel(params);
-  return std::sqrt(std::max(0.0, params.blur_sigma * params.blur_sigma - pyramidVariance(l))) / std::pow(2.0, l);
+  return std::sqrt(std::max(0.0, params.blur_sigma * params.blur_sigma - pyramidVariance(level))) /
+         std::pow(2.0, level);
 }
 
 CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level)
@@ -77,10 +88,10 @@ int FeatureParams::effectiveBins() const
   return bins > 0 ? bins : featureInfo(type).default_bins;
 }
 
-int featureBorder(const FeatureParams& params)
+int featureBorder(const FeatureParams& params, int level)
 {
   // blur radius, +1 for first, +1 for second derivatives, +1 so that no cell touches a zeroed edge.
-  return blurRadius(workBlur(params)) + 3;
+  return blurRadius(workBlur(params, level)) + 3;
 }
 std::vector<cv::Rect> cellGrid(int width, int height, int rows, int cols, double overlap, int border)
 {
@@ -113,8 +124,8 @@ Feature::Feature(const FeatureParams& params, const CameraIntrinsics& camera) : 
   params_.validate();
   camera_.validate();
   colour_ = needsColour(params_.type);
-  level_ = hbvs::pyramidLevel(params_);
-  work_sigma_ = workBlur(params_);
+  level_ = hbvs::pyramidLevel(params_, camera_.width, camera_.height);
+  work_sigma_ = workBlur(params_, level_);
   work_ = pyramidIntrinsics(camera_, level_);
   work_.validate();
 }

@@ -184,7 +184,7 @@ public:
     // are at fixed offsets from i0 + 1 there, so the hot loops need no index map (Axis) per bin.
     np2_ = M::kJoint ? nb + 3 : 1;
     npad_ = (nb + 3) * np2_;
-    border_ = featureBorder(params_);
+    border_ = featureBorder(params_, level_);
     const CameraIntrinsics& w = work_;
     cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.cell_overlap, border_);
     const int n = static_cast<int>(cells_.size());

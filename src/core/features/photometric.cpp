@@ -27,7 +27,7 @@ class PhotometricFeature : public Feature
 public:
   PhotometricFeature(const FeatureParams& p, const CameraIntrinsics& cam) : Feature(p, cam)
   {
-    border_ = featureBorder(params_);
+    border_ = featureBorder(params_, level_);
     const CameraIntrinsics& w = work_;
     (void)cam;
     cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, 0.0, border_);
@@ -140,7 +140,7 @@ std::unique_ptr<Feature> createPhotometric(const FeatureParams& params, const Ca
 void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera, const cv::Mat& image,
                      const cv::Mat& desired, Eigen::VectorXd& e, Eigen::MatrixXd& L)
 {
-  if (pyramidLevel(params) != 0)
+  if (pyramidLevel(params, camera.width, camera.height) != 0)
     throw std::invalid_argument("photometricFull works at full resolution: set pyramid_level = 0");
   cv::Mat a, b, ga, gb, tmp, du, dv;
   std::vector<float> kernel;
@@ -149,7 +149,7 @@ void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera
   gaussianBlur(a, ga, params.blur_sigma, tmp, kernel);
   gaussianBlur(b, gb, params.blur_sigma, tmp, kernel);
   centralDiff(ga, du, dv);
-  const int border = featureBorder(params);
+  const int border = featureBorder(params, 0);
   const int W = camera.width - 2 * border, H = camera.height - 2 * border;
   e.resize(static_cast<long>(W) * H);
   L.resize(static_cast<long>(W) * H, 6);
