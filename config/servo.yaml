@@ -13,7 +13,9 @@ pyramid_level: -1        # work on the image reduced 2^level times, intrinsics s
                          # 640x480 with the study's basin within noise (docs/results.md)
 parallel_cells: false    # histogram cells on all cores (the same twist to the last bit; one thread: no allocation)
 interaction_matrix: current  # histograms: current (the paper's: the derivative at the current image) | esm (the mean
-                         # of the current and the desired images' derivatives of sqrt(p); docs/results.md)
+                         # of the current and the desired images' derivatives of sqrt(p)) | desired_bins (per-bin
+                         # residuals sqrt(p) - sqrt(p*) with the desired image's matrix: settles fast and precisely
+                         # near the goal, smaller basin far from it; docs/results.md)
 hellinger: true          # error of a cell: smoothed Hellinger distance sqrt(rho + eps^2) - eps (true) or Matusita rho, eq. (9) (false)
 hellinger_epsilon: 0.002 # eps of the smoothed Hellinger distance
 hs_saturation_low: 0.05  # hs, hs_synth: hue is weighted by a smoothstep of saturation, 0 below this ...

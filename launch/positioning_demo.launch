@@ -15,7 +15,7 @@
   <arg name="damping" default="adaptive"/>
   <arg name="pyramid_level" default="-1"/>     <!-- -1: automatic (config/servo.yaml's); 0: full resolution -->
   <arg name="parallel_cells" default="false"/>
-  <arg name="interaction_matrix" default="current"/>  <!-- current | esm -->
+  <arg name="interaction_matrix" default="current"/>  <!-- current | esm | desired_bins -->
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>

@@ -65,6 +65,14 @@ struct FeatureParams
   /// at the desired image (the latter computed once with the desired image), which second-order
   /// minimisation uses to widen the basin and straighten the path.
   bool esm = false;
+  /// Histogram features, residual and interaction matrix. false (the paper's): one error per cell.
+  /// true: the residual is every cell's per-bin vector sqrt(p) - sqrt(p*), whose squared norm is the
+  /// cell's Matusita distance (eq. 9), with the interaction matrix of the desired image,
+  /// d sqrt(p*)/dr = dp*/dr / (2 sqrt p*), computed once by setDesired: it does not vanish at the
+  /// goal (the cell distance's derivative does, so near the goal its rows follow the image's noise)
+  /// and does not change from frame to frame; each frame needs the histograms only. FeatureResult's
+  /// error is then the cells' distances (for display), its L empty. Not with esm.
+  bool desired_bins = false;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --

@@ -17,10 +17,11 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.pyramid_level = required<int>(pnh, "pyramid_level");
   f.parallel_cells = required<bool>(pnh, "parallel_cells");
   const std::string matrix = required<std::string>(pnh, "interaction_matrix");
-  if (matrix != "current" && matrix != "esm")
+  if (matrix != "current" && matrix != "esm" && matrix != "desired_bins")
     throw std::invalid_argument("parameter ~interaction_matrix = '" + matrix +
-                                "': valid are current (the paper's), esm");
+                                "': valid are current (the paper's), esm, desired_bins");
   f.esm = matrix == "esm";
+  f.desired_bins = matrix == "desired_bins";
   f.hellinger = required<bool>(pnh, "hellinger");
   f.hellinger_epsilon = required<double>(pnh, "hellinger_epsilon");
   f.hs_saturation_low = required<double>(pnh, "hs_saturation_low");

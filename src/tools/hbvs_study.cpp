@@ -53,6 +53,7 @@ struct Options
   double overlap = 0.0;                                     // FeatureParams::cell_overlap
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
+  bool desired_bins = false;                                // FeatureParams::desired_bins
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -98,8 +99,9 @@ Options (defaults are the paper's where it gives them):
   --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (0)     --bins N (0: the paper's)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
                        which is full resolution for blurs under ~2.2 px; 0: full resolution) (-1)
-  --matrix current|esm the interaction matrix at the current image (the paper's) or the mean of the
-                       current and desired images' (FeatureParams::esm) (current)
+  --matrix current|esm|desired_bins  the interaction matrix at the current image (the paper's), the
+                       mean of the current and desired images' (FeatureParams::esm), or per-bin residuals
+                       with the desired image's matrix (FeatureParams::desired_bins) (current)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
@@ -305,6 +307,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
   fp.esm = o.esm;
+  fp.desired_bins = o.desired_bins;
   auto feature = Feature::create(fp, cam);
   ControlParams cp;
   cp.lambda = o.gain;
@@ -462,9 +465,10 @@ int main(int argc, char** argv)
       else if (a == "--matrix")
       {
         const std::string d = next();
-        if (d != "current" && d != "esm")
-          throw std::invalid_argument("--matrix: current or esm, got '" + d + "'");
+        if (d != "current" && d != "esm" && d != "desired_bins")
+          throw std::invalid_argument("--matrix: current, esm or desired_bins, got '" + d + "'");
         o.esm = d == "esm";
+        o.desired_bins = d == "desired_bins";
       }
       else if (a == "--damping")
       {

@@ -86,3 +86,52 @@ TEST_P(PaperStart, AdaptiveDampingConvergesWithin300Iterations)
 
 INSTANTIATE_TEST_SUITE_P(ColourAndGradient, PaperStart, ::testing::Values("hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+// FeatureParams::desired_bins near the goal, the default study's conditions (200x150, a 0.4 m plane
+// at 10 cm, gain 10, the paper's mu 1e-3, blur 1.5 px) from a small start (1.1 cm, 6.5 deg): the
+// cell-distance law gets within 0.3 mm in ~20 iterations and then jitters (its rows vanish at the
+// goal and follow the image there) without settling in 400; the per-bin residual with the desired
+// image's rows must settle at the goal, and fast.
+class DesiredBins : public ::testing::TestWithParam<std::string>
+{
+};
+
+TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
+{
+  const std::string t = GetParam();
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
+  const double depth = 0.1;
+  Scene s;
+  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/chelsea.png", 0.4, 0.0, Pose::Identity(),
+                               200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
+  const Pose start = desired * poseFromXyzRpy(0.003, -0.003, 0.01, 3 * kDeg, -3 * kDeg, 5 * kDeg);
+  PositioningResult r[2];
+  for (int law = 0; law < 2; ++law)
+  {
+    FeatureParams fp;
+    fp.type = t;
+    fp.depth = depth;
+    fp.blur_sigma = 1.5;
+    fp.desired_bins = law == 1;
+    auto f = Feature::create(fp, cam);
+    ControlParams cp;
+    cp.lambda = 10.0;
+    cp.mu = 1e-3;
+    PositioningParams pp;
+    pp.max_iterations = 400;
+    pp.stop_when_settled = true;
+    r[law] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    std::printf("[ %-11s ] %s: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
+                law ? "desired_bins" : "cell distances", toString(r[law].outcome), r[law].iterations,
+                1e3 * r[law].final_error.translation, r[law].final_error.rotation / kDeg);
+  }
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].iterations, 200);
+  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+  EXPECT_LT(r[1].iterations, r[0].iterations);
+}
+
+INSTANTIATE_TEST_SUITE_P(ColourAndGradient, DesiredBins, ::testing::Values("hs", "hog"),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });

@@ -46,13 +46,14 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
   r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
   for (const std::string& t : featureNames())
-    for (int level : {0, 1, 2, 3})  // 2: level 0 with the ESM-like matrix; 3: level 2 (two pyramid steps)
+    for (int level : {0, 1, 2, 3, 4})  // 2: level 0 with the ESM-like matrix; 3: level 2 (two pyramid steps); 4: desired_bins
   {
     FeatureParams p;
     p.type = t;
     p.blur_sigma = level == 1 ? 2.5 : level == 3 ? 5.0 : 2.0;  // level 1 needs blur_sigma >= 1 px
     p.pyramid_level = level == 1 ? 1 : level == 3 ? 2 : 0;
     p.esm = level == 2;
+    p.desired_bins = level == 4 && t != "photometric";
     auto f = Feature::create(p, cam);
     f->setDesired(desired);
     FeatureResult res;
@@ -72,7 +73,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     {
       ASSERT_EQ(f->pyramidLevel(), 2);
     }
-    EXPECT_EQ(g_allocs.load() - before, 0) << t << (level == 2 ? " with esm" : " at pyramid level " + std::to_string(f->pyramidLevel()))
+    EXPECT_EQ(g_allocs.load() - before, 0) << t << (level == 2 ? " with esm" : level == 4 ? " with desired_bins" : " at pyramid level " + std::to_string(f->pyramidLevel()))
                                            << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);
   }

@@ -27,6 +27,8 @@ void FeatureParams::validate() const
   requireRange("hog_min_gradient", hog_min_gradient, 0.0, 255.0, "gray levels/px");
   requireRange("hog_relative_gradient", hog_relative_gradient, 0.0, 10.0);
   requireRange("pyramid_level", pyramid_level, -1, 4);
+  if (esm && desired_bins)
+    require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
   if (pyramid_level >= 0)
   {
     const double v = pyramidVariance(pyramid_level);

@@ -197,10 +197,15 @@ public:
     pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
-    if (params_.esm)
+    if (params_.esm || params_.desired_bins)
     {
       dstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
       rows_.assign(static_cast<size_t>(nbins_), RowSums());
+    }
+    if (params_.desired_bins)
+    {
+      Hc_.assign(n, Matrix6::Zero());
+      gc_.assign(n, Vector6::Zero());
     }
     xs_.resize(w.width);
     ys_.resize(w.height);
@@ -222,8 +227,22 @@ public:
     {
       wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_], &pad_[k * npad_]);
       textured_[k] = texture(cells_[k]) >= kMinCellTexture;
-      if (params_.esm)
+      if (params_.esm || params_.desired_bins)
         binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
+      if (params_.desired_bins)
+      {
+        // d sqrt(p*)/dr = dp*/dr / (2 sqrt p*) in place (0 on empty bins), and the cell's H = L*' L*
+        double* D = &dstar_[k * nbins_ * 6];
+        const double* ps = &pstar_[k * nbins_];
+        Matrix6 H = Matrix6::Zero();
+        for (int i = 0; i < nbins_; ++i)
+        {
+          Eigen::Map<Vector6> row(D + i * 6);
+          row = ps[i] > 1e-12 ? Vector6(row / (2.0 * std::sqrt(ps[i]))) : Vector6::Zero();
+          H.noalias() += row * row.transpose();
+        }
+        Hc_[k] = H;
+      }
     }
     has_desired_ = true;
   }
@@ -236,10 +255,16 @@ public:
     model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     const int n = size();
     out.error.resize(n);
-    out.L.resize(n, 6);
     out.valid_cells = 0;
     out.cost = 0.0;
     fillValues();
+    if (params_.desired_bins)
+    {
+      computeDesiredBins(out);
+      return;
+    }
+    out.L.resize(n, 6);
+    out.error_is_residual = true;
     // Each cell writes only its own error, row and scratch: the cells may run on several threads
     // (parallel_cells) and the result is the same to the last bit; the sums below run in order.
     const auto cells = [&](const cv::Range& range) {
@@ -298,6 +323,55 @@ public:
   }
 
 private:
+  /// FeatureParams::desired_bins: the histograms only, then per cell e = sqrt(p) - sqrt(p*) against
+  /// the desired image's rows.
+  void computeDesiredBins(FeatureResult& out)
+  {
+    const int n = size();
+    out.L.resize(0, 6);
+    out.error_is_residual = false;
+    const auto cells = [&](const cv::Range& range) {
+      for (int k = range.start; k < range.end; ++k)
+      {
+        double* p = &p_[k * nbins_];
+        const double W = histogram(cells_[k], p, &pad_[k * npad_]);
+        const double* ps = &pstar_[k * nbins_];
+        const double* D = &dstar_[k * nbins_ * 6];
+        Vector6 g = Vector6::Zero();
+        double rho = 0.0;
+        const bool valid = W > 1e-9 && textured_[k] && wstar_[k] > 1e-9;
+        if (valid)
+          for (int i = 0; i < nbins_; ++i)
+          {
+            const double e = std::sqrt(p[i]) - std::sqrt(ps[i]);
+            rho += e * e;
+            g.noalias() += e * Eigen::Map<const Vector6>(D + i * 6);
+          }
+        rho_[k] = rho;
+        valid_[k] = static_cast<char>(valid);
+        gc_[k] = g;
+        out.error[k] = rho;
+      }
+    };
+    if (params_.parallel_cells)
+      cv::parallel_for_(cv::Range(0, n), cells, n);
+    else
+      cells(cv::Range(0, n));
+    out.H.setZero();
+    out.g.setZero();
+    for (int k = 0; k < n; ++k)
+    {
+      out.cost += rho_[k];
+      out.valid_cells += valid_[k];
+      if (valid_[k])
+      {
+        out.H += Hc_[k];
+        out.g += gc_[k];
+      }
+    }
+    out.residual = out.cost;  // the squared norm of the per-bin residual
+  }
+
   /// Bin coordinates and weights of every pixel of the grid, computed once per image (the two
   /// passes of every cell, and overlapping cells, read them): w = 0 marks an ignored pixel.
   void fillValues()
@@ -563,6 +637,8 @@ private:
   std::vector<double> rho_;     // per cell: its distance (the cost's terms, summed in order)
   std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
+  std::vector<Matrix6> Hc_;     // desired_bins: per cell, L*' L* of its bins
+  std::vector<Vector6> gc_;     // desired_bins: per cell, L*' e this frame
   std::vector<char> valid_;     // per cell: its histogram is defined in both images
   std::vector<char> textured_;  // per cell of the desired image: texture() >= kMinCellTexture
   cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
