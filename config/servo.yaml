@@ -30,6 +30,9 @@ damping: fixed           # fixed: mu stays as set (the paper's law); adaptive: o
                          # (x mu_decrease when it fell, x mu_increase when it rose, within [mu_min, mu]);
                          # near the goal the weak directions of H then get Gauss-Newton steps
 damping_engage: 0.01     # (0, 1]; 1: adapt from the start (then within [mu_min, mu_max])
+near_switch: 0.0         # [0, 1]: once the cost is below this x its first value, the twist comes from the per-bin
+                         # residual with the desired image's matrix (settles near the goal instead of jittering;
+                         # docs/results.md); 0: the paper's law throughout
 mu_min: 0.0001
 mu_max: 1.0
 mu_decrease: 0.7

@@ -1,6 +1,7 @@
 // Levenberg-Marquardt visual servoing law, eq. (15) (eq. (5) for the photometric baseline).
 #pragma once
 
+#include "hbvs/feature.h"
 #include "hbvs/types.h"
 
 #include <cmath>
@@ -33,6 +34,11 @@ struct ControlParams
   double max_linear = 0.0;   ///< norm limit of the linear part [m/s]; 0 = none
   double max_angular = 0.0;  ///< norm limit of the angular part [rad/s]; 0 = none
   DampingParams damping;     ///< how mu evolves (AdaptiveDamping); default: fixed
+  /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
+  /// frame's, the twist comes from the per-bin residual with the desired image's matrix
+  /// (FeatureResult::H_near, g_near; the feature needs FeatureParams::near_bins); back to the
+  /// paper's terms if the cost rises above it again. 0: never (the paper's law). Range [0, 1].
+  double near_switch = 0.0;
   /// Throws std::invalid_argument naming the bad value and its valid range.
   void validate() const;
 };
@@ -46,6 +52,27 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
 
 /// Saturates a twist as computeVelocity does.
 Twist saturate(const Twist& v, double max_linear, double max_angular);
+
+/// Chooses, frame by frame, the Gauss-Newton terms the twist is made of (ControlParams::near_switch).
+class NearGoalSwitch
+{
+public:
+  explicit NearGoalSwitch(double ratio = 0.0) : ratio_(ratio) {}
+  /// Starts over: the next frame's cost is the reference.
+  void reset() { first_ = -1.0; }
+  /// True when this frame's twist should come from r.H_near, r.g_near.
+  bool update(const FeatureResult& r)
+  {
+    if (first_ < 0.0)
+      first_ = r.cost;
+    return near_ = ratio_ > 0.0 && r.has_near && r.cost < ratio_ * first_;
+  }
+  bool near() const { return near_; }
+
+private:
+  double ratio_ = 0.0, first_ = -1.0;
+  bool near_ = false;
+};
 
 class AdaptiveDamping
 {

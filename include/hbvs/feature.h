@@ -73,6 +73,10 @@ struct FeatureParams
   /// and does not change from frame to frame; each frame needs the histograms only. FeatureResult's
   /// error is then the cells' distances (for display), its L empty. Not with esm.
   bool desired_bins = false;
+  /// Histogram features: also compute desired_bins' terms of each image (FeatureResult::H_near,
+  /// g_near) next to the paper's, for a law that switches to them near the goal
+  /// (ControlParams::near_switch). Costs one bins x 6 product per cell. Not with desired_bins.
+  bool near_bins = false;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
@@ -113,6 +117,11 @@ struct FeatureResult
   bool error_is_residual = true;  ///< `error` is that residual (false: photometric, whose error is per-cell MSE)
   double cost = 0.0;            ///< sum of the cells' Matusita distances (histograms) or mean squared difference (photometric)
   int valid_cells = 0;          ///< cells with a defined histogram in both images and texture in the desired one (kMinCellTexture)
+  /// FeatureParams::near_bins: the per-bin residual's Gauss-Newton terms with the desired image's
+  /// matrix (as desired_bins computes them) over the valid cells; has_near false otherwise.
+  Matrix6 H_near = Matrix6::Zero();
+  Vector6 g_near = Vector6::Zero();
+  bool has_near = false;
 };
 
 /// A visual feature: set the desired image once, then compute the error and interaction

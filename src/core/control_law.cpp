@@ -16,6 +16,7 @@ void ControlParams::validate() const
   requireRange("mu", mu, 0.0, 1e6);
   requireRange("max_linear", max_linear, 0.0, 1e3, "m/s (0: no limit)");
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
+  requireRange("near_switch", near_switch, 0.0, 1.0, "(0: the paper's law throughout)");
   damping.validate();
   bool any = false;
   for (bool b : dof_mask)

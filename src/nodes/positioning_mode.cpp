@@ -13,7 +13,8 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     bool solved = false;
     hbvs::ControlParams law = cparams_;
     law.mu = damping_.update(result_.residual);
-    v = hbvs::computeVelocity(result_.H, result_.g, law, &solved);
+    const bool near = near_.update(result_);
+    v = hbvs::computeVelocity(near ? result_.H_near : result_.H, near ? result_.g_near : result_.g, law, &solved);
     const hbvs::ServoOutcome outcome = monitor_.update(result_, v, cparams_.dof_mask);
     if (outcome == hbvs::ServoOutcome::Fault)
       throw std::invalid_argument(std::string("feature ") + fparams_.type + ": " + monitor_.reason());

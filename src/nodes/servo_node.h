@@ -121,6 +121,7 @@ private:
   hbvs::ControlParams& cparams_ = params_.control;  // live-tuned: gain, mu
   hbvs::ConvergenceMonitor monitor_;
   hbvs::AdaptiveDamping damping_;
+  hbvs::NearGoalSwitch near_;
   std::unique_ptr<hbvs::Feature> feature_;
   hbvs::FeatureResult result_;
   hbvs::CameraIntrinsics intrinsics_;

@@ -28,6 +28,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hs_saturation_high = required<double>(pnh, "hs_saturation_high");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");
   f.hog_relative_gradient = required<double>(pnh, "hog_relative_gradient");
+  const double near_switch = required<double>(pnh, "near_switch");
+  f.near_bins = near_switch > 0.0 && !f.desired_bins && hbvs::featureInfo(f.type).histogram;
   f.validate();
 
   hbvs::ControlParams& c = p.control;
@@ -44,6 +46,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.damping.mu_max = required<double>(pnh, "mu_max");
   c.damping.decrease = required<double>(pnh, "mu_decrease");
   c.damping.increase = required<double>(pnh, "mu_increase");
+  c.near_switch = near_switch;
   const std::string robot = required<std::string>(pnh, "robot");
   if (robot != "gantry" && robot != "pioneer")
     throw std::invalid_argument("parameter ~robot = '" + robot + "': valid are gantry, pioneer");

@@ -19,6 +19,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   ConvergenceMonitor monitor(params.convergence);
   AdaptiveDamping damping(control.damping);
   damping.reset(control.mu);
+  NearGoalSwitch near(control.near_switch);
   ControlParams law = control;
   Renderer renderer;
   cv::Mat img;
@@ -35,7 +36,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     feature.compute(img, fr);
     bool ok = false;
     law.mu = damping.update(fr.residual);
-    const Twist v = computeVelocity(fr.H, fr.g, law, &ok);
+    const bool n = near.update(fr);
+    const Twist v = computeVelocity(n ? fr.H_near : fr.H, n ? fr.g_near : fr.g, law, &ok);
     if (!v.allFinite() || (!ok && fr.g.squaredNorm() > 0.0))
     {
       res.diverged = true;

@@ -54,6 +54,7 @@ struct Options
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
+  double near_switch = 0.0;                                 // ControlParams::near_switch
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -102,6 +103,8 @@ Options (defaults are the paper's where it gives them):
   --matrix current|esm|desired_bins  the interaction matrix at the current image (the paper's), the
                        mean of the current and desired images' (FeatureParams::esm), or per-bin residuals
                        with the desired image's matrix (FeatureParams::desired_bins) (current)
+  --near-switch F      below F x the first cost, the twist from the per-bin residual with the desired
+                       image's matrix (ControlParams::near_switch; 0: never) (0)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
@@ -308,6 +311,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   fp.pyramid_level = o.pyramid;
   fp.esm = o.esm;
   fp.desired_bins = o.desired_bins;
+  fp.near_bins = o.near_switch > 0.0 && !o.desired_bins && featureInfo(r.method).histogram;
   auto feature = Feature::create(fp, cam);
   ControlParams cp;
   cp.lambda = o.gain;
@@ -319,6 +323,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   cp.damping.increase = o.mu_increase;
   cp.damping.engage = o.engage;
   cp.max_angular = o.max_angular;
+  cp.near_switch = o.near_switch;
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
   pp.stop_when_settled = true;
@@ -500,6 +505,8 @@ int main(int argc, char** argv)
         o.grid_rows = static_cast<int>(num(g[0].c_str(), "--grid"));
         o.grid_cols = static_cast<int>(num(g[1].c_str(), "--grid"));
       }
+      else if (a == "--near-switch")
+        o.near_switch = num(next(), "--near-switch");
       else if (a == "--pyramid")
         o.pyramid = static_cast<int>(num(next(), "--pyramid"));
       else if (a == "--overlap")

@@ -106,24 +106,26 @@ TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
                                200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
   const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
   const Pose start = desired * poseFromXyzRpy(0.003, -0.003, 0.01, 3 * kDeg, -3 * kDeg, 5 * kDeg);
-  PositioningResult r[2];
-  for (int law = 0; law < 2; ++law)
+  PositioningResult r[3];
+  for (int law = 0; law < 3; ++law)  // the paper's, desired_bins, the paper's switching to it (near_switch)
   {
     FeatureParams fp;
     fp.type = t;
     fp.depth = depth;
     fp.blur_sigma = 1.5;
     fp.desired_bins = law == 1;
+    fp.near_bins = law == 2;
     auto f = Feature::create(fp, cam);
     ControlParams cp;
     cp.lambda = 10.0;
     cp.mu = 1e-3;
+    cp.near_switch = law == 2 ? 1e-3 : 0.0;
     PositioningParams pp;
     pp.max_iterations = 400;
     pp.stop_when_settled = true;
     r[law] = runPositioning(s, cam, *f, cp, desired, start, pp);
     std::printf("[ %-11s ] %s: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
-                law ? "desired_bins" : "cell distances", toString(r[law].outcome), r[law].iterations,
+                law == 0 ? "cell distances" : law == 1 ? "desired_bins" : "near_switch 1e-3", toString(r[law].outcome), r[law].iterations,
                 1e3 * r[law].final_error.translation, r[law].final_error.rotation / kDeg);
   }
   EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
@@ -131,6 +133,36 @@ TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
   EXPECT_LE(r[1].final_error.translation, 0.2e-3);
   EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
   EXPECT_LT(r[1].iterations, r[0].iterations);
+  // switching near the goal: as fast and as precise
+  EXPECT_EQ(r[2].outcome, ServoOutcome::Converged) << r[2].reason;
+  EXPECT_LE(r[2].iterations, 100);
+  EXPECT_LE(r[2].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[2].final_error.rotation, 0.1 * kDeg);
+}
+
+TEST(NearGoalSwitch, SwitchesBelowTheRatioOfTheFirstCostAndBack)
+{
+  NearGoalSwitch sw(0.01);
+  FeatureResult r;
+  r.has_near = true;
+  r.cost = 2.0;
+  EXPECT_FALSE(sw.update(r));  // the reference
+  r.cost = 0.021;
+  EXPECT_FALSE(sw.update(r));
+  r.cost = 0.019;
+  EXPECT_TRUE(sw.update(r));
+  r.cost = 0.05;  // the cost rose again: back to the paper's terms
+  EXPECT_FALSE(sw.update(r));
+  r.cost = 1e-6;
+  r.has_near = false;  // a feature that does not compute them
+  EXPECT_FALSE(sw.update(r));
+  sw.reset();
+  r.has_near = true;
+  EXPECT_FALSE(sw.update(r));  // a new reference
+  EXPECT_FALSE(NearGoalSwitch(0.0).update(r));
+  ControlParams cp;
+  cp.near_switch = 1.5;
+  EXPECT_THROW(cp.validate(), std::invalid_argument);
 }
 
 INSTANTIATE_TEST_SUITE_P(ColourAndGradient, DesiredBins, ::testing::Values("hs", "hog"),

@@ -29,6 +29,8 @@ void FeatureParams::validate() const
   requireRange("pyramid_level", pyramid_level, -1, 4);
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
+  if (near_bins && desired_bins)
+    require(false, "near_bins adds desired_bins' terms to the paper's: set one of them");
   if (pyramid_level >= 0)
   {
     const double v = pyramidVariance(pyramid_level);

@@ -197,13 +197,14 @@ public:
     pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
-    if (params_.esm || params_.desired_bins)
+    if (params_.esm || params_.desired_bins || params_.near_bins)
     {
       dstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
       rows_.assign(static_cast<size_t>(nbins_), RowSums());
     }
-    if (params_.desired_bins)
+    if (params_.desired_bins || params_.near_bins)
     {
+      lstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
       Hc_.assign(n, Matrix6::Zero());
       gc_.assign(n, Vector6::Zero());
     }
@@ -227,18 +228,20 @@ public:
     {
       wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_], &pad_[k * npad_]);
       textured_[k] = texture(cells_[k]) >= kMinCellTexture;
-      if (params_.esm || params_.desired_bins)
+      if (params_.esm || params_.desired_bins || params_.near_bins)
         binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
-      if (params_.desired_bins)
+      if (params_.desired_bins || params_.near_bins)
       {
-        // d sqrt(p*)/dr = dp*/dr / (2 sqrt p*) in place (0 on empty bins), and the cell's H = L*' L*
-        double* D = &dstar_[k * nbins_ * 6];
+        // L* = d sqrt(p*)/dr = dp*/dr / (2 sqrt p*) (0 on empty bins), and the cell's H = L*' L*
+        const double* D = &dstar_[k * nbins_ * 6];
+        double* Ls = &lstar_[k * nbins_ * 6];
         const double* ps = &pstar_[k * nbins_];
         Matrix6 H = Matrix6::Zero();
         for (int i = 0; i < nbins_; ++i)
         {
-          Eigen::Map<Vector6> row(D + i * 6);
-          row = ps[i] > 1e-12 ? Vector6(row / (2.0 * std::sqrt(ps[i]))) : Vector6::Zero();
+          Eigen::Map<Vector6> row(Ls + i * 6);
+          row = ps[i] > 1e-12 ? Vector6(Eigen::Map<const Vector6>(D + i * 6) / (2.0 * std::sqrt(ps[i])))
+                              : Vector6::Zero();
           H.noalias() += row * row.transpose();
         }
         Hc_[k] = H;
@@ -276,6 +279,8 @@ public:
                           &gcoef_[k * nbins_], &pad_[k * npad_], row, valid);
         rho_[k] = rho;
         valid_[k] = static_cast<char>(valid);
+        if (params_.near_bins)
+          nearTerms(k, valid != 0);
         if (params_.hellinger)
         {
           // e = sqrt(rho + eps^2) - eps, de/dr = drho/dr / (2 sqrt(rho + eps^2)).
@@ -300,6 +305,9 @@ public:
     out.H.noalias() = out.L.transpose() * out.L;
     out.g.noalias() = out.L.transpose() * out.error;
     out.residual = out.error.squaredNorm();
+    out.has_near = params_.near_bins;
+    if (out.has_near)
+      sumNearTerms(out.H_near, out.g_near);
   }
 
   Eigen::MatrixXd desiredJacobian(int cell) const override
@@ -333,23 +341,11 @@ private:
     const auto cells = [&](const cv::Range& range) {
       for (int k = range.start; k < range.end; ++k)
       {
-        double* p = &p_[k * nbins_];
-        const double W = histogram(cells_[k], p, &pad_[k * npad_]);
-        const double* ps = &pstar_[k * nbins_];
-        const double* D = &dstar_[k * nbins_ * 6];
-        Vector6 g = Vector6::Zero();
-        double rho = 0.0;
+        const double W = histogram(cells_[k], &p_[k * nbins_], &pad_[k * npad_]);
         const bool valid = W > 1e-9 && textured_[k] && wstar_[k] > 1e-9;
-        if (valid)
-          for (int i = 0; i < nbins_; ++i)
-          {
-            const double e = std::sqrt(p[i]) - std::sqrt(ps[i]);
-            rho += e * e;
-            g.noalias() += e * Eigen::Map<const Vector6>(D + i * 6);
-          }
+        const double rho = nearTerms(k, valid);
         rho_[k] = rho;
         valid_[k] = static_cast<char>(valid);
-        gc_[k] = g;
         out.error[k] = rho;
       }
     };
@@ -357,19 +353,47 @@ private:
       cv::parallel_for_(cv::Range(0, n), cells, n);
     else
       cells(cv::Range(0, n));
-    out.H.setZero();
-    out.g.setZero();
     for (int k = 0; k < n; ++k)
     {
       out.cost += rho_[k];
       out.valid_cells += valid_[k];
+    }
+    sumNearTerms(out.H, out.g);
+    out.residual = out.cost;  // the squared norm of the per-bin residual
+    out.has_near = false;
+  }
+
+  /// Cell k's per-bin residual e = sqrt(p) - sqrt(p*) (p_ holds its histogram) against L*: gc_[k] =
+  /// L*' e (0 for an invalid cell). Returns |e|^2, the cell's Matusita distance.
+  double nearTerms(int k, bool valid)
+  {
+    const double* p = &p_[k * nbins_];
+    const double* ps = &pstar_[k * nbins_];
+    const double* Ls = &lstar_[k * nbins_ * 6];
+    Vector6 g = Vector6::Zero();
+    double rho = 0.0;
+    if (valid)
+      for (int i = 0; i < nbins_; ++i)
+      {
+        const double e = std::sqrt(p[i]) - std::sqrt(ps[i]);
+        rho += e * e;
+        g.noalias() += e * Eigen::Map<const Vector6>(Ls + i * 6);
+      }
+    gc_[k] = g;
+    return rho;
+  }
+
+  /// H = sum L*' L*, g = sum L*' e over the valid cells (valid_), in cell order.
+  void sumNearTerms(Matrix6& H, Vector6& g) const
+  {
+    H.setZero();
+    g.setZero();
+    for (size_t k = 0; k < cells_.size(); ++k)
       if (valid_[k])
       {
-        out.H += Hc_[k];
-        out.g += gc_[k];
+        H += Hc_[k];
+        g += gc_[k];
       }
-    }
-    out.residual = out.cost;  // the squared norm of the per-bin residual
   }
 
   /// Bin coordinates and weights of every pixel of the grid, computed once per image (the two
@@ -637,6 +661,7 @@ private:
   std::vector<double> rho_;     // per cell: its distance (the cost's terms, summed in order)
   std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
+  std::vector<double> lstar_;   // desired_bins, near_bins: per cell, d sqrt(p*)/dr (bins x 6, row-major)
   std::vector<Matrix6> Hc_;     // desired_bins: per cell, L*' L* of its bins
   std::vector<Vector6> gc_;     // desired_bins: per cell, L*' e this frame
   std::vector<char> valid_;     // per cell: its histogram is defined in both images
