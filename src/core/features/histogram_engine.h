@@ -293,15 +293,7 @@ public:
         out.L.row(k) = row.transpose();
       }
     };
-    if (params_.parallel_cells)
-      cv::parallel_for_(cv::Range(0, n), cells, n);
-    else
-      cells(cv::Range(0, n));
-    for (int k = 0; k < n; ++k)
-    {
-      out.cost += rho_[k];
-      out.valid_cells += valid_[k];
-    }
+    runCells(cells, out);
     out.H.noalias() = out.L.transpose() * out.L;
     out.g.noalias() = out.L.transpose() * out.error;
     out.residual = out.error.squaredNorm();
@@ -331,11 +323,27 @@ public:
   }
 
 private:
+  /// Runs `cells` over every cell, on all cores with parallel_cells (each cell writes only its own
+  /// slots), then sums the cells' distances (rho_) and valid flags (valid_) into out, in cell order.
+  template <class F>
+  void runCells(const F& cells, FeatureResult& out) const
+  {
+    const int n = size();
+    if (params_.parallel_cells)
+      cv::parallel_for_(cv::Range(0, n), cells, n);
+    else
+      cells(cv::Range(0, n));
+    for (int k = 0; k < n; ++k)
+    {
+      out.cost += rho_[k];
+      out.valid_cells += valid_[k];
+    }
+  }
+
   /// FeatureParams::desired_bins: the histograms only, then per cell e = sqrt(p) - sqrt(p*) against
   /// the desired image's rows.
   void computeDesiredBins(FeatureResult& out)
   {
-    const int n = size();
     out.L.resize(0, 6);
     out.error_is_residual = false;
     const auto cells = [&](const cv::Range& range) {
@@ -349,15 +357,7 @@ private:
         out.error[k] = rho;
       }
     };
-    if (params_.parallel_cells)
-      cv::parallel_for_(cv::Range(0, n), cells, n);
-    else
-      cells(cv::Range(0, n));
-    for (int k = 0; k < n; ++k)
-    {
-      out.cost += rho_[k];
-      out.valid_cells += valid_[k];
-    }
+    runCells(cells, out);
     sumNearTerms(out.H, out.g);
     out.residual = out.cost;  // the squared norm of the per-bin residual
     out.has_near = false;
