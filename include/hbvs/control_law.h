@@ -1,13 +1,14 @@
 // Levenberg-Marquardt visual servoing law, eq. (15) (eq. (5) for the photometric baseline).
 #pragma once
 
-#include "hbvs/feature.h"
 #include "hbvs/types.h"
 
 #include <cmath>
 
 namespace hbvs
 {
+struct FeatureParams;
+struct FeatureResult;
 /// Levenberg-Marquardt damping schedule for mu of eq. (15), driven by the residual the camera
 /// actually reached at the next frame (the classical LM update; a servo cannot take a step back,
 /// so a worse frame only raises the damping for the next one). Far from the goal mu stays at
@@ -61,18 +62,16 @@ public:
   /// Starts over: the next frame's cost is the reference.
   void reset() { first_ = -1.0; }
   /// True when this frame's twist should come from r.H_near, r.g_near.
-  bool update(const FeatureResult& r)
-  {
-    if (first_ < 0.0)
-      first_ = r.cost;
-    return near_ = ratio_ > 0.0 && r.has_near && r.cost < ratio_ * first_;
-  }
-  bool near() const { return near_; }
+  bool update(const FeatureResult& r);
 
 private:
   double ratio_ = 0.0, first_ = -1.0;
-  bool near_ = false;
 };
+
+/// Sets FeatureParams::near_bins to what `control` needs: the near-goal terms when near_switch is
+/// on and the feature is a histogram computing the paper's terms (not desired_bins). The one rule
+/// for the node, the study and any loop that builds its feature from both parameter sets.
+void requestNearTerms(FeatureParams& feature, const ControlParams& control);
 
 class AdaptiveDamping
 {

@@ -180,7 +180,7 @@ protected:
   int level_ = 0;              ///< working pyramid level
   double work_sigma_ = 0.0;    ///< blur left to apply at the working level [px]
   CameraIntrinsics work_;      ///< intrinsics at the working level
-  cv::Mat pyr_[5], pyr_tmp_[4], pyr_tmp8_;  ///< float input and its pyramid levels; scratch per level
+  cv::Mat pyr_[5], pyr_tmp_[4];  ///< float input and its pyramid levels; scratch per level
   CameraIntrinsics camera_;
   bool has_desired_ = false;
 };

@@ -45,6 +45,18 @@ void DampingParams::validate() const
   requireRange("mu_increase", increase, 1.0, 1e3);
 }
 
+bool NearGoalSwitch::update(const FeatureResult& r)
+{
+  if (first_ < 0.0)
+    first_ = r.cost;
+  return ratio_ > 0.0 && r.has_near && r.cost < ratio_ * first_;
+}
+
+void requestNearTerms(FeatureParams& feature, const ControlParams& control)
+{
+  feature.near_bins = control.near_switch > 0.0 && !feature.desired_bins && featureInfo(feature.type).histogram;
+}
+
 AdaptiveDamping::AdaptiveDamping(const DampingParams& params) : params_(params)
 {
   params_.validate();

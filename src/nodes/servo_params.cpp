@@ -28,8 +28,6 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hs_saturation_high = required<double>(pnh, "hs_saturation_high");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");
   f.hog_relative_gradient = required<double>(pnh, "hog_relative_gradient");
-  const double near_switch = required<double>(pnh, "near_switch");
-  f.near_bins = near_switch > 0.0 && !f.desired_bins && hbvs::featureInfo(f.type).histogram;
   f.validate();
 
   hbvs::ControlParams& c = p.control;
@@ -46,7 +44,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.damping.mu_max = required<double>(pnh, "mu_max");
   c.damping.decrease = required<double>(pnh, "mu_decrease");
   c.damping.increase = required<double>(pnh, "mu_increase");
-  c.near_switch = near_switch;
+  c.near_switch = required<double>(pnh, "near_switch");
   const std::string robot = required<std::string>(pnh, "robot");
   if (robot != "gantry" && robot != "pioneer")
     throw std::invalid_argument("parameter ~robot = '" + robot + "': valid are gantry, pioneer");
@@ -58,6 +56,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
     c.dof_mask = {false, false, false, false, true, false};
   }
   c.validate();
+  hbvs::requestNearTerms(f, c);
 
   hbvs::ConvergenceParams& m = p.convergence;
   m.window = required<int>(pnh, "converged_frames");

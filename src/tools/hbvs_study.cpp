@@ -311,8 +311,6 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   fp.pyramid_level = o.pyramid;
   fp.esm = o.esm;
   fp.desired_bins = o.desired_bins;
-  fp.near_bins = o.near_switch > 0.0 && !o.desired_bins && featureInfo(r.method).histogram;
-  auto feature = Feature::create(fp, cam);
   ControlParams cp;
   cp.lambda = o.gain;
   cp.mu = o.mu;
@@ -324,6 +322,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   cp.damping.engage = o.engage;
   cp.max_angular = o.max_angular;
   cp.near_switch = o.near_switch;
+  requestNearTerms(fp, cp);
+  auto feature = Feature::create(fp, cam);
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
   pp.stop_when_settled = true;

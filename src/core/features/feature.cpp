@@ -53,14 +53,12 @@ int pyramidLevel(const FeatureParams& params, int width, int height)
     if (!(rest > 0.0 && std::sqrt(rest) / std::pow(2.0, l) >= kMinWorkBlur))
       continue;
     // ... and cells of at least kMinAutoCell px inside the border at that level
-    int w = width, h = height;
-    for (int k = 0; k < l; ++k)
-    {
-      w = (w + 1) / 2;
-      h = (h + 1) / 2;
-    }
+    CameraIntrinsics size;
+    size.width = width;
+    size.height = height;
+    const CameraIntrinsics at = pyramidIntrinsics(size, l);
     const int b = featureBorder(params, l);
-    if ((w - 2 * b) / params.grid_cols >= kMinAutoCell && (h - 2 * b) / params.grid_rows >= kMinAutoCell)
+    if ((at.width - 2 * b) / params.grid_cols >= kMinAutoCell && (at.height - 2 * b) / params.grid_rows >= kMinAutoCell)
       level = l;
   }
   return level;
@@ -141,7 +139,7 @@ const cv::Mat& Feature::workImage(const cv::Mat& image)
   {
     // 8-bit input of the feature's channels: the first level straight from the bytes (pyrDown8u,
     // the same bits as converting first), which reads a quarter of the memory.
-    pyrDown8u(image, pyr_[1], pyr_tmp8_);
+    pyrDown8u(image, pyr_[1], pyr_tmp_[0]);  // (level 0's scratch: the float path does not run)
     l = 1;
   }
   else if (colour_)
