@@ -5,7 +5,8 @@ feature: intensity       # a feature of the registry: intensity | hs_synth | hs 
 bins: 0                  # bins per histogram axis; 0: the paper's (32 intensity/hs_synth, 8x8 hs, 10 hog)
 grid_rows: 6             # cells along the height (paper: 6 x 6)
 grid_cols: 6
-cell_overlap: 0.0        # each cell grows by this fraction of its size on every side [0, 0.5]
+cell_overlap: -1.0       # each cell grows by this fraction of its size on every side [0, 0.5] (0: the paper's
+                         # disjoint cells); -1: the feature's (0.5 intensity, hs, hog; 0 hs_synth; docs/results.md)
 blur_sigma: 6.0          # Gaussian pre-smoothing [px] before the central-difference derivatives (6 px suits 640x480)
 pyramid_level: -1        # work on the image reduced 2^level times, intrinsics scaled, the rest of the blur there
                          # (-1: the deepest level leaving >= 1 px of blur, 160x120 for 640x480 at 6 px; 0: full
@@ -20,6 +21,8 @@ hellinger: true          # error of a cell: smoothed Hellinger distance sqrt(rho
 hellinger_epsilon: 0.002 # eps of the smoothed Hellinger distance
 hs_saturation_low: 0.05  # hs, hs_synth: hue is weighted by a smoothstep of saturation, 0 below this ...
 hs_saturation_high: 0.2  # ... 1 above this
+hs_synth_hue_origin: 0.0 # hs_synth: where the hue circle is cut for (H + S) / 2 [deg]; 0: the paper's (HSV's
+                         # origin); -1: the desired image's least populated hue (scene-dependent: docs/results.md)
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
 hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)

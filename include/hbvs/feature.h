@@ -25,6 +25,8 @@ struct FeatureInfo
   bool colour;            ///< needs a colour (BGR) image
   bool histogram;         ///< a histogram feature (false: the photometric baseline)
   int default_bins;       ///< the paper's bins per axis (0: no bins)
+  /// FeatureParams::cell_overlap when it is -1 (automatic): measured per feature (docs/results.md)
+  double default_overlap;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -47,7 +49,12 @@ struct FeatureParams
   int bins = 0;              ///< bins per axis; 0 picks the registry's default_bins. Range [2, 256].
   int grid_rows = 6;         ///< cells along the image height, section III-D. Range [1, 64].
   int grid_cols = 6;         ///< cells along the image width. Range [1, 64].
-  double cell_overlap = 0.0; ///< each cell grows by this fraction of its size on every side. Range [0, 0.5].
+  /// Each cell grows by this fraction of its size on every side (0, default: the paper's disjoint
+  /// cells; 0.5: every cell twice as wide and high, so that a cell keeps more of its pixels under
+  /// larger motions). -1: the registry's default_overlap for the feature (0.5 for intensity, hs
+  /// and hog, 0 for hs_synth: measured, docs/results.md; config/servo.yaml's default). Range -1 or
+  /// [0, 0.5].
+  double cell_overlap = 0.0;
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
   double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 32] (12 px suits 1280x960).
   /// Work on the image reduced 2^level times (pyrDownFloat), with the intrinsics scaled and the
@@ -89,6 +96,13 @@ struct FeatureParams
   /// saturation rising from 0 at hs_saturation_low to 1 at hs_saturation_high (range 0..1).
   double hs_saturation_low = 0.05;
   double hs_saturation_high = 0.2;
+  /// hs_synth: where the hue circle is cut to make the gray value (H + S) / 2 of section IV-A3
+  /// [deg]. A pixel whose hue crosses the cut jumps by half the gray range. 0 (default): the
+  /// paper's (hue as HSV gives it); -1: the centre of the desired image's least populated 10 deg
+  /// hue sector (saturation-weighted). The best cut depends on the scene (docs/results.md: -1
+  /// brings hs_synth home from the paper's start, and stalls a loop on coffee.png that 0 brings
+  /// home). Range -1 or [0, 360).
+  double hs_synth_hue_origin = 0.0;
   /// hog: pixels whose gradient norm is below max(hog_min_gradient, hog_relative_gradient x the
   /// mean gradient norm of the image's grid) are ignored: their orientation is noise and its
   /// derivative ~1/|grad|. The relative part scales with the illumination, so that a global
@@ -99,6 +113,8 @@ struct FeatureParams
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
   int effectiveBins() const;
+  /// cell_overlap, or the registry's default for the feature when it is -1.
+  double effectiveOverlap() const;
 };
 
 /// What a feature computes from one image (against the desired one).

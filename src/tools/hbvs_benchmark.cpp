@@ -39,6 +39,13 @@ double defaultBlur640()
   return b;
 }
 
+// ... and its cell overlap (-1: each feature's default).
+double defaultOverlap()
+{
+  static const double o = YAML::LoadFile(dataDir() + "/../config/servo.yaml")["cell_overlap"].as<double>();
+  return o;
+}
+
 void servoIteration(benchmark::State& state, const std::string& type)
 {
   const int w = static_cast<int>(state.range(0)), h = w * 3 / 4;
@@ -46,6 +53,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
   hbvs::FeatureParams fp;
   fp.type = type;
   fp.blur_sigma = defaultBlur640() * w / 640.0;
+  fp.cell_overlap = defaultOverlap();
   fp.pyramid_level = static_cast<int>(state.range(1));  // 0: full resolution, -1: automatic
   fp.parallel_cells = state.range(2) != 0;               // 1: the cells on every core
   fp.esm = state.range(3) != 0;                          // 1: the ESM-like interaction matrix
@@ -67,7 +75,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
     benchmark::DoNotOptimize(v);
   }
   state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.blur_sigma).substr(0, 3) +
-                 " px, worked at " + std::to_string(f->workCamera().width) + "x" +
+                 " px, overlap " + std::to_string(fp.effectiveOverlap()).substr(0, 3) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
                  std::to_string(f->workCamera().height) +
                  (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +
                  (fp.esm ? ", esm" : ""));

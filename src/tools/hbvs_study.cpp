@@ -50,7 +50,8 @@ struct Options
   double mu_min = 1e-4, mu_max = 1.0, mu_increase = 4.0, engage = 0.01;
   bool hellinger = true;                                    // FeatureParams::hellinger
   int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
-  double overlap = 0.0;                                     // FeatureParams::cell_overlap
+  double overlap = -1.0;                                    // FeatureParams::cell_overlap
+  double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
@@ -97,7 +98,9 @@ Options (defaults are the paper's where it gives them):
   --mu-min M --mu-max M --mu-increase F   bounds and rise factor of the adaptive damping (0.0001, 1, 4)
   --engage F           adapt once the residual is below F x its first value (0.01; 1: from the start)
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
-  --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (0)     --bins N (0: the paper's)
+  --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (-1: the feature's)     --bins N (0: the paper's)
+  --hue-origin DEG     hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;
+                       -1: the desired image's least populated hue; 0: the paper's) (0)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
                        which is full resolution for blurs under ~2.2 px; 0: full resolution) (-1)
   --matrix current|esm|desired_bins  the interaction matrix at the current image (the paper's), the
@@ -273,6 +276,34 @@ void sampleOffset(const Options& o, int step, int run, int attempt, double off[6
     off[k] = f * s[k] * n(rng);
 }
 
+/// The feature and control parameters of a run of `method`, as the options set them.
+void lawParams(const Options& o, const std::string& method, FeatureParams& fp, ControlParams& cp)
+{
+  fp.type = method;
+  fp.depth = o.depth;
+  fp.blur_sigma = o.blur;
+  fp.hellinger = o.hellinger;
+  fp.grid_rows = o.grid_rows;
+  fp.grid_cols = o.grid_cols;
+  fp.cell_overlap = o.overlap;
+  fp.hs_synth_hue_origin = o.hue_origin;
+  fp.bins = o.bins;
+  fp.pyramid_level = o.pyramid;
+  fp.esm = o.esm;
+  fp.desired_bins = o.desired_bins;
+  cp.lambda = o.gain;
+  cp.mu = o.mu;
+  cp.max_linear = o.max_linear;
+  cp.damping.adaptive = o.adaptive;
+  cp.damping.mu_min = std::min(o.mu_min, o.mu);
+  cp.damping.mu_max = std::max(o.mu_max, o.mu);
+  cp.damping.increase = o.mu_increase;
+  cp.damping.engage = o.engage;
+  cp.max_angular = o.max_angular;
+  cp.near_switch = o.near_switch;
+  requestNearTerms(fp, cp);
+}
+
 Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam, const Job& j)
 {
   const auto t0 = std::chrono::steady_clock::now();
@@ -300,29 +331,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
       break;
   }
   FeatureParams fp;
-  fp.type = r.method;
-  fp.depth = o.depth;
-  fp.blur_sigma = o.blur;
-  fp.hellinger = o.hellinger;
-  fp.grid_rows = o.grid_rows;
-  fp.grid_cols = o.grid_cols;
-  fp.cell_overlap = o.overlap;
-  fp.bins = o.bins;
-  fp.pyramid_level = o.pyramid;
-  fp.esm = o.esm;
-  fp.desired_bins = o.desired_bins;
   ControlParams cp;
-  cp.lambda = o.gain;
-  cp.mu = o.mu;
-  cp.max_linear = o.max_linear;
-  cp.damping.adaptive = o.adaptive;
-  cp.damping.mu_min = std::min(o.mu_min, o.mu);
-  cp.damping.mu_max = std::max(o.mu_max, o.mu);
-  cp.damping.increase = o.mu_increase;
-  cp.damping.engage = o.engage;
-  cp.max_angular = o.max_angular;
-  cp.near_switch = o.near_switch;
-  requestNearTerms(fp, cp);
+  lawParams(o, r.method, fp, cp);
   auto feature = Feature::create(fp, cam);
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
@@ -511,6 +521,8 @@ int main(int argc, char** argv)
         o.pyramid = static_cast<int>(num(next(), "--pyramid"));
       else if (a == "--overlap")
         o.overlap = num(next(), "--overlap");
+      else if (a == "--hue-origin")
+        o.hue_origin = num(next(), "--hue-origin");
       else if (a == "--bins")
         o.bins = static_cast<int>(num(next(), "--bins"));
       else if (a == "--trace")
@@ -565,7 +577,15 @@ int main(int argc, char** argv)
     if (!(o.depth > 0) || !(o.plane_width > 0) || o.width < 32 || o.height < 32)
       throw std::invalid_argument("--depth and --plane-width must be > 0, images at least 32x32");
     for (const auto& m : o.methods)
+    {
       featureInfo(m);  // throws on an unknown method
+      // Bad values stop here with their message, not in a worker thread.
+      FeatureParams fp;
+      ControlParams cp;
+      lawParams(o, m, fp, cp);
+      fp.validate();
+      cp.validate();
+    }
     if (o.data_dir.empty())
       o.data_dir = HBVS_DATA_DIR;
     if (o.texture.empty())

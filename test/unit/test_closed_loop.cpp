@@ -43,48 +43,56 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 // From the paper's start (section V-A: 14.4 cm, -17.7 cm, 1.3 cm, -28, -18, -2.4 deg at 0.8 m)
-// on the demo's scene at 640x480 with the demo's settings: with the damping adapted from the
-// first frame (engage 1) the colour and gradient histograms reach the goal within 300
-// iterations (with the fixed mu = 0.1, hs needs ~1200 and hog does not converge;
-// docs/results.md). intensity and hs_synth do not converge from this start on this scene with
-// any law we have; they are not claimed here.
+// on the demo's scene at 640x480 with the demo's settings (config/servo.yaml's defaults, the
+// automatic pyramid level: 160x120, and the adaptive damping near the goal): with the feature's
+// overlapping cells (cell_overlap -1: 0.5 for these) intensity, hs and hog reach the goal within
+// 300 iterations; with the paper's disjoint cells intensity and hog stall 185-245 mm away
+// (docs/results.md). hs_synth is not claimed here (docs/results.md).
 class PaperStart : public ::testing::TestWithParam<std::string>
 {
 };
 
-TEST_P(PaperStart, AdaptiveDampingConvergesWithin300Iterations)
+TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
 {
   const std::string t = GetParam();
   const Scene s = loadScene(HBVS_SOURCE_DIR "/config/scenes/gantry.yaml", hbvs_test::dataDir());
   const CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
   const Pose desired = hbvs_test::desiredPose(0.8);
   const Pose start = desired * poseFromXyzRpy(0.144, -0.177, 0.013, -28 * kDeg, -18 * kDeg, -2.4 * kDeg);
-  FeatureParams fp;
-  fp.type = t;
-  fp.depth = 0.8;
-  fp.blur_sigma = 6.0;
-  fp.pyramid_level = 0;  // full resolution: on the default level (160x120 here) hog does not make it (docs/results.md)
-  auto f = Feature::create(fp, cam);
-  ControlParams cp;
-  cp.lambda = 5.0;
-  cp.mu = 0.1;
-  cp.max_linear = 0.1;
-  cp.max_angular = 0.3;
-  cp.damping.adaptive = true;
-  cp.damping.engage = 1.0;
-  PositioningParams pp;
-  pp.max_iterations = 300;
-  pp.stop_when_settled = true;
-  const PositioningResult r = runPositioning(s, cam, *f, cp, desired, start, pp);
-  std::printf("[ %-11s ] paper's start %.1f mm %.2f deg -> %s, %.4f mm %.5f deg after %d iterations\n", t.c_str(),
-              1e3 * r.initial_error.translation, r.initial_error.rotation / kDeg, toString(r.outcome),
-              1e3 * r.final_error.translation, r.final_error.rotation / kDeg, r.iterations);
-  EXPECT_EQ(r.outcome, ServoOutcome::Converged) << r.reason;
-  EXPECT_LE(r.final_error.translation, 0.2e-3);
-  EXPECT_LE(r.final_error.rotation, 0.02 * kDeg);
+  PositioningResult r[2];
+  for (int overlap = 0; overlap < 2; ++overlap)
+  {
+    FeatureParams fp;
+    fp.type = t;
+    fp.depth = 0.8;
+    fp.blur_sigma = 6.0;
+    fp.cell_overlap = overlap ? -1.0 : 0.0;
+    auto f = Feature::create(fp, cam);
+    ControlParams cp;
+    cp.lambda = 5.0;
+    cp.mu = 0.1;
+    cp.max_linear = 0.1;
+    cp.max_angular = 0.3;
+    cp.damping.adaptive = true;
+    PositioningParams pp;
+    pp.max_iterations = 300;
+    pp.stop_when_settled = true;
+    r[overlap] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    std::printf("[ %-11s ] paper's start %.1f mm %.2f deg, overlap %.1f -> %s, %.4f mm %.5f deg after %d iterations\n",
+                t.c_str(), 1e3 * r[overlap].initial_error.translation, r[overlap].initial_error.rotation / kDeg,
+                fp.effectiveOverlap(), toString(r[overlap].outcome), 1e3 * r[overlap].final_error.translation,
+                r[overlap].final_error.rotation / kDeg, r[overlap].iterations);
+  }
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg);
+  if (t != "hs")  // hs also converges with disjoint cells (in 245 iterations)
+  {
+    EXPECT_NE(r[0].outcome, ServoOutcome::Converged);
+  }
 }
 
-INSTANTIATE_TEST_SUITE_P(ColourAndGradient, PaperStart, ::testing::Values("hs", "hog"),
+INSTANTIATE_TEST_SUITE_P(OverlapFeatures, PaperStart, ::testing::Values("intensity", "hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 // FeatureParams::desired_bins near the goal, the default study's conditions (200x150, a 0.4 m plane

@@ -564,3 +564,32 @@ TEST(Esm, BinJacobianContractsToTheCurrentImageRow)
     EXPECT_LT(worst, 1e-9) << t;
   }
 }
+
+TEST(HsSynth, HueCutKeepsTheInteractionMatrixOnARedScene)
+{
+  // retina.jpg is red: ~80 % of its saturated pixels lie within 20 deg of HSV's hue origin, where
+  // (H + S) / 2 jumps by half the gray range. Cut at the desired image's least populated hue
+  // (the default), the synthesised image has no jump there and the interaction matrix matches the
+  // finite differences. (The jumps barely change the local derivative, they put false minima into
+  // the cost: gtest PaperStart shows the closed loop.)
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene("textures/retina.jpg");
+  const Pose desired = hbvs_test::desiredPose();
+  const Pose current = desired * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg);
+  Renderer r;
+  cv::Mat dimg, cimg;
+  r.render(s, cam, desired, CV_32FC3, dimg);
+  r.render(s, cam, current, CV_32FC3, cimg);
+  auto f = Feature::create(paramsFor("hs_synth"), cam);
+  f->setDesired(dimg);
+  FeatureResult res;
+  f->compute(cimg, res);
+  EXPECT_EQ(res.valid_cells, f->size());
+  expectMatchesFiniteDifferences(*f, s, cam, current, dimg, res.L, "hs_synth retina");
+  for (double bad : {360.0, -0.5, std::nan("")})
+  {
+    FeatureParams p = paramsFor("hs_synth");
+    p.hs_synth_hue_origin = bad;
+    EXPECT_THROW(Feature::create(p, cam), std::invalid_argument) << bad;
+  }
+}

@@ -16,11 +16,14 @@ void FeatureParams::validate() const
     require(bins == 0 || (bins >= 2 && bins <= 256), "bins = " + std::to_string(bins) + ": valid range [2, 256] (0: paper default)");
   requireRange("grid_rows", grid_rows, 1, 64);
   requireRange("grid_cols", grid_cols, 1, 64);
-  requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
+  if (cell_overlap != -1.0)
+    requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
   requireAbove("depth", depth, 0.0, 1e6, "m");
   requireRange("blur_sigma", blur_sigma, 0.0, 32.0, "px");
   requireRange("hs_saturation_low", hs_saturation_low, 0.0, 1.0);
   requireRange("hs_saturation_high", hs_saturation_high, 0.0, 1.0);
+  require(hs_synth_hue_origin == -1.0 || (hs_synth_hue_origin >= 0.0 && hs_synth_hue_origin < 360.0),
+          "hs_synth_hue_origin = " + showNumber(hs_synth_hue_origin) + ": valid -1 (automatic) or [0, 360) deg");
   require(hs_saturation_low < hs_saturation_high, "hs_saturation_low/high = " + showNumber(hs_saturation_low) + "/" +
                                                       showNumber(hs_saturation_high) + ": need low < high");
   requireRange("hellinger_epsilon", hellinger_epsilon, 0.0, 1.0);
@@ -88,6 +91,11 @@ CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level)
 int FeatureParams::effectiveBins() const
 {
   return bins > 0 ? bins : featureInfo(type).default_bins;
+}
+
+double FeatureParams::effectiveOverlap() const
+{
+  return cell_overlap >= 0.0 ? cell_overlap : featureInfo(type).default_overlap;
 }
 
 int featureBorder(const FeatureParams& params, int level)

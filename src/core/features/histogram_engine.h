@@ -170,6 +170,18 @@ inline double smoothstep(double s, double lo, double hi, double& ds)
   return t * t * (3.0 - 2.0 * t);
 }
 
+/// Calls model.onDesired() before the desired image is prepared, for the models that have one
+/// (hs_synth chooses its hue origin from the desired image).
+template <class M>
+inline auto notifyDesired(M& model, int) -> decltype(model.onDesired(), void())
+{
+  model.onDesired();
+}
+template <class M>
+inline void notifyDesired(M&, long)
+{
+}
+
 template <class M>
 class HistogramFeature : public Feature
 {
@@ -186,7 +198,7 @@ public:
     npad_ = (nb + 3) * np2_;
     border_ = featureBorder(params_, level_);
     const CameraIntrinsics& w = work_;
-    cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.cell_overlap, border_);
+    cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.effectiveOverlap(), border_);
     const int n = static_cast<int>(cells_.size());
     pstar_.assign(static_cast<size_t>(n) * nbins_, 0.0);
     wstar_.assign(n, 0.0);
@@ -222,6 +234,7 @@ public:
   void setDesired(const cv::Mat& image) override
   {
     checkImage(image, "desired");
+    notifyDesired(model_, 0);
     model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     fillValues();
     for (size_t k = 0; k < cells_.size(); ++k)

@@ -2,6 +2,8 @@
 // intensity pipeline.
 #include "intensity.h"
 
+#include <algorithm>
+
 namespace hbvs
 {
 namespace features
@@ -11,6 +13,42 @@ namespace
 struct HsSynthModel : IntensityModel
 {
   cv::Mat bgr_, hue_, sat_, val_;
+  double origin_ = 0.0;     // hue at the cut of the circle [deg]
+  bool choose_ = false;     // the next prepared image is the desired one: choose origin_ from it
+  double hist_[36] = {0};
+
+  void onDesired() { choose_ = true; }
+
+  /// The centre of the least populated 10 deg hue sector of the prepared hue_ / sat_ planes
+  /// (saturation-weighted, smoothed over its two neighbours): few pixels at the jump.
+  double emptiestHue(const FeatureParams& p)
+  {
+    std::fill(hist_, hist_ + 36, 0.0);
+    for (int r = 0; r < hue_.rows; ++r)
+    {
+      const float* h = hue_.ptr<float>(r);
+      const float* s = sat_.ptr<float>(r);
+      for (int c = 0; c < hue_.cols; ++c)
+      {
+        double ds;
+        hist_[std::min(35, std::max(0, static_cast<int>(h[c] / 10.0f)))] +=
+            smoothstep(s[c], p.hs_saturation_low, p.hs_saturation_high, ds);
+      }
+    }
+    int best = 0;
+    double lowest = 0.0;
+    for (int i = 0; i < 36; ++i)
+    {
+      const double m = hist_[(i + 35) % 36] + hist_[i] + hist_[(i + 1) % 36];
+      if (i == 0 || m < lowest)
+      {
+        lowest = m;
+        best = i;
+      }
+    }
+    return 10.0 * best + 5.0;
+  }
+
   void prepare(const cv::Mat& work, double sigma, const FeatureParams& p, const CameraIntrinsics& cam, int)
   {
     setScale(p, cam);
@@ -20,8 +58,16 @@ struct HsSynthModel : IntensityModel
     // pixels give I = S / 2 and the synthesised image stays continuous.
     // The colour image is smoothed first (blurring the synthesised plane instead smears its
     // hue-wrap steps into wide ramps, which measured far worse).
+    // Hue is measured from origin_ (FeatureParams::hs_synth_hue_origin), the same for the desired
+    // and the current images.
     gaussianBlur(work, bgr_, sigma, tmp_, kernel_);
     bgrToHsv(bgr_, hue_, sat_, val_);
+    if (choose_)
+    {
+      origin_ = p.hs_synth_hue_origin < 0.0 ? emptiestHue(p) : p.hs_synth_hue_origin;
+      choose_ = false;
+    }
+    const float origin = static_cast<float>(origin_);
     gray_.create(hue_.size(), CV_32FC1);
     for (int r = 0; r < gray_.rows; ++r)
     {
@@ -32,7 +78,10 @@ struct HsSynthModel : IntensityModel
       {
         double ds;
         const double w = smoothstep(s[c], p.hs_saturation_low, p.hs_saturation_high, ds);
-        g[c] = static_cast<float>(0.5 * (w * h[c] * (255.0 / 360.0) + 255.0 * s[c]));
+        float hue = h[c] - origin;
+        if (hue < 0.0f)
+          hue += 360.0f;
+        g[c] = static_cast<float>(0.5 * (w * hue * (255.0 / 360.0) + 255.0 * s[c]));
       }
     }
     centralDiff(gray_, du_, dv_);
