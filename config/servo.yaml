@@ -25,16 +25,19 @@ hs_synth_hue_origin: 0.0 # hs_synth: where the hue circle is cut for (H + S) / 2
                          # origin); -1: the desired image's least populated hue (scene-dependent: docs/results.md)
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
 hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
+law: hbvs                # hbvs: the parameters as set here; paper: the paper's literal law for reproductions
+                         # (disjoint cells, HSV's hue, e = rho, the current image's matrix, mu fixed, no near switch)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)
 gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
 mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)
-damping: fixed           # fixed: mu stays as set (the paper's law); adaptive: once the residual is below
+damping: adaptive        # fixed: mu stays as set (the paper's law); adaptive (default): once the residual is below
                          # damping_engage x its first value, mu follows the cost reached at the next frame
                          # (x mu_decrease when it fell, x mu_increase when it rose, within [mu_min, mu]);
                          # near the goal the weak directions of H then get Gauss-Newton steps
 damping_engage: 0.01     # (0, 1]; 1: adapt from the start (then within [mu_min, mu_max])
-near_switch: 0.0         # [0, 1]: once the cost is below this x its first value, the twist comes from the per-bin
-                         # residual with the desired image's matrix (settles near the goal instead of jittering;
+near_switch: 0.001       # [0, 1]: once the cost is below this x its first value, the twist comes from the per-bin
+                         # residual with the desired image's matrix (settles near the goal instead of jittering,
+                         # leaves the false minima of the cell cost; not hs_synth, which has no such terms:
                          # docs/results.md); 0: the paper's law throughout
 mu_min: 0.0001
 mu_max: 1.0
@@ -55,7 +58,9 @@ max_relative_residual: 0.0001 # settled is converged when the residual has falle
 noise_factor: 0.0        # ... or is below this x its frame-to-frame noise (histograms; 0: off, the default:
                          # a residual still shrinking fast passes it too) ...
 goal_linear: 0.001       # ... and the undamped Gauss-Newton step (window mean) says at most this translation [m] ...
-goal_angular: 0.00175    # ... and this rotation [rad] (0.1 deg) are left; else: stalled
+goal_angular: 0.00175    # ... and this rotation [rad] (0.1 deg) are left ...
+goal_near: true          # ... and the same step from the per-bin residual at the desired image says so (histograms:
+                         # the cell distances' step underestimates what is left where the cost is flat); else: stalled
 min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)

@@ -37,7 +37,7 @@ struct ControlParams
   DampingParams damping;     ///< how mu evolves (AdaptiveDamping); default: fixed
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
   /// frame's, the twist comes from the per-bin residual with the desired image's matrix
-  /// (FeatureResult::H_near, g_near; the feature needs FeatureParams::near_bins); back to the
+  /// (FeatureResult::H_near, g_near; FeatureParams::near_bins, the default); back to the
   /// paper's terms if the cost rises above it again. 0: never (the paper's law). Range [0, 1].
   double near_switch = 0.0;
   /// Throws std::invalid_argument naming the bad value and its valid range.
@@ -68,10 +68,11 @@ private:
   double ratio_ = 0.0, first_ = -1.0;
 };
 
-/// Sets FeatureParams::near_bins to what `control` needs: the near-goal terms when near_switch is
-/// on and the feature is a histogram computing the paper's terms (not desired_bins). The one rule
-/// for the node, the study and any loop that builds its feature from both parameter sets.
-void requestNearTerms(FeatureParams& feature, const ControlParams& control);
+/// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
+/// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0), the cells' Matusita distances
+/// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no
+/// near-goal switch. Everything else (gain, mu, bins, grid, blur, saturation) stays as set.
+void usePaperLaw(FeatureParams& feature, ControlParams& control);
 
 class AdaptiveDamping
 {
@@ -130,6 +131,13 @@ struct ConvergenceParams
   /// rotation [rad] are left to the goal. Ranges (0, 10].
   double goal_linear = 1e-3;
   double goal_angular = 0.1 * M_PI / 180.0;
+  /// The step above comes from the per-bin terms at the desired image (FeatureResult::H_near,
+  /// g_near) when the feature has them (true, default), else from the cell distances' H, g. The
+  /// cell rows flatten at the goal (their derivative vanishes there), so their step misjudges what
+  /// is left near it both ways: 0.48 mm said at a local minimum 1.5 mm from the goal (overlapping
+  /// cells, the hog rostest), 0.6-1.4 mm said 0.02-0.09 mm from it (hs, the near-goal law); the
+  /// per-bin residual is linear in the pose error there, with the desired image's exact matrix.
+  bool goal_near = true;
   /// Fewer valid cells than this fraction of the grid is a fault (a colour feature on a
   /// colourless view, a textureless view), never a small cost. Range [0, 1].
   double min_valid_fraction = 0.5;
@@ -143,6 +151,9 @@ struct ConvergenceParams
 /// x-translation / y-rotation valley): a servo can settle there while this still says
 /// millimetres remain. All infinite when H is singular on the servoed DoF.
 Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask);
+
+/// gaussNewtonStep from given Gauss-Newton terms (e.g. FeatureResult::H_near, g_near).
+Vector6 gaussNewtonStep(const Matrix6& H, const Vector6& g, const DofMask& mask);
 
 /// The fraction of the residual e^T e that no camera motion explains, in the linear model
 /// e = L dr over the DoF of `mask`:  u = (e^T e - g^T H^-1 g) / e^T e  in [0, 1], with H = L^T L,
@@ -173,6 +184,9 @@ public:
   /// The translation [m] and rotation [rad] norms of gaussNewtonStep averaged over the window.
   double goalLinear() const { return goal_linear_; }
   double goalAngular() const { return goal_angular_; }
+  /// The same from the per-bin terms (ConvergenceParams::goal_near; 0 when the feature has none).
+  double goalNearLinear() const { return near_linear_; }
+  double goalNearAngular() const { return near_angular_; }
   /// Mean residual e^T e over the window divided by that of the first update after a reset.
   double relativeResidual() const { return relative_; }
   const ConvergenceParams& params() const { return params_; }
@@ -183,6 +197,8 @@ private:
   Twist v_ring_[64];
   Vector6 s_ring_[64];
   Vector6 s_sum_ = Vector6::Zero();
+  Vector6 n_ring_[64];
+  Vector6 n_sum_ = Vector6::Zero();
   double r_ring_[64] = {0}, d_ring_[64] = {0};
   double r_sum_ = 0.0, d_sum_ = 0.0;
   Eigen::VectorXd previous_;
@@ -190,6 +206,6 @@ private:
   ServoOutcome outcome_ = ServoOutcome::Running;
   char reason_[256] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
-         goal_angular_ = 0.0;
+         goal_angular_ = 0.0, near_linear_ = 0.0, near_angular_ = 0.0;
 };
 }  // namespace hbvs

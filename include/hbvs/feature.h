@@ -27,6 +27,8 @@ struct FeatureInfo
   int default_bins;       ///< the paper's bins per axis (0: no bins)
   /// FeatureParams::cell_overlap when it is -1 (automatic): measured per feature (docs/results.md)
   double default_overlap;
+  /// FeatureParams::near_bins when it is -1: the near-goal terms suit the feature (measured)
+  bool near_terms;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -81,9 +83,13 @@ struct FeatureParams
   /// error is then the cells' distances (for display), its L empty. Not with esm.
   bool desired_bins = false;
   /// Histogram features: also compute desired_bins' terms of each image (FeatureResult::H_near,
-  /// g_near) next to the paper's, for a law that switches to them near the goal
-  /// (ControlParams::near_switch). Costs one bins x 6 product per cell. Not with desired_bins.
-  bool near_bins = false;
+  /// g_near) next to the paper's: the convergence rule's step to the goal
+  /// (ConvergenceParams::goal_near) and the law that switches to them near the goal
+  /// (ControlParams::near_switch) use them. Costs one bins x 6 product per cell. 1: on, 0: off,
+  /// -1 (default): the registry's near_terms for the feature (on for intensity, hs and hog; off
+  /// for hs_synth, whose basin the near-goal law shrinks: docs/results.md). With desired_bins,
+  /// whose own terms they are, it changes nothing. Range -1, 0, 1.
+  int near_bins = -1;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
@@ -113,6 +119,8 @@ struct FeatureParams
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
   int effectiveBins() const;
+  /// near_bins, or the registry's near_terms for the feature when it is -1.
+  bool effectiveNearBins() const;
   /// cell_overlap, or the registry's default for the feature when it is -1.
   double effectiveOverlap() const;
 };

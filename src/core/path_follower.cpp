@@ -27,6 +27,14 @@ void PathParams::validate() const
 
 namespace
 {
+/// Path following uses neither the near-goal law nor the positioning convergence rule: no
+/// near-goal terms (they cost a bin Jacobian per cell at every key-frame switch).
+FeatureParams pathFeature(FeatureParams f)
+{
+  f.near_bins = 0;
+  return f;
+}
+
 // Normalised cross-correlation of `band` (at column x0 of `to`) along the same rows of `from`:
 // the best column (sub-pixel), its value, and the best value further than `apart` columns away.
 struct BandMatch
@@ -132,9 +140,10 @@ std::vector<YawEstimate> keyframeYaws(const std::vector<cv::Mat>& keyframes, con
 }
 
 PreparedKeyframes prepareKeyframes(const std::vector<cv::Mat>& keyframes, const std::vector<double>& stamps,
-                                   const FeatureParams& feature, const CameraIntrinsics& camera, bool feedforward,
+                                   const FeatureParams& requested, const CameraIntrinsics& camera, bool feedforward,
                                    PrepareProgress* progress)
 {
+  const FeatureParams feature = pathFeature(requested);
   if (keyframes.empty())
     throw std::invalid_argument("the key-frame set is empty");
   if (feedforward && keyframes.size() > 1 && stamps.size() != keyframes.size())
@@ -172,7 +181,7 @@ PreparedKeyframes prepareKeyframes(const std::vector<cv::Mat>& keyframes, const 
 
 PathFollower::PathFollower(const FeatureParams& feature, const CameraIntrinsics& camera, const ControlParams& control,
                            const PathParams& path, const Pose& T_base_cam)
-  : fparams_(feature), camera_(camera), control_(control), path_(path)
+  : fparams_(pathFeature(feature)), camera_(camera), control_(control), path_(path)
 {
   path_.validate();
   control_.validate();
@@ -195,8 +204,9 @@ void PathFollower::setControl(const ControlParams& control)
   control_ = control;
 }
 
-void PathFollower::setFeatureParams(const FeatureParams& feature)
+void PathFollower::setFeatureParams(const FeatureParams& requested)
 {
+  const FeatureParams feature = pathFeature(requested);
   auto a = Feature::create(feature, camera_), b = Feature::create(feature, camera_);
   if (!keyframes_.empty())
   {

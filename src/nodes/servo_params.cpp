@@ -29,8 +29,6 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hs_saturation_high = required<double>(pnh, "hs_saturation_high");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");
   f.hog_relative_gradient = required<double>(pnh, "hog_relative_gradient");
-  f.validate();
-
   hbvs::ControlParams& c = p.control;
   c.lambda = required<double>(pnh, "gain");
   c.mu = required<double>(pnh, "mu");
@@ -46,6 +44,12 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.damping.decrease = required<double>(pnh, "mu_decrease");
   c.damping.increase = required<double>(pnh, "mu_increase");
   c.near_switch = required<double>(pnh, "near_switch");
+  const std::string law = required<std::string>(pnh, "law");
+  if (law != "hbvs" && law != "paper")
+    throw std::invalid_argument("parameter ~law = '" + law + "': valid are hbvs (the parameters as set), paper (the "
+                                "paper's literal law: hbvs::usePaperLaw)");
+  if (law == "paper")
+    hbvs::usePaperLaw(f, c);
   const std::string robot = required<std::string>(pnh, "robot");
   if (robot != "gantry" && robot != "pioneer")
     throw std::invalid_argument("parameter ~robot = '" + robot + "': valid are gantry, pioneer");
@@ -56,8 +60,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
     // its own law, hbvs::PathFollower).
     c.dof_mask = {false, false, false, false, true, false};
   }
+  f.validate();
   c.validate();
-  hbvs::requestNearTerms(f, c);
 
   hbvs::ConvergenceParams& m = p.convergence;
   m.window = required<int>(pnh, "converged_frames");
@@ -68,6 +72,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.noise_factor = required<double>(pnh, "noise_factor");
   m.goal_linear = required<double>(pnh, "goal_linear");
   m.goal_angular = required<double>(pnh, "goal_angular");
+  m.goal_near = required<bool>(pnh, "goal_near");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
   m.validate();
 

@@ -46,16 +46,17 @@ struct Options
   std::string scene_file;                                   // a scene YAML instead of the single plane
   std::vector<double> start;                                // a fixed initial offset (x y z [m], rx ry rz [deg])
   double max_linear = 0.0, max_angular = 0.0;               // saturation [m/s], [rad/s] (0: none)
-  bool adaptive = false;                                    // adaptive LM damping (DampingParams)
+  bool adaptive = true;                                     // adaptive LM damping (DampingParams), as config/servo.yaml
   double mu_min = 1e-4, mu_max = 1.0, mu_increase = 4.0, engage = 0.01;
   bool hellinger = true;                                    // FeatureParams::hellinger
   int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
   double overlap = -1.0;                                    // FeatureParams::cell_overlap
+  bool paper_law = false;                                  // --law paper: usePaperLaw
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
-  double near_switch = 0.0;                                 // ControlParams::near_switch
+  double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -72,7 +73,7 @@ struct Options
 void usage()
 {
   std::cout << R"(hbvs_study: convergence area of the HBVS methods (paper, section V-B, Fig. 5).
-Options (defaults are the paper's where it gives them):
+Options (the protocol's defaults are the paper's where it gives them; the law's are config/servo.yaml's, --law paper for the paper's):
   --methods a,b,..     features to study (all of --list-methods)
   --list-methods       print the feature registry (name, colour, summary) and exit
   --steps N            noise steps, from 0 to the maximum (10)
@@ -94,11 +95,13 @@ Options (defaults are the paper's where it gives them):
                        --depth 0.8 --steps 1 --runs 1)
   --max-linear V --max-angular W  saturation of the camera twist [m/s], [rad/s] (0: none)
   --damping fixed|adaptive  mu fixed at --mu (the paper's law) or adapted from the cost reached
-                       (AdaptiveDamping, from --mu down to --mu-min) (fixed)
+                       (AdaptiveDamping, from --mu down to --mu-min) (adaptive, the node's default)
   --mu-min M --mu-max M --mu-increase F   bounds and rise factor of the adaptive damping (0.0001, 1, 4)
   --engage F           adapt once the residual is below F x its first value (0.01; 1: from the start)
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
   --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (-1: the feature's)     --bins N (0: the paper's)
+  --law hbvs|paper     hbvs: the options as set; paper: the paper's literal law (disjoint cells, HSV's
+                       hue, e = rho, the current image's matrix, mu fixed, no near switch: usePaperLaw) (hbvs)
   --hue-origin DEG     hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;
                        -1: the desired image's least populated hue; 0: the paper's) (0)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
@@ -107,7 +110,7 @@ Options (defaults are the paper's where it gives them):
                        mean of the current and desired images' (FeatureParams::esm), or per-bin residuals
                        with the desired image's matrix (FeatureParams::desired_bins) (current)
   --near-switch F      below F x the first cost, the twist from the per-bin residual with the desired
-                       image's matrix (ControlParams::near_switch; 0: never) (0)
+                       image's matrix (ControlParams::near_switch; 0: never) (0.001, the node's default)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
@@ -301,7 +304,8 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.damping.engage = o.engage;
   cp.max_angular = o.max_angular;
   cp.near_switch = o.near_switch;
-  requestNearTerms(fp, cp);
+  if (o.paper_law)
+    usePaperLaw(fp, cp);
 }
 
 Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam, const Job& j)
@@ -521,6 +525,13 @@ int main(int argc, char** argv)
         o.pyramid = static_cast<int>(num(next(), "--pyramid"));
       else if (a == "--overlap")
         o.overlap = num(next(), "--overlap");
+      else if (a == "--law")
+      {
+        const std::string l = next();
+        if (l != "hbvs" && l != "paper")
+          throw std::invalid_argument("--law " + l + ": valid are hbvs, paper");
+        o.paper_law = l == "paper";
+      }
       else if (a == "--hue-origin")
         o.hue_origin = num(next(), "--hue-origin");
       else if (a == "--bins")

@@ -43,8 +43,8 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 // From the paper's start (section V-A: 14.4 cm, -17.7 cm, 1.3 cm, -28, -18, -2.4 deg at 0.8 m)
-// on the demo's scene at 640x480 with the demo's settings (config/servo.yaml's defaults, the
-// automatic pyramid level: 160x120, and the adaptive damping near the goal): with the feature's
+// on the demo's scene at 640x480 with config/servo.yaml's law (the automatic pyramid level:
+// 160x120, the adaptive damping and the per-bin law near the goal): with the feature's
 // overlapping cells (cell_overlap -1: 0.5 for these) intensity, hs and hog reach the goal within
 // 300 iterations; with the paper's disjoint cells intensity and hog stall 185-245 mm away
 // (docs/results.md). hs_synth is not claimed here (docs/results.md).
@@ -74,6 +74,7 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
     cp.max_linear = 0.1;
     cp.max_angular = 0.3;
     cp.damping.adaptive = true;
+    cp.near_switch = 1e-3;
     PositioningParams pp;
     pp.max_iterations = 300;
     pp.stop_when_settled = true;

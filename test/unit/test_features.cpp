@@ -488,8 +488,10 @@ TEST_P(DesiredJacobian, MatchesFiniteDifferences)
     EXPECT_GT(ratio, 0.75) << t << " " << names[j];
     EXPECT_LT(ratio, 1.33) << t << " " << names[j];
   }
-  // and without esm nothing is computed
-  EXPECT_EQ(Feature::create(paramsFor(t), cam)->desiredJacobian(0).size(), 0);
+  // and without esm or the near-goal terms nothing is computed
+  FeatureParams plain = paramsFor(t);
+  plain.near_bins = false;
+  EXPECT_EQ(Feature::create(plain, cam)->desiredJacobian(0).size(), 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Esm, DesiredJacobian, ::testing::ValuesIn(histogramFeatureNames()));

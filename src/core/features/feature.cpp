@@ -16,6 +16,7 @@ void FeatureParams::validate() const
     require(bins == 0 || (bins >= 2 && bins <= 256), "bins = " + std::to_string(bins) + ": valid range [2, 256] (0: paper default)");
   requireRange("grid_rows", grid_rows, 1, 64);
   requireRange("grid_cols", grid_cols, 1, 64);
+  require(near_bins >= -1 && near_bins <= 1, "near_bins = " + std::to_string(near_bins) + ": valid -1 (the feature's), 0, 1");
   if (cell_overlap != -1.0)
     requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
   requireAbove("depth", depth, 0.0, 1e6, "m");
@@ -32,8 +33,6 @@ void FeatureParams::validate() const
   requireRange("pyramid_level", pyramid_level, -1, 4);
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
-  if (near_bins && desired_bins)
-    require(false, "near_bins adds desired_bins' terms to the paper's: set one of them");
   if (pyramid_level >= 0)
   {
     const double v = pyramidVariance(pyramid_level);
@@ -91,6 +90,11 @@ CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level)
 int FeatureParams::effectiveBins() const
 {
   return bins > 0 ? bins : featureInfo(type).default_bins;
+}
+
+bool FeatureParams::effectiveNearBins() const
+{
+  return near_bins < 0 ? featureInfo(type).near_terms : near_bins != 0;
 }
 
 double FeatureParams::effectiveOverlap() const

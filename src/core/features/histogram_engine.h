@@ -189,6 +189,7 @@ public:
   HistogramFeature(const FeatureParams& p, const CameraIntrinsics& cam) : Feature(p, cam)
   {
     const int nb = params_.effectiveBins();
+    near_bins_ = params_.effectiveNearBins();
     ax1_.init(nb, M::kCyclic1);
     ax2_.init(M::kJoint ? nb : 1, M::kCyclic2);
     nbins_ = M::kJoint ? nb * nb : nb;
@@ -209,12 +210,12 @@ public:
     pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
-    if (params_.esm || params_.desired_bins || params_.near_bins)
+    if (params_.esm || params_.desired_bins || near_bins_)
     {
       dstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
       rows_.assign(static_cast<size_t>(nbins_), RowSums());
     }
-    if (params_.desired_bins || params_.near_bins)
+    if (params_.desired_bins || near_bins_)
     {
       lstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
       Hc_.assign(n, Matrix6::Zero());
@@ -241,9 +242,9 @@ public:
     {
       wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_], &pad_[k * npad_]);
       textured_[k] = texture(cells_[k]) >= kMinCellTexture;
-      if (params_.esm || params_.desired_bins || params_.near_bins)
+      if (params_.esm || params_.desired_bins || near_bins_)
         binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
-      if (params_.desired_bins || params_.near_bins)
+      if (params_.desired_bins || near_bins_)
       {
         // L* = d sqrt(p*)/dr = dp*/dr / (2 sqrt p*) (0 on empty bins), and the cell's H = L*' L*
         const double* D = &dstar_[k * nbins_ * 6];
@@ -292,7 +293,7 @@ public:
                           &gcoef_[k * nbins_], &pad_[k * npad_], row, valid);
         rho_[k] = rho;
         valid_[k] = static_cast<char>(valid);
-        if (params_.near_bins)
+        if (near_bins_)
           nearTerms(k, valid != 0);
         if (params_.hellinger)
         {
@@ -310,7 +311,7 @@ public:
     out.H.noalias() = out.L.transpose() * out.L;
     out.g.noalias() = out.L.transpose() * out.error;
     out.residual = out.error.squaredNorm();
-    out.has_near = params_.near_bins;
+    out.has_near = near_bins_;
     if (out.has_near)
       sumNearTerms(out.H_near, out.g_near);
   }
@@ -373,7 +374,10 @@ private:
     runCells(cells, out);
     sumNearTerms(out.H, out.g);
     out.residual = out.cost;  // the squared norm of the per-bin residual
-    out.has_near = false;
+    // these are the near-goal terms themselves (NearGoalSwitch, goalCostBound)
+    out.H_near = out.H;
+    out.g_near = out.g;
+    out.has_near = true;
   }
 
   /// Cell k's per-bin residual e = sqrt(p) - sqrt(p*) (p_ holds its histogram) against L*: gc_[k] =
@@ -674,6 +678,7 @@ private:
   std::vector<double> rho_;     // per cell: its distance (the cost's terms, summed in order)
   std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
+  bool near_bins_ = false;      // FeatureParams::effectiveNearBins
   std::vector<double> lstar_;   // desired_bins, near_bins: per cell, d sqrt(p*)/dr (bins x 6, row-major)
   std::vector<Matrix6> Hc_;     // desired_bins: per cell, L*' L* of its bins
   std::vector<Vector6> gc_;     // desired_bins: per cell, L*' e this frame
