@@ -12,7 +12,8 @@
   <arg name="height" default="480"/>
   <arg name="gain" default="5.0"/>
   <arg name="blur_sigma" default="6.0"/>
-  <arg name="damping" default="adaptive"/>
+  <arg name="damping" default="adaptive"/>     <!-- config/servo.yaml's -->
+  <arg name="law" default="hbvs"/>            <!-- hbvs: config/servo.yaml's law; paper: the paper's literal law -->
   <arg name="pyramid_level" default="-1"/>     <!-- -1: automatic (config/servo.yaml's); 0: full resolution -->
   <arg name="parallel_cells" default="false"/>
   <arg name="interaction_matrix" default="current"/>  <!-- current | esm | desired_bins -->
@@ -31,6 +32,7 @@
     <param name="gain" value="$(arg gain)"/>
     <param name="blur_sigma" value="$(arg blur_sigma)"/>
     <param name="damping" value="$(arg damping)"/>
+    <param name="law" value="$(arg law)"/>
     <param name="pyramid_level" value="$(arg pyramid_level)"/>
     <param name="parallel_cells" value="$(arg parallel_cells)"/>
     <param name="interaction_matrix" value="$(arg interaction_matrix)"/>
