@@ -65,6 +65,17 @@ void expectMatchesFiniteDifferences(Feature& f, const Scene& s, const CameraIntr
     EXPECT_LT(ratio, 1.33) << label << " " << names[k];
   }
 }
+/// The desired image at hbvs_test::desiredPose and the current one 1-2 cm / 1-2 deg from it, where the
+/// derivative checks compare; returns the current pose.
+Pose renderDerivativeCheck(const Scene& s, const CameraIntrinsics& cam, cv::Mat& dimg, cv::Mat& cimg)
+{
+  const Pose desired = hbvs_test::desiredPose();
+  const Pose current = desired * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg);
+  Renderer r;
+  r.render(s, cam, desired, CV_32FC3, dimg);
+  r.render(s, cam, current, CV_32FC3, cimg);
+  return current;
+}
 }  // namespace
 
 TEST(Histograms, NormalisedInEveryCell)
@@ -214,12 +225,8 @@ TEST_P(InteractionMatrix, MatchesFiniteDifferences)
   const std::string t = GetParam();
   const CameraIntrinsics cam = hbvs_test::camera();
   const Scene s = hbvs_test::planeScene();
-  const Pose desired = hbvs_test::desiredPose();
-  const Pose current = desired * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg);
-  Renderer r;
   cv::Mat dimg, cimg;
-  r.render(s, cam, desired, CV_32FC3, dimg);
-  r.render(s, cam, current, CV_32FC3, cimg);
+  const Pose current = renderDerivativeCheck(s, cam, dimg, cimg);
   auto f = Feature::create(paramsFor(t), cam);
   f->setDesired(dimg);
   Eigen::MatrixXd L;
@@ -252,12 +259,8 @@ TEST_P(InteractionMatrixOnAPyramidLevel, MatchesFiniteDifferences)
   const std::string t = GetParam();
   const CameraIntrinsics cam = hbvs_test::camera(640, 480);
   const Scene s = hbvs_test::planeScene("textures/coffee.png", 1200.0);
-  const Pose desired = hbvs_test::desiredPose();
-  const Pose current = desired * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg);
-  Renderer r;
   cv::Mat dimg, cimg;
-  r.render(s, cam, desired, CV_32FC3, dimg);
-  r.render(s, cam, current, CV_32FC3, cimg);
+  const Pose current = renderDerivativeCheck(s, cam, dimg, cimg);
   FeatureParams p = paramsFor(t);
   p.blur_sigma = 4.0;
   p.pyramid_level = 1;
@@ -571,18 +574,16 @@ TEST(HsSynth, HueCutKeepsTheInteractionMatrixOnARedScene)
 {
   // retina.jpg is red: ~80 % of its saturated pixels lie within 20 deg of HSV's hue origin, where
   // (H + S) / 2 jumps by half the gray range. Cut at the desired image's least populated hue
-  // (the default), the synthesised image has no jump there and the interaction matrix matches the
-  // finite differences. (The jumps barely change the local derivative, they put false minima into
-  // the cost: gtest PaperStart shows the closed loop.)
+  // (hs_synth_hue_origin -1), the synthesised image has no jump there and the interaction matrix
+  // matches the finite differences. (The jumps barely change the local derivative, they put false
+  // minima into the cost: docs/results.md.)
   const CameraIntrinsics cam = hbvs_test::camera();
   const Scene s = hbvs_test::planeScene("textures/retina.jpg");
-  const Pose desired = hbvs_test::desiredPose();
-  const Pose current = desired * poseFromXyzRpy(0.01, -0.008, 0.02, 1.5 * kDeg, -1.0 * kDeg, 2.0 * kDeg);
-  Renderer r;
   cv::Mat dimg, cimg;
-  r.render(s, cam, desired, CV_32FC3, dimg);
-  r.render(s, cam, current, CV_32FC3, cimg);
-  auto f = Feature::create(paramsFor("hs_synth"), cam);
+  const Pose current = renderDerivativeCheck(s, cam, dimg, cimg);
+  FeatureParams cut = paramsFor("hs_synth");
+  cut.hs_synth_hue_origin = -1.0;
+  auto f = Feature::create(cut, cam);
   f->setDesired(dimg);
   FeatureResult res;
   f->compute(cimg, res);
