@@ -178,7 +178,9 @@ class TestBadInput(unittest.TestCase):
         n.send(self.shifted, n=1)
         n.cmds = []
         t0 = time.time()
-        while time.time() - t0 < 3.0 and not (n.status and n.status.state == ServoStatus.FAULT):
+        # the zero twist and the status come on two topics: either may arrive first
+        while time.time() - t0 < 3.0 and not (n.status and n.status.state == ServoStatus.FAULT and n.cmds
+                                               and is_zero(n.cmds[-1])):
             time.sleep(0.05)
         self.assertEqual(n.status.state, ServoStatus.FAULT)
         self.assertIn('no image', n.status.message)
