@@ -181,12 +181,11 @@ public:
   /// Mean residual e^T e over the window divided by the noise estimate (half the mean squared
   /// frame-to-frame change of e); infinite for a residual that does not move at all.
   double noiseRatio() const { return noise_ratio_; }
-  /// The translation [m] and rotation [rad] norms of gaussNewtonStep averaged over the window.
+  /// The translation [m] and rotation [rad] norms of the step the rule judges (gaussNewtonStep of
+  /// the per-bin terms with ConvergenceParams::goal_near, else of the cell distances') averaged
+  /// over the window.
   double goalLinear() const { return goal_linear_; }
   double goalAngular() const { return goal_angular_; }
-  /// The same from the per-bin terms (ConvergenceParams::goal_near; 0 when the feature has none).
-  double goalNearLinear() const { return near_linear_; }
-  double goalNearAngular() const { return near_angular_; }
   /// Mean residual e^T e over the window divided by that of the first update after a reset.
   double relativeResidual() const { return relative_; }
   const ConvergenceParams& params() const { return params_; }
@@ -197,8 +196,6 @@ private:
   Twist v_ring_[64];
   Vector6 s_ring_[64];
   Vector6 s_sum_ = Vector6::Zero();
-  Vector6 n_ring_[64];
-  Vector6 n_sum_ = Vector6::Zero();
   double r_ring_[64] = {0}, d_ring_[64] = {0};
   double r_sum_ = 0.0, d_sum_ = 0.0;
   Eigen::VectorXd previous_;
@@ -206,6 +203,6 @@ private:
   ServoOutcome outcome_ = ServoOutcome::Running;
   char reason_[256] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
-         goal_angular_ = 0.0, near_linear_ = 0.0, near_angular_ = 0.0;
+         goal_angular_ = 0.0;
 };
 }  // namespace hbvs

@@ -3,7 +3,6 @@
 #include "hbvs/feature.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 
 #include <cmath>
 #include <stdexcept>
@@ -252,12 +251,11 @@ void ConvergenceMonitor::reset()
 {
   v_sum_.setZero();
   s_sum_.setZero();
-  n_sum_.setZero();
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
   reason_[0] = '\0';
-  unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = near_linear_ = near_angular_ = 0.0;
+  unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = 0.0;
   relative_ = 1.0;
 }
 
@@ -283,23 +281,20 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   if (count_ == 0)
     first_ = r.residual;
   // Running means of the last `window` frames (image noise makes single frames jitter).
-  Vector6 step = gaussNewtonStep(r, mask);  // one solve serves the explained fraction and the goal test
+  Vector6 step = gaussNewtonStep(r, mask);  // serves the explained fraction (and the goal test without per-bin terms)
   unexplained_ = unexplainedFromStep(r, step);
+  // The step to the goal that the rule judges: the per-bin one where the feature has it (goal_near),
+  // else the cell distances'.
+  const bool per_bin = params_.goal_near && r.has_near;
+  if (per_bin)
+    step = gaussNewtonStep(r.H_near, r.g_near, mask);
   if (!step.allFinite())
     step.setConstant(1e9);  // unobservable: never at the goal, and the window stays finite
-  Vector6 near_step = Vector6::Zero();
-  if (params_.goal_near && r.has_near)
-  {
-    near_step = gaussNewtonStep(r.H_near, r.g_near, mask);
-    if (!near_step.allFinite())
-      near_step.setConstant(1e9);
-  }
   const int w = params_.window;
   const double oldest = count_ == w ? r_ring_[next_] : (count_ > 0 ? r_ring_[0] : r.residual);
   if (count_ == w)
   {
     s_sum_ -= s_ring_[next_];
-    n_sum_ -= n_ring_[next_];
     v_sum_ -= v_ring_[next_];
     r_sum_ -= r_ring_[next_];
     d_sum_ -= d_ring_[next_];
@@ -309,8 +304,6 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   v_ring_[next_] = v;
   s_ring_[next_] = step;
   s_sum_ += step;
-  n_ring_[next_] = near_step;
-  n_sum_ += near_step;
   r_ring_[next_] = r.residual;
   d_ring_[next_] = change;
   v_sum_ += v;
@@ -321,9 +314,6 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   const Vector6 mean_step = s_sum_ / count_;
   goal_linear_ = mean_step.head<3>().norm();
   goal_angular_ = mean_step.tail<3>().norm();
-  const Vector6 mean_near = n_sum_ / count_;
-  near_linear_ = mean_near.head<3>().norm();
-  near_angular_ = mean_near.tail<3>().norm();
   const double noise = d_sum_ / count_, resid = r_sum_ / count_;
   noise_ratio_ = noise > 0.0 ? resid / noise : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   relative_ = first_ > 0.0 ? resid / first_ : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
@@ -335,19 +325,14 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
     return outcome_ = ServoOutcome::Running;
   const bool at_noise = r.error_is_residual && params_.noise_factor > 0.0 && noise_ratio_ <= params_.noise_factor;
   const bool low = relative_ <= params_.max_relative_residual || at_noise;
-  // (b) with the per-bin step where the feature has one (goal_near), else the cell distances'
-  const bool per_bin = params_.goal_near && r.has_near;
-  const double left_linear = per_bin ? near_linear_ : goal_linear_;
-  const double left_angular = per_bin ? near_angular_ : goal_angular_;
-  const bool near = left_linear <= params_.goal_linear && left_angular <= params_.goal_angular;
-  if (low && near)
+  if (low && goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular)
     return outcome_ = ServoOutcome::Converged;
   if (low && per_bin)
     std::snprintf(reason_, sizeof(reason_),
                   "the motion settled but the undamped Gauss-Newton step of the per-bin residual says %.3g mm and "
                   "%.3g deg remain (goal tolerance %.3g mm, %.3g deg): short of the goal where the cost is flat, or "
                   "held by the damping in a weak direction",
-                  1e3 * near_linear_, near_angular_ * 180.0 / M_PI, 1e3 * params_.goal_linear,
+                  1e3 * goal_linear_, goal_angular_ * 180.0 / M_PI, 1e3 * params_.goal_linear,
                   params_.goal_angular * 180.0 / M_PI);
   else if (!low)
     std::snprintf(reason_, sizeof(reason_),

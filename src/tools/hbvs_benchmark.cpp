@@ -33,16 +33,22 @@ const hbvs::Scene& scene()
 
 // The node's blur at 640x480 (config/servo.yaml's blur_sigma, the one source of the defaults),
 // scaled with the image width so that every size sees the same scene detail.
+const YAML::Node& servoDefaults()
+{
+  static const YAML::Node y = YAML::LoadFile(dataDir() + "/../config/servo.yaml");
+  return y;
+}
+
 double defaultBlur640()
 {
-  static const double b = YAML::LoadFile(dataDir() + "/../config/servo.yaml")["blur_sigma"].as<double>();
+  static const double b = servoDefaults()["blur_sigma"].as<double>();
   return b;
 }
 
 // ... and its cell overlap (-1: each feature's default).
 double defaultOverlap()
 {
-  static const double o = YAML::LoadFile(dataDir() + "/../config/servo.yaml")["cell_overlap"].as<double>();
+  static const double o = servoDefaults()["cell_overlap"].as<double>();
   return o;
 }
 

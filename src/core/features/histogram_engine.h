@@ -374,7 +374,7 @@ private:
     runCells(cells, out);
     sumNearTerms(out.H, out.g);
     out.residual = out.cost;  // the squared norm of the per-bin residual
-    // these are the near-goal terms themselves (NearGoalSwitch, goalCostBound)
+    // these are the near-goal terms themselves (NearGoalSwitch, the convergence rule's step)
     out.H_near = out.H;
     out.g_near = out.g;
     out.has_near = true;

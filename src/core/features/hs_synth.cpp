@@ -15,7 +15,6 @@ struct HsSynthModel : IntensityModel
   cv::Mat bgr_, hue_, sat_, val_;
   double origin_ = 0.0;     // hue at the cut of the circle [deg]
   bool choose_ = false;     // the next prepared image is the desired one: choose origin_ from it
-  double hist_[36] = {0};
 
   void onDesired() { choose_ = true; }
 
@@ -23,7 +22,7 @@ struct HsSynthModel : IntensityModel
   /// (saturation-weighted, smoothed over its two neighbours): few pixels at the jump.
   double emptiestHue(const FeatureParams& p)
   {
-    std::fill(hist_, hist_ + 36, 0.0);
+    double hist[36] = {0};
     for (int r = 0; r < hue_.rows; ++r)
     {
       const float* h = hue_.ptr<float>(r);
@@ -31,7 +30,7 @@ struct HsSynthModel : IntensityModel
       for (int c = 0; c < hue_.cols; ++c)
       {
         double ds;
-        hist_[std::min(35, std::max(0, static_cast<int>(h[c] / 10.0f)))] +=
+        hist[std::min(35, std::max(0, static_cast<int>(h[c] / 10.0f)))] +=
             smoothstep(s[c], p.hs_saturation_low, p.hs_saturation_high, ds);
       }
     }
@@ -39,7 +38,7 @@ struct HsSynthModel : IntensityModel
     double lowest = 0.0;
     for (int i = 0; i < 36; ++i)
     {
-      const double m = hist_[(i + 35) % 36] + hist_[i] + hist_[(i + 1) % 36];
+      const double m = hist[(i + 35) % 36] + hist[i] + hist[(i + 1) % 36];
       if (i == 0 || m < lowest)
       {
         lowest = m;
