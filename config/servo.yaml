@@ -23,6 +23,10 @@ hs_saturation_low: 0.05  # hs, hs_synth: hue is weighted by a smoothstep of satu
 hs_saturation_high: 0.2  # ... 1 above this
 hs_synth_hue_origin: 0.0 # hs_synth: where the hue circle is cut for (H + S) / 2 [deg]; 0: the paper's (HSV's
                          # origin); -1: the desired image's least populated hue (scene-dependent: docs/results.md)
+hs_dark: 0.0             # hs: pixel weights fade out below this x the image's mean value (1 above 3x); 0: the paper's
+                         # (0.2 wins under falling light, stops at false minima elsewhere: docs/results.md)
+hs_synth_dark: 0.0       # hs_synth: hue and saturation fade out below this x the image's mean value (1 above 3x);
+                         # 0: the paper's (H + S) / 2 (0.2 settles faster on chelsea, false successes at 20 deg: docs/results.md)
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
 hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 law: hbvs                # hbvs: the parameters as set here; paper: the paper's literal law for reproductions

@@ -109,6 +109,26 @@ struct FeatureParams
   /// brings hs_synth home from the paper's start, and stalls a loop on coffee.png that 0 brings
   /// home). Range -1 or [0, 360).
   double hs_synth_hue_origin = 0.0;
+  /// hs: dark pixels count as colourless. HSV's hue and saturation divide by the pixel's chroma
+  /// and value, so at dark pixels one gray level of rounding moves them by several bins: the 8-bit
+  /// camera's rounding then biases and roughens the cost, most of all when the light falls (with
+  /// float images the same runs end exactly at the goal). With hs_dark = d > 0 a pixel's weight
+  /// is also a smoothstep of its value V, 0 below d x the image's mean V and 1 above 3 d x it (with
+  /// its derivative in the interaction matrix). Relative to the mean: a global illumination gain
+  /// changes nothing. 0 (default): the paper's weights (0.2 wins under falling light and loses
+  /// on other scenes, where the servo then stops at a false minimum: docs/results.md). Range [0, 0.3].
+  double hs_dark = 0.0;
+  /// hs_synth: dark pixels count as gray. HSV's saturation (max - min) / max and hue divide by the
+  /// pixel's value and chroma, so at dark pixels a small change of colour (the texture moving by a
+  /// fraction of a pixel) moves (H + S) / 2 by many gray levels: the synthesised image is steep and
+  /// strongly curved there, the cost is rough near the goal, and the servo wanders a few tenths of
+  /// a millimetre around it instead of settling (hbvs_study --trace; not the 8-bit rounding: with
+  /// --float images it is no better). With hs_synth_dark = d > 0, hue and saturation are weighted by
+  /// a smoothstep of the value V, 0 below d x the image's mean V and 1 above 3 d x it: relative to
+  /// the mean, so a global illumination gain changes nothing. 0 (default): the paper's (H + S) / 2
+  /// (0.2 settles faster on the tuning scene and stops at the narrow field of view's valley, called
+  /// converged there: docs/results.md). Range [0, 0.3].
+  double hs_synth_dark = 0.0;
   /// hog: pixels whose gradient norm is below max(hog_min_gradient, hog_relative_gradient x the
   /// mean gradient norm of the image's grid) are ignored: their orientation is noise and its
   /// derivative ~1/|grad|. The relative part scales with the illumination, so that a global

@@ -53,6 +53,8 @@ struct Options
   double overlap = -1.0;                                    // FeatureParams::cell_overlap
   bool paper_law = false;                                  // --law paper: usePaperLaw
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
+  double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
+  double hs_synth_dark = 0.0;                               // FeatureParams::hs_synth_dark
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
@@ -68,6 +70,7 @@ struct Options
   int shard = 0, shards = 1;
   std::string csv;
   bool progress = true;
+  bool float_images = false;  // render 32-bit float images: no 8-bit rounding
 };
 
 void usage()
@@ -104,6 +107,10 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        hue, e = rho, the current image's matrix, mu fixed, no near switch: usePaperLaw) (hbvs)
   --hue-origin DEG     hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;
                        -1: the desired image's least populated hue; 0: the paper's) (0)
+  --hs-dark F          hs: pixel weights fade out below F x the image's mean value
+                       (FeatureParams::hs_dark; 0: the paper's) (0)
+  --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value
+                       (FeatureParams::hs_synth_dark; 0: the paper's) (0)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
                        which is full resolution for blurs under ~2.2 px; 0: full resolution) (-1)
   --matrix current|esm|desired_bins  the interaction matrix at the current image (the paper's), the
@@ -114,6 +121,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
+  --float              render 32-bit float images instead of an 8-bit camera's (no rounding: what the
+                       camera's quantisation costs, e.g. under --illumination)
   --success-t M        success threshold on the final translation error [m] (0.001)
   --success-r DEG      ... and rotation error [deg] (0.5)
   --max-iterations N   (400; a run also stops when its mean velocity settles)
@@ -290,6 +299,8 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.grid_cols = o.grid_cols;
   fp.cell_overlap = o.overlap;
   fp.hs_synth_hue_origin = o.hue_origin;
+  fp.hs_dark = o.hs_dark;
+  fp.hs_synth_dark = o.hs_synth_dark;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
   fp.esm = o.esm;
@@ -341,6 +352,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
   pp.stop_when_settled = true;
+  if (o.float_images)
+    pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
       o.illumination ? 1.0 - (1.0 - o.illumination_last) * (o.steps > 1 ? double(j.step) / (o.steps - 1) : 1.0) : 1.0;
   pp.effects.illumination = r.illumination;
@@ -534,6 +547,10 @@ int main(int argc, char** argv)
       }
       else if (a == "--hue-origin")
         o.hue_origin = num(next(), "--hue-origin");
+      else if (a == "--hs-dark")
+        o.hs_dark = num(next(), "--hs-dark");
+      else if (a == "--hs-synth-dark")
+        o.hs_synth_dark = num(next(), "--hs-synth-dark");
       else if (a == "--bins")
         o.bins = static_cast<int>(num(next(), "--bins"));
       else if (a == "--trace")
@@ -578,6 +595,8 @@ int main(int argc, char** argv)
       }
       else if (a == "--csv")
         o.csv = next();
+      else if (a == "--float")
+        o.float_images = true;
       else if (a == "--no-progress")
         o.progress = false;
       else

@@ -596,3 +596,45 @@ TEST(HsSynth, HueCutKeepsTheInteractionMatrixOnARedScene)
     EXPECT_THROW(Feature::create(p, cam), std::invalid_argument) << bad;
   }
 }
+
+TEST(Colour, DarkPixelWeightIsIlluminationInvariantAndKeepsTheInteractionMatrix)
+{
+  // hs_dark / hs_synth_dark fade hue and saturation out at dark pixels, relative to the image's mean
+  // value: the desired image at half its brightness gives the same histograms (float images: no
+  // rounding), the weight changes the histograms of the test scene (it has dark parts), and the
+  // interaction matrix still matches the finite differences.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  cv::Mat dimg, cimg;
+  const Pose current = renderDerivativeCheck(s, cam, dimg, cimg);
+  for (const std::string t : {"hs", "hs_synth"})
+  {
+    FeatureParams dark = paramsFor(t), plain_params = paramsFor(t);
+    (t == "hs" ? dark.hs_dark : dark.hs_synth_dark) = 0.2;
+    plain_params.hs_dark = plain_params.hs_synth_dark = 0.0;
+    auto f = Feature::create(dark, cam);
+    f->setDesired(dimg);
+    FeatureResult res;
+    f->compute(0.5 * dimg, res);
+    EXPECT_EQ(res.valid_cells, f->size()) << t;
+    EXPECT_LT(res.cost, 1e-9) << t;
+    auto plain = Feature::create(plain_params, cam);
+    plain->setDesired(dimg);
+    double moved = 0.0;
+    for (int k = 0; k < f->size(); ++k)
+    {
+      const std::vector<double> a = f->desiredHistogram(k), b = plain->desiredHistogram(k);
+      for (size_t i = 0; i < a.size(); ++i)
+        moved += 0.5 * std::abs(a[i] - b[i]);
+    }
+    EXPECT_GT(moved / f->size(), 0.01) << t;  // mean share of a cell's mass that moved bin
+    f->compute(cimg, res);
+    expectMatchesFiniteDifferences(*f, s, cam, current, dimg, res.L, t + " dark");
+    for (double bad : {-0.1, 0.31, std::nan("")})
+    {
+      FeatureParams p = paramsFor(t);
+      (t == "hs" ? p.hs_dark : p.hs_synth_dark) = bad;
+      EXPECT_THROW(Feature::create(p, cam), std::invalid_argument) << t << " " << bad;
+    }
+  }
+}

@@ -25,6 +25,8 @@ void FeatureParams::validate() const
   requireRange("hs_saturation_high", hs_saturation_high, 0.0, 1.0);
   require(hs_synth_hue_origin == -1.0 || (hs_synth_hue_origin >= 0.0 && hs_synth_hue_origin < 360.0),
           "hs_synth_hue_origin = " + showNumber(hs_synth_hue_origin) + ": valid -1 (automatic) or [0, 360) deg");
+  requireRange("hs_dark", hs_dark, 0.0, 0.3);
+  requireRange("hs_synth_dark", hs_synth_dark, 0.0, 0.3);
   require(hs_saturation_low < hs_saturation_high, "hs_saturation_low/high = " + showNumber(hs_saturation_low) + "/" +
                                                       showNumber(hs_saturation_high) + ": need low < high");
   requireRange("hellinger_epsilon", hellinger_epsilon, 0.0, 1.0);

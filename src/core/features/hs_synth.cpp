@@ -67,20 +67,25 @@ struct HsSynthModel : IntensityModel
       choose_ = false;
     }
     const float origin = static_cast<float>(origin_);
+    // hs_synth_dark: the value's smoothstep from d to 3 d times the image's mean value (1: off).
+    const double dark_low = p.hs_synth_dark > 0.0 ? p.hs_synth_dark * cv::mean(val_)[0] : 0.0;
+    const bool dark = dark_low > 0.0;
     gray_.create(hue_.size(), CV_32FC1);
     for (int r = 0; r < gray_.rows; ++r)
     {
       const float* h = hue_.ptr<float>(r);
       const float* s = sat_.ptr<float>(r);
+      const float* v = val_.ptr<float>(r);
       float* g = gray_.ptr<float>(r);
       for (int c = 0; c < gray_.cols; ++c)
       {
         double ds;
-        const double w = smoothstep(s[c], p.hs_saturation_low, p.hs_saturation_high, ds);
+        const double wv = dark ? smoothstep(v[c], dark_low, 3.0 * dark_low, ds) : 1.0;
+        const double w = wv * smoothstep(s[c], p.hs_saturation_low, p.hs_saturation_high, ds);
         float hue = h[c] - origin;
         if (hue < 0.0f)
           hue += 360.0f;
-        g[c] = static_cast<float>(0.5 * (w * hue * (255.0 / 360.0) + 255.0 * s[c]));
+        g[c] = static_cast<float>(0.5 * (w * hue * (255.0 / 360.0) + 255.0 * wv * s[c]));
       }
     }
     centralDiff(gray_, du_, dv_);

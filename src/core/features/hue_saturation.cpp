@@ -9,11 +9,13 @@ namespace features
 {
 namespace
 {
-/// v1 = H Nh / 360 (cyclic), v2 = S (Ns - 1), w = smoothstep(S): hue is meaningless at low saturation.
+/// v1 = H Nh / 360 (cyclic), v2 = S (Ns - 1), w = smoothstep(S): hue is meaningless at low saturation
+/// (times smoothstep(V) with hs_dark: hue and saturation are rounding noise at dark pixels).
 struct HsModel
 {
   static constexpr bool kJoint = true, kWeighted = true, kFlow = false, kCyclic1 = true, kCyclic2 = false;
-  cv::Mat tmp_, bgr_, hue_, sat_, val_, hu_, hv_, su_, sv_;
+  cv::Mat tmp_, bgr_, hue_, sat_, val_, hu_, hv_, su_, sv_, vu_, vv_;
+  double vlo = 0, vhi = 0;
   std::vector<float> kernel_;
   double kh = 0, ks = 0, fx = 0, fy = 0, nh = 0, slo = 0, shi = 0;
 
@@ -31,12 +33,20 @@ struct HsModel
     bgrToHsv(bgr_, hue_, sat_, val_);
     centralDiffCyclic(hue_, hu_, hv_, 360.f);
     centralDiff(sat_, su_, sv_);
+    // FeatureParams::hs_dark: the weight fades out with the value, from 1 at 3 d x the image's mean
+    // value to 0 at d x it (relative: a global illumination gain changes nothing).
+    vlo = p.hs_dark * cv::mean(val_)[0];
+    vhi = 3.0 * vlo;
+    if (vlo > 0.0)
+      centralDiff(val_, vu_, vv_);
   }
   inline bool value(int r, int c, double& v1, double& v2, double& w) const
   {
     const double s = sat_.ptr<float>(r)[c];
     double ds;
     w = smoothstep(s, slo, shi, ds);
+    if (vlo > 0.0)
+      w *= smoothstep(val_.ptr<float>(r)[c], vlo, vhi, ds);
     if (w <= 0.0)
       return false;
     v1 = kh * hue_.ptr<float>(r)[c];
@@ -49,15 +59,22 @@ struct HsModel
   {
     const double hu = hu_.ptr<float>(r)[c], hv = hv_.ptr<float>(r)[c];
     const double su = su_.ptr<float>(r)[c], sv = sv_.ptr<float>(r)[c];
-    double ds;
-    smoothstep(sat_.ptr<float>(r)[c], slo, shi, ds);
+    double ds, dv = 0.0;
+    double ws = smoothstep(sat_.ptr<float>(r)[c], slo, shi, ds), wv = 1.0;
+    if (vlo > 0.0)
+      wv = smoothstep(val_.ptr<float>(r)[c], vlo, vhi, dv);
     // eq. (21): L_H = -(grad_x H Lx + grad_y H Ly), L_S likewise; chained through the bin maps.
     d1.a = -kh * fx * hu;
     d1.b = -kh * fy * hv;
     d2.a = -ks * fx * su;
     d2.b = -ks * fy * sv;
-    dw.a = -ds * fx * su;
-    dw.b = -ds * fy * sv;
+    dw.a = -ds * wv * fx * su;
+    dw.b = -ds * wv * fy * sv;
+    if (vlo > 0.0)
+    {
+      dw.a -= ws * dv * fx * vu_.ptr<float>(r)[c];
+      dw.b -= ws * dv * fy * vv_.ptr<float>(r)[c];
+    }
   }
 };
 }  // namespace
