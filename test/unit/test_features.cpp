@@ -1,3 +1,4 @@
+#include "hbvs/bspline.h"
 #include "hbvs/feature.h"
 #include "hbvs/control_law.h"
 #include "hbvs/image_ops.h"
@@ -98,6 +99,46 @@ TEST(Histograms, NormalisedInEveryCell)
       for (double v : p)
         EXPECT_GE(v, 0.0);
     }
+  }
+}
+
+TEST(Histograms, OverlappingCellsMatchTheirPixels)
+{
+  // Overlapping cells take their histograms from the blocks their edges cut the image into: each
+  // cell's histogram must still be that of its own pixels (eq. 7 with the B-spline of eq. 16),
+  // computed here pixel by pixel on an unblurred float image.
+  const CameraIntrinsics cam = hbvs_test::camera(160, 120);
+  cv::Mat img(cam.height, cam.width, CV_32FC1);
+  cv::RNG rng(7);
+  rng.fill(img, cv::RNG::UNIFORM, 0.0, 255.0);
+  for (double overlap : {0.5, 0.3, 0.0})
+  {
+    FeatureParams p = paramsFor("intensity");
+    p.blur_sigma = 0.0;
+    p.pyramid_level = 0;
+    p.cell_overlap = overlap;
+    auto f = Feature::create(p, cam);
+    f->setDesired(img);
+    const int nb = featureInfo("intensity").default_bins;
+    double worst = 0.0;
+    for (int k = 0; k < f->size(); ++k)
+    {
+      const cv::Rect rc = f->cells()[k];
+      std::vector<double> ref(nb, 0.0);
+      for (int r = rc.y; r < rc.y + rc.height; ++r)
+        for (int c = rc.x; c < rc.x + rc.width; ++c)
+        {
+          // the value as the feature stores it (float)
+          const float v = static_cast<float>(img.at<float>(r, c) * ((nb - 1) / 255.0));
+          const SplineWeights s = splineWeights(v);
+          for (int a = 0; a < 3; ++a)
+            ref[std::min(std::max(s.i0 + a, 0), nb - 1)] += s.w[a] / rc.area();
+        }
+      const std::vector<double> got = f->desiredHistogram(k);
+      for (int i = 0; i < nb; ++i)
+        worst = std::max(worst, std::abs(got[i] - ref[i]));
+    }
+    EXPECT_LT(worst, 1e-12) << overlap;
   }
 }
 

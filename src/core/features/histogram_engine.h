@@ -44,6 +44,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -210,6 +211,8 @@ public:
     pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
+    if (params_.effectiveOverlap() > 0.0)
+      makeBlocks();
     if (params_.esm || params_.desired_bins || near_bins_)
     {
       dstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
@@ -238,9 +241,10 @@ public:
     notifyDesired(model_, 0);
     model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     fillValues();
+    fillBlocks();
     for (size_t k = 0; k < cells_.size(); ++k)
     {
-      wstar_[k] = histogram(cells_[k], &pstar_[k * nbins_], &pad_[k * npad_]);
+      wstar_[k] = cellHistogram(static_cast<int>(k), &pstar_[k * nbins_], &pad_[k * npad_]);
       textured_[k] = texture(cells_[k]) >= kMinCellTexture;
       if (params_.esm || params_.desired_bins || near_bins_)
         binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
@@ -275,6 +279,7 @@ public:
     out.valid_cells = 0;
     out.cost = 0.0;
     fillValues();
+    fillBlocks();
     if (params_.desired_bins)
     {
       computeDesiredBins(out);
@@ -289,7 +294,7 @@ public:
       {
         Vector6 row;
         int valid = 0;
-        double rho = cell(cells_[k], &pstar_[k * nbins_], textured_[k] ? wstar_[k] : 0.0, &p_[k * nbins_],
+        double rho = cell(static_cast<int>(k), &pstar_[k * nbins_], textured_[k] ? wstar_[k] : 0.0, &p_[k * nbins_],
                           &gcoef_[k * nbins_], &pad_[k * npad_], row, valid);
         rho_[k] = rho;
         valid_[k] = static_cast<char>(valid);
@@ -363,7 +368,7 @@ private:
     const auto cells = [&](const cv::Range& range) {
       for (int k = range.start; k < range.end; ++k)
       {
-        const double W = histogram(cells_[k], &p_[k * nbins_], &pad_[k * npad_]);
+        const double W = cellHistogram(k, &p_[k * nbins_], &pad_[k * npad_]);
         const bool valid = W > 1e-9 && textured_[k] && wstar_[k] > 1e-9;
         const double rho = nearTerms(k, valid);
         rho_[k] = rho;
@@ -464,10 +469,11 @@ private:
   }
 
   /// Pass 1: p(i) = 1/W sum w phi(v - i), accumulated on the padded grid `pad` (npad_), then
-  /// folded onto the bins (clamped axes onto their end bins, cyclic ones around). Returns W.
-  double histogram(const cv::Rect& rc, double* p, double* pad) const
+  /// folded onto the bins (clamped axes onto their end bins, cyclic ones around).
+  /// accumulate: adds the B-spline votes of the pixels of rc into the padded bin grid `pad` (not cleared);
+  /// returns their total weight W.
+  double accumulate(const cv::Rect& rc, double* pad) const
   {
-    std::fill(pad, pad + npad_, 0.0);
     double W = 0.0;
     const int np2 = np2_;
     for (int r = rc.y; r < rc.y + rc.height; ++r)
@@ -502,8 +508,14 @@ private:
         }
       }
     }
+    return W;
+  }
+
+  /// Folds the padded grid onto the bins (cyclic or clamped axes) and normalises by W into p.
+  void fold(const double* pad, double W, double* p) const
+  {
     std::fill(p, p + nbins_, 0.0);
-    const int n1p = npad_ / np2, n2 = ax2_.n;
+    const int np2 = np2_, n1p = npad_ / np2, n2 = ax2_.n;
     for (int a = 0; a < n1p; ++a)
       for (int b = 0; b < np2; ++b)
         p[ax1_(a - 1) * n2 + (M::kJoint ? ax2_(b - 1) : 0)] += pad[a * np2 + b];
@@ -513,15 +525,107 @@ private:
       for (int i = 0; i < nbins_; ++i)
         p[i] *= inv;
     }
+  }
+
+  /// The normalised histogram p of rc through the padded grid `pad` (scratch of npad_); returns W.
+  double histogram(const cv::Rect& rc, double* p, double* pad) const
+  {
+    std::fill(pad, pad + npad_, 0.0);
+    const double W = accumulate(rc, pad);
+    fold(pad, W, p);
+    return W;
+  }
+
+  /// Overlapping cells: the grid of blocks that the cells' edges cut the image into; each cell is a
+  /// rectangle of whole blocks, so its histogram is the sum of theirs (fillBlocks), and each pixel is
+  /// binned once instead of once per cell that holds it.
+  void makeBlocks()
+  {
+    for (const cv::Rect& rc : cells_)
+    {
+      bx_.push_back(rc.x);
+      bx_.push_back(rc.x + rc.width);
+      by_.push_back(rc.y);
+      by_.push_back(rc.y + rc.height);
+    }
+    for (std::vector<int>* e : {&bx_, &by_})
+    {
+      std::sort(e->begin(), e->end());
+      e->erase(std::unique(e->begin(), e->end()), e->end());
+    }
+    const auto index = [](const std::vector<int>& e, int v) {
+      return static_cast<int>(std::lower_bound(e.begin(), e.end(), v) - e.begin());
+    };
+    const int nx = static_cast<int>(bx_.size()) - 1, ny = static_cast<int>(by_.size()) - 1;
+    std::vector<char> used(static_cast<size_t>(nx) * ny, 0);
+    for (const cv::Rect& rc : cells_)
+    {
+      cell_blocks_.push_back({index(bx_, rc.x), index(bx_, rc.x + rc.width), index(by_, rc.y),
+                              index(by_, rc.y + rc.height)});
+      const std::array<int, 4>& b = cell_blocks_.back();
+      for (int j = b[2]; j < b[3]; ++j)
+        for (int i = b[0]; i < b[1]; ++i)
+          used[static_cast<size_t>(j) * nx + i] = 1;
+    }
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
+        if (used[static_cast<size_t>(j) * nx + i])
+          blocks_.push_back(j * nx + i);
+    bpad_.assign(static_cast<size_t>(nx) * ny * npad_, 0.0);
+    bw_.assign(static_cast<size_t>(nx) * ny, 0.0);
+  }
+
+  /// The padded grid and weight of every block of makeBlocks (nothing without overlapping cells).
+  void fillBlocks()
+  {
+    if (blocks_.empty())
+      return;
+    const int nx = static_cast<int>(bx_.size()) - 1;
+    const auto run = [&](const cv::Range& range) {
+      for (int t = range.start; t < range.end; ++t)
+      {
+        const int b = blocks_[t], i = b % nx, j = b / nx;
+        double* pad = &bpad_[static_cast<size_t>(b) * npad_];
+        std::fill(pad, pad + npad_, 0.0);
+        bw_[b] = accumulate(cv::Rect(bx_[i], by_[j], bx_[i + 1] - bx_[i], by_[j + 1] - by_[j]), pad);
+      }
+    };
+    const int n = static_cast<int>(blocks_.size());
+    if (params_.parallel_cells)
+      cv::parallel_for_(cv::Range(0, n), run, size());
+    else
+      run(cv::Range(0, n));
+  }
+
+  /// histogram() of cell k, from its blocks when the cells overlap (the same sums in another order).
+  double cellHistogram(int k, double* p, double* pad) const
+  {
+    if (blocks_.empty())
+      return histogram(cells_[k], p, pad);
+    std::fill(pad, pad + npad_, 0.0);
+    const std::array<int, 4>& b = cell_blocks_[k];
+    const int nx = static_cast<int>(bx_.size()) - 1;
+    double W = 0.0;
+    for (int j = b[2]; j < b[3]; ++j)
+      for (int i = b[0]; i < b[1]; ++i)
+      {
+        const size_t q = static_cast<size_t>(j) * nx + i;
+        const double* bp = &bpad_[q * npad_];
+        for (int t = 0; t < npad_; ++t)
+          pad[t] += bp[t];
+        W += bw_[q];
+      }
+    fold(pad, W, p);
     return W;
   }
 
   /// Distance of one cell, eq. (9), and its 1x6 interaction row.
-  double cell(const cv::Rect& rc, const double* pstar, double wstar, double* p, double* gcoef, double* pad,
-              Vector6& L, int& valid) const
+  double cell(int k, const double* pstar, double wstar, double* p, double* gcoef, double* pad, Vector6& L,
+              int& valid) const
   {
     L.setZero();
-    const double W = histogram(rc, p, pad);
+    const cv::Rect& rc = cells_[k];
+    const double W = cellHistogram(k, p, pad);
     // A cell whose histogram is undefined in either image (hs: no saturated pixel; hog: no
     // gradient) carries no information: zero error, zero row; counted out of valid_cells.
     if (!(W > 1e-9) || !(wstar > 1e-9))
@@ -685,6 +789,11 @@ private:
   std::vector<char> valid_;     // per cell: its histogram is defined in both images
   std::vector<char> textured_;  // per cell of the desired image: texture() >= kMinCellTexture
   cv::Mat vals_;  // per pixel: v1, v2, w (CV_32FC3)
+  // Overlapping cells (makeBlocks): block edges, each cell's block range [x0, x1) x [y0, y1), the
+  // blocks some cell holds, and per block its padded grid and weight.
+  std::vector<int> bx_, by_, blocks_;
+  std::vector<std::array<int, 4>> cell_blocks_;
+  std::vector<double> bpad_, bw_;
 };
 
 /// The factory of a registry row for pixel model M.
