@@ -29,6 +29,9 @@ struct FeatureInfo
   double default_overlap;
   /// FeatureParams::near_bins when it is -1: the near-goal terms suit the feature (measured)
   bool near_terms;
+  /// FeatureParams::stall_regrid when it is -1: going on with a finer grid after a stall wins
+  /// for the feature (measured)
+  bool stall_regrid;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -90,6 +93,13 @@ struct FeatureParams
   /// for hs_synth, whose basin the near-goal law shrinks: docs/results.md). With desired_bins,
   /// whose own terms they are, it changes nothing. Range -1, 0, 1.
   int near_bins = -1;
+  /// A servo loop that the convergence rule calls Stalled goes on once, from where it is, with a
+  /// grid one cell finer each way (stallRegrid; 6x6 -> 7x7) and the same desired image, before it
+  /// reports the stall: a false minimum of one grid's cost is seldom one of the other's (hog on
+  /// chelsea stalls 1.0-1.1 mm / 0.56 deg from the goal with 6x6 and not with 7x7). 1: on, 0: off,
+  /// -1 (default): the registry's stall_regrid for the feature (on for hog; off for hs, which stalls
+  /// at the rounding floor under falling light and then loses the goal: docs/results.md).
+  int stall_regrid = -1;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
@@ -139,11 +149,17 @@ struct FeatureParams
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
   int effectiveBins() const;
+  /// stall_regrid, or the registry's stall_regrid for the feature when it is -1.
+  bool effectiveStallRegrid() const;
   /// near_bins, or the registry's near_terms for the feature when it is -1.
   bool effectiveNearBins() const;
   /// cell_overlap, or the registry's default for the feature when it is -1.
   double effectiveOverlap() const;
 };
+
+/// The parameters a loop goes on with after a stall (FeatureParams::stall_regrid): one more row and
+/// column of cells, and no further regrid.
+FeatureParams stallRegrid(const FeatureParams& params);
 
 /// What a feature computes from one image (against the desired one).
 struct FeatureResult

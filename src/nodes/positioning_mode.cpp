@@ -36,6 +36,26 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
   state_ = SERVOING;
   if (params_.pioneer)
     return true;  // heading only: the robot drives on, there is no goal pose to settle at
+  if (monitor_.outcome() == hbvs::ServoOutcome::Stalled && !regridded_ && fparams_.effectiveStallRegrid())
+  {
+    // FeatureParams::stall_regrid: once, go on from here with a grid one cell finer each way.
+    const std::string why = monitor_.reason();
+    regridded_ = true;
+    try
+    {
+      rebuildFeature();
+      monitor_.reset();
+      damping_.reset(cparams_.mu);
+      ROS_INFO("hbvs_servo: stalled after %u iterations (%s); going on with a %dx%d grid", iteration_, why.c_str(),
+               fparams_.grid_rows + 1, fparams_.grid_cols + 1);
+      return true;
+    }
+    catch (const std::exception& e)
+    {
+      regridded_ = false;
+      ROS_WARN("hbvs_servo: cannot go on with a finer grid after the stall (%s)", e.what());
+    }
+  }
   const hbvs::ServoOutcome outcome = monitor_.outcome();
   if (outcome != hbvs::ServoOutcome::Converged && outcome != hbvs::ServoOutcome::Stalled)
     return true;

@@ -247,7 +247,7 @@ void ServoNode::rebuildFeature()
                                 std::to_string(desired_.rows) + " but camera_info now says " +
                                 std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
                                 ": set a desired image taken with this camera (~set_desired_image)");
-  auto f = hbvs::Feature::create(fparams_, intrinsics_);
+  auto f = hbvs::Feature::create(regridded_ ? hbvs::stallRegrid(fparams_) : fparams_, intrinsics_);
   if (!desired_.empty())
     f->setDesired(desired_);
   feature_ = std::move(f);  // only once it is complete: a failure leaves it to be rebuilt next time
@@ -373,6 +373,11 @@ void ServoNode::restart()
   monitor_.reset();
   damping_.reset(cparams_.mu);
   near_.reset();
+  if (regridded_)
+  {
+    regridded_ = false;  // a new goal or a restart starts from the configured grid
+    feature_dirty_ = true;
+  }
   iteration_ = 0;
   state_message_.clear();
 }

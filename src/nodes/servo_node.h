@@ -128,6 +128,7 @@ private:
   bool have_info_ = false;
   std::string info_error_ = "no camera_info received yet";
   bool feature_dirty_ = true;
+  bool regridded_ = false;  // positioning: going on with stallRegrid(fparams_) after a stall
 
   cv::Mat desired_;  // as the feature takes it
   bool take_next_frame_ = false;

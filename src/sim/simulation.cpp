@@ -5,6 +5,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <memory>
 #include <cmath>
 #include <stdexcept>
 
@@ -22,9 +23,12 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   NearGoalSwitch near(control.near_switch);
   ControlParams law = control;
   Renderer renderer;
-  cv::Mat img;
-  renderer.render(scene, cam, desired, type, img);
-  feature.setDesired(img);
+  cv::Mat img, desired_img;
+  renderer.render(scene, cam, desired, type, desired_img);
+  feature.setDesired(desired_img);
+  // FeatureParams::stall_regrid: after a stall, once, the same loop with a finer grid
+  std::unique_ptr<Feature> regridded;
+  Feature* active = &feature;
   GantryCamera camera(start);
   std::mt19937 rng(params.seed);
   FeatureResult fr;
@@ -33,7 +37,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   for (int k = 0; k < params.max_iterations; ++k)
   {
     renderer.render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
-    feature.compute(img, fr);
+    active->compute(img, fr);
     bool ok = false;
     law.mu = damping.update(fr.residual);
     const bool n = near.update(fr);
@@ -73,6 +77,17 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     if (res.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here
     camera.step(v, params.dt);
+    if (res.outcome == ServoOutcome::Stalled && !regridded && active->params().effectiveStallRegrid())
+    {
+      regridded = Feature::create(stallRegrid(active->params()), cam);
+      regridded->setDesired(desired_img);
+      active = regridded.get();
+      monitor.reset();
+      damping.reset(control.mu);
+      res.outcome = ServoOutcome::Running;
+      ++res.regrids;
+      continue;
+    }
     if (params.stop_when_settled && res.outcome != ServoOutcome::Running)
       break;
     // The plane must stay in view: more than half of the image seeing the background means lost.

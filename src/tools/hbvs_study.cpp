@@ -55,6 +55,7 @@ struct Options
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
   double hs_synth_dark = 0.0;                               // FeatureParams::hs_synth_dark
+  int stall_regrid = -1;                                    // FeatureParams::stall_regrid
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
@@ -109,6 +110,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        -1: the desired image's least populated hue; 0: the paper's) (0)
   --hs-dark F          hs: pixel weights fade out below F x the image's mean value
                        (FeatureParams::hs_dark; 0: the paper's) (0)
+  --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
+                       1 on, 0 off, -1 the feature's: on for hog) (-1)
   --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value
                        (FeatureParams::hs_synth_dark; 0: the paper's) (0)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
@@ -301,6 +304,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.hs_synth_hue_origin = o.hue_origin;
   fp.hs_dark = o.hs_dark;
   fp.hs_synth_dark = o.hs_synth_dark;
+  fp.stall_regrid = o.stall_regrid;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
   fp.esm = o.esm;
@@ -551,6 +555,8 @@ int main(int argc, char** argv)
         o.hs_dark = num(next(), "--hs-dark");
       else if (a == "--hs-synth-dark")
         o.hs_synth_dark = num(next(), "--hs-synth-dark");
+      else if (a == "--stall-regrid")
+        o.stall_regrid = static_cast<int>(num(next(), "--stall-regrid"));
       else if (a == "--bins")
         o.bins = static_cast<int>(num(next(), "--bins"));
       else if (a == "--trace")

@@ -176,3 +176,49 @@ TEST(NearGoalSwitch, SwitchesBelowTheRatioOfTheFirstCostAndBack)
 
 INSTANTIATE_TEST_SUITE_P(ColourAndGradient, DesiredBins, ::testing::Values("hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+// FeatureParams::stall_regrid, the default study's conditions (200x150, chelsea at 10 cm, gain 10, mu
+// 1e-3 adapted, blur 1.5 px, the per-bin law near the goal): from this start (2.7 cm, 12.8 deg) hog's 6x6 cost
+// holds the camera at a false minimum ~1 mm / 0.56 deg from the goal, which the rule calls stalled;
+// going on with a 7x7 grid from there must reach the goal, and the loop must say so.
+TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
+{
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
+  const double depth = 0.1;
+  Scene s;
+  s.background = cv::Vec3f(0, 0, 0);  // as hbvs_study's
+  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/chelsea.png", 0.4, 0.0, Pose::Identity(),
+                               200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
+  const Pose start =
+      desired * poseFromXyzRpy(0.002818, -0.001096, 0.025412, -0.7992 * kDeg, -0.6117 * kDeg, 12.7834 * kDeg);
+  PositioningResult r[2];
+  for (int regrid = 0; regrid < 2; ++regrid)
+  {
+    FeatureParams fp;
+    fp.type = "hog";
+    fp.depth = depth;
+    fp.blur_sigma = 1.5;
+    fp.cell_overlap = -1.0;
+    fp.stall_regrid = regrid;
+    auto f = Feature::create(fp, cam);
+    ControlParams cp;
+    cp.lambda = 10.0;
+    cp.mu = 1e-3;
+    cp.damping.adaptive = true;
+    cp.near_switch = 1e-3;
+    PositioningParams pp;
+    pp.max_iterations = 400;
+    pp.stop_when_settled = true;
+    r[regrid] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    std::printf("[ hog         ] stall_regrid %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n", regrid,
+                toString(r[regrid].outcome), r[regrid].iterations, r[regrid].regrids,
+                1e3 * r[regrid].final_error.translation, r[regrid].final_error.rotation / kDeg);
+  }
+  EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
+  EXPECT_GT(r[0].final_error.translation, 0.5e-3);
+  EXPECT_EQ(r[1].regrids, 1);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg);
+}

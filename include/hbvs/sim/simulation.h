@@ -41,6 +41,7 @@ struct PositioningResult
   double noise_ratio = 0.0;         ///< the monitor's noiseRatio at the last iteration
   double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
   double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
+  int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)
   std::vector<double> costs;        ///< per iteration (record)
   std::vector<double> mus;          ///< the damping used, per iteration (record)
   std::vector<double> residuals;    ///< e^T e, per iteration (record)

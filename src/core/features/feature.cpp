@@ -16,6 +16,8 @@ void FeatureParams::validate() const
     require(bins == 0 || (bins >= 2 && bins <= 256), "bins = " + std::to_string(bins) + ": valid range [2, 256] (0: paper default)");
   requireRange("grid_rows", grid_rows, 1, 64);
   requireRange("grid_cols", grid_cols, 1, 64);
+  require(stall_regrid >= -1 && stall_regrid <= 1,
+          "stall_regrid = " + std::to_string(stall_regrid) + ": valid -1 (the feature's), 0, 1");
   require(near_bins >= -1 && near_bins <= 1, "near_bins = " + std::to_string(near_bins) + ": valid -1 (the feature's), 0, 1");
   if (cell_overlap != -1.0)
     requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
@@ -92,6 +94,20 @@ CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level)
 int FeatureParams::effectiveBins() const
 {
   return bins > 0 ? bins : featureInfo(type).default_bins;
+}
+
+bool FeatureParams::effectiveStallRegrid() const
+{
+  return stall_regrid < 0 ? featureInfo(type).stall_regrid : stall_regrid != 0;
+}
+
+FeatureParams stallRegrid(const FeatureParams& params)
+{
+  FeatureParams p = params;
+  ++p.grid_rows;
+  ++p.grid_cols;
+  p.stall_regrid = 0;
+  return p;
 }
 
 bool FeatureParams::effectiveNearBins() const
