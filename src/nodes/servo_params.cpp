@@ -26,10 +26,10 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hellinger_epsilon = required<double>(pnh, "hellinger_epsilon");
   f.hs_saturation_low = required<double>(pnh, "hs_saturation_low");
   f.hs_synth_hue_origin = required<double>(pnh, "hs_synth_hue_origin");
-  f.hs_dark = required<double>(pnh, "hs_dark");
-  f.stall_regrid = required<int>(pnh, "stall_regrid");
-  f.hs_synth_dark = required<double>(pnh, "hs_synth_dark");
   f.hs_saturation_high = required<double>(pnh, "hs_saturation_high");
+  f.hs_dark = required<double>(pnh, "hs_dark");
+  f.hs_synth_dark = required<double>(pnh, "hs_synth_dark");
+  f.stall_regrid = required<int>(pnh, "stall_regrid");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");
   f.hog_relative_gradient = required<double>(pnh, "hog_relative_gradient");
   hbvs::ControlParams& c = p.control;

@@ -54,8 +54,8 @@ struct Options
   bool paper_law = false;                                  // --law paper: usePaperLaw
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
-  double hs_synth_dark = 0.0;                               // FeatureParams::hs_synth_dark
-  int stall_regrid = -1;                                    // FeatureParams::stall_regrid
+  double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
+  int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins

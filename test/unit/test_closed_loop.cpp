@@ -96,6 +96,19 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
 INSTANTIATE_TEST_SUITE_P(OverlapFeatures, PaperStart, ::testing::Values("intensity", "hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
+namespace
+{
+/// hbvs_study's default scene: chelsea.png on a 0.4 m plane, one texel per pixel of a 200 px wide,
+/// 60 deg camera at `depth` (black background).
+Scene studyScene(double depth)
+{
+  Scene s;
+  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/chelsea.png", 0.4, 0.0, Pose::Identity(),
+                               200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+  return s;
+}
+}  // namespace
+
 // FeatureParams::desired_bins near the goal, the default study's conditions (200x150, a 0.4 m plane
 // at 10 cm, gain 10, the paper's mu 1e-3, blur 1.5 px) from a small start (1.1 cm, 6.5 deg): the
 // cell-distance law gets within 0.3 mm in ~20 iterations and then jitters (its rows vanish at the
@@ -110,9 +123,7 @@ TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
   const std::string t = GetParam();
   const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
   const double depth = 0.1;
-  Scene s;
-  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/chelsea.png", 0.4, 0.0, Pose::Identity(),
-                               200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+  const Scene s = studyScene(depth);
   const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
   const Pose start = desired * poseFromXyzRpy(0.003, -0.003, 0.01, 3 * kDeg, -3 * kDeg, 5 * kDeg);
   PositioningResult r[3];
@@ -185,10 +196,7 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
 {
   const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
   const double depth = 0.1;
-  Scene s;
-  s.background = cv::Vec3f(0, 0, 0);  // as hbvs_study's
-  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/chelsea.png", 0.4, 0.0, Pose::Identity(),
-                               200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+  const Scene s = studyScene(depth);
   const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
   const Pose start =
       desired * poseFromXyzRpy(0.002818, -0.001096, 0.025412, -0.7992 * kDeg, -0.6117 * kDeg, 12.7834 * kDeg);

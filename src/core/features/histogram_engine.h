@@ -171,6 +171,15 @@ inline double smoothstep(double s, double lo, double hi, double& ds)
   return t * t * (3.0 - 2.0 * t);
 }
 
+/// FeatureParams::hs_dark / hs_synth_dark = d: a pixel's colour fades out with its value V, by
+/// smoothstep(V, low, low x kDarkFadeRise) with low = d x the image's mean V (relative, so that a
+/// global illumination gain changes nothing). darkFadeLow is that low, 0 for d = 0 (off).
+constexpr double kDarkFadeRise = 3.0;
+inline double darkFadeLow(const cv::Mat& value, double d)
+{
+  return d > 0.0 ? d * cv::mean(value)[0] : 0.0;
+}
+
 /// Calls model.onDesired() before the desired image is prepared, for the models that have one
 /// (hs_synth chooses its hue origin from the desired image).
 template <class M>

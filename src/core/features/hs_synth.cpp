@@ -67,8 +67,7 @@ struct HsSynthModel : IntensityModel
       choose_ = false;
     }
     const float origin = static_cast<float>(origin_);
-    // hs_synth_dark: the value's smoothstep from d to 3 d times the image's mean value (1: off).
-    const double dark_low = p.hs_synth_dark > 0.0 ? p.hs_synth_dark * cv::mean(val_)[0] : 0.0;
+    const double dark_low = darkFadeLow(val_, p.hs_synth_dark);  // hs_synth_dark (0: off)
     const bool dark = dark_low > 0.0;
     gray_.create(hue_.size(), CV_32FC1);
     for (int r = 0; r < gray_.rows; ++r)
@@ -80,7 +79,7 @@ struct HsSynthModel : IntensityModel
       for (int c = 0; c < gray_.cols; ++c)
       {
         double ds;
-        const double wv = dark ? smoothstep(v[c], dark_low, 3.0 * dark_low, ds) : 1.0;
+        const double wv = dark ? smoothstep(v[c], dark_low, kDarkFadeRise * dark_low, ds) : 1.0;
         const double w = wv * smoothstep(s[c], p.hs_saturation_low, p.hs_saturation_high, ds);
         float hue = h[c] - origin;
         if (hue < 0.0f)

@@ -15,7 +15,7 @@ struct HsModel
 {
   static constexpr bool kJoint = true, kWeighted = true, kFlow = false, kCyclic1 = true, kCyclic2 = false;
   cv::Mat tmp_, bgr_, hue_, sat_, val_, hu_, hv_, su_, sv_, vu_, vv_;
-  double vlo = 0, vhi = 0;
+  double vlo = 0;  // darkFadeLow (hs_dark; 0: off)
   std::vector<float> kernel_;
   double kh = 0, ks = 0, fx = 0, fy = 0, nh = 0, slo = 0, shi = 0;
 
@@ -33,10 +33,7 @@ struct HsModel
     bgrToHsv(bgr_, hue_, sat_, val_);
     centralDiffCyclic(hue_, hu_, hv_, 360.f);
     centralDiff(sat_, su_, sv_);
-    // FeatureParams::hs_dark: the weight fades out with the value, from 1 at 3 d x the image's mean
-    // value to 0 at d x it (relative: a global illumination gain changes nothing).
-    vlo = p.hs_dark * cv::mean(val_)[0];
-    vhi = 3.0 * vlo;
+    vlo = darkFadeLow(val_, p.hs_dark);
     if (vlo > 0.0)
       centralDiff(val_, vu_, vv_);
   }
@@ -46,7 +43,7 @@ struct HsModel
     double ds;
     w = smoothstep(s, slo, shi, ds);
     if (vlo > 0.0)
-      w *= smoothstep(val_.ptr<float>(r)[c], vlo, vhi, ds);
+      w *= smoothstep(val_.ptr<float>(r)[c], vlo, kDarkFadeRise * vlo, ds);
     if (w <= 0.0)
       return false;
     v1 = kh * hue_.ptr<float>(r)[c];
@@ -62,7 +59,7 @@ struct HsModel
     double ds, dv = 0.0;
     double ws = smoothstep(sat_.ptr<float>(r)[c], slo, shi, ds), wv = 1.0;
     if (vlo > 0.0)
-      wv = smoothstep(val_.ptr<float>(r)[c], vlo, vhi, dv);
+      wv = smoothstep(val_.ptr<float>(r)[c], vlo, kDarkFadeRise * vlo, dv);
     // eq. (21): L_H = -(grad_x H Lx + grad_y H Ly), L_S likewise; chained through the bin maps.
     d1.a = -kh * fx * hu;
     d1.b = -kh * fy * hv;
