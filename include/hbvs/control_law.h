@@ -116,6 +116,11 @@ struct ConvergenceParams
   /// ... and the residual e^T e no longer falling: it fell by less than this fraction over the
   /// window (a servo creeping along a weak direction is still on its way). Range [0, 1].
   double settled_decrease = 0.05;
+  /// A settled motion whose residual still falls is converged all the same when the rest of the
+  /// rule holds (residual low, step to the goal within goal_linear / goal_angular): near the goal
+  /// the residual falls geometrically to its floor, and waiting for the floor took the window
+  /// again (the demo's intensity 6, hs 4 iterations). false: converged waits like stalled does.
+  bool converge_falling = true;
   /// Settled is converged when the mean residual e^T e over the window has fallen to at most
   /// this fraction of the residual of the first frame (relativeResidual) ... Range [0, 1].
   double max_relative_residual = 1e-4;

@@ -322,14 +322,17 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   relative_ = first_ > 0.0 ? resid / first_ : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   const Twist mean = v_sum_ / count_;
   const bool falling = r.residual < (1.0 - params_.settled_decrease) * oldest;
-  const bool settled = count_ >= w && mean.head<3>().norm() <= params_.settled_linear &&
-                       mean.tail<3>().norm() <= params_.settled_angular && !falling;
-  if (!settled)
+  const bool still = count_ >= w && mean.head<3>().norm() <= params_.settled_linear &&
+                     mean.tail<3>().norm() <= params_.settled_angular;
+  if (!still)
     return outcome_ = ServoOutcome::Running;
   const bool at_noise = r.error_is_residual && params_.noise_factor > 0.0 && noise_ratio_ <= params_.noise_factor;
   const bool low = relative_ <= params_.max_relative_residual || at_noise;
-  if (low && goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular)
+  if (low && goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular &&
+      (!falling || params_.converge_falling))
     return outcome_ = ServoOutcome::Converged;
+  if (falling)
+    return outcome_ = ServoOutcome::Running;  // on its way: not a stall
   if (low && per_bin)
     std::snprintf(reason_, sizeof(reason_),
                   "the motion settled but the undamped Gauss-Newton step of the per-bin residual says %.3g mm and "

@@ -71,6 +71,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.settled_linear = required<double>(pnh, "converged_linear");
   m.settled_angular = required<double>(pnh, "converged_angular");
   m.settled_decrease = required<double>(pnh, "converged_decrease");
+  m.converge_falling = required<bool>(pnh, "converged_falling");
   m.max_relative_residual = required<double>(pnh, "max_relative_residual");
   m.noise_factor = required<double>(pnh, "noise_factor");
   m.goal_linear = required<double>(pnh, "goal_linear");

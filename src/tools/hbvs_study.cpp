@@ -65,6 +65,9 @@ struct Options
   double hfov = 60.0;                                       // [deg]
   double success_t = 1e-3, success_r = 0.5;                 // [m], [deg]
   int max_iterations = 400;
+  double settled_linear = ConvergenceParams().settled_linear;    // [m/s]
+  double settled_angular = ConvergenceParams().settled_angular;  // [rad/s]
+  bool converge_falling = ConvergenceParams().converge_falling;
   double gain = 10.0, mu = 1e-3, blur = 1.5;
   unsigned seed = 1;
   int threads = 0;
@@ -129,6 +132,10 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --success-t M        success threshold on the final translation error [m] (0.001)
   --success-r DEG      ... and rotation error [deg] (0.5)
   --max-iterations N   (400; a run also stops when its mean velocity settles)
+  --settled-linear V --settled-angular W  the rule's settled velocity (ConvergenceParams::settled_linear,
+                       settled_angular; config/servo.yaml converged_linear, converged_angular) [m/s], [rad/s]
+  --converged-falling N  1: a settled run whose residual still falls is converged when the rest of the rule
+                       holds; 0: it waits for the residual's floor (ConvergenceParams::converge_falling) (1)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
   --seed S             (1)
   --threads N          (0: all cores)
@@ -356,6 +363,9 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
   pp.stop_when_settled = true;
+  pp.convergence.settled_linear = o.settled_linear;
+  pp.convergence.settled_angular = o.settled_angular;
+  pp.convergence.converge_falling = o.converge_falling;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
@@ -561,6 +571,12 @@ int main(int argc, char** argv)
         o.bins = static_cast<int>(num(next(), "--bins"));
       else if (a == "--trace")
         o.trace = next();
+      else if (a == "--settled-linear")
+        o.settled_linear = num(next(), "--settled-linear");
+      else if (a == "--settled-angular")
+        o.settled_angular = num(next(), "--settled-angular");
+      else if (a == "--converged-falling")
+        o.converge_falling = num(next(), "--converged-falling") != 0.0;
       else if (a == "--max-linear")
         o.max_linear = num(next(), "--max-linear");
       else if (a == "--max-angular")

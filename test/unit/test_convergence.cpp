@@ -78,16 +78,41 @@ TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
   const FeatureResult start = synthetic(L, 1000.0 * dr, Eigen::VectorXd::Zero(36));
   const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));  // 1e6 times smaller e^T e
   EXPECT_LT(unexplainedFraction(r, kAll6), 1e-9);
+  for (const bool falling_ok : {true, false})
+  {
+    ConvergenceParams p;
+    p.converge_falling = falling_ok;
+    ConvergenceMonitor m(p);
+    Twist v0 = Twist::Zero();
+    v0[2] = 0.01;  // the servo moved at the start
+    m.update(start, v0, kAll6);
+    for (int k = 0; k < m.params().window - 1; ++k)
+      EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the start is still in the window";
+    // The start leaves the window: the residual fell over it. At the goal that is converged
+    // (converge_falling); without it the rule waits for a window whose residual no longer falls.
+    if (!falling_ok)
+    {
+      EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the residual fell over the window";
+    }
+    EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Converged) << "converge_falling " << falling_ok;
+    EXPECT_LT(m.relativeResidual(), 1e-5);
+    EXPECT_STREQ(m.reason(), "");
+  }
+}
+
+TEST(Convergence, FallingResidualAwayFromTheGoalIsNeverAStall)
+{
+  // Settled velocity, residual still high (10 % of the start) and falling 10 % a frame: running,
+  // with converge_falling too (it only lets a run at the goal through).
+  const Eigen::MatrixXd L = randomL(12);
+  const Vector6 dr = Vector6::Constant(1e-3);
   ConvergenceMonitor m;
-  Twist v0 = Twist::Zero();
-  v0[2] = 0.01;  // the servo moved at the start
-  m.update(start, v0, kAll6);
-  for (int k = 0; k < m.params().window - 1; ++k)
-    EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the start is still in the window";
-  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the residual fell over the window";
-  EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Converged);
-  EXPECT_LT(m.relativeResidual(), 1e-5);
-  EXPECT_STREQ(m.reason(), "");
+  m.update(synthetic(L, dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
+  double f = std::sqrt(0.1);
+  for (int k = 0; k < 30; ++k, f *= std::sqrt(0.9))
+    EXPECT_EQ(m.update(synthetic(L, f * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6),
+              ServoOutcome::Running)
+        << "frame " << k;
 }
 
 TEST(Convergence, ResidualThatDidNotFallEnoughIsAStall)
