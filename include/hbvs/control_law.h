@@ -117,9 +117,12 @@ struct ConvergenceParams
   /// window (a servo creeping along a weak direction is still on its way). Range [0, 1].
   double settled_decrease = 0.05;
   /// A settled motion whose residual still falls is converged all the same when the rest of the
-  /// rule holds (residual low, step to the goal within goal_linear / goal_angular): near the goal
-  /// the residual falls geometrically to its floor, and waiting for the floor took the window
-  /// again (the demo's intensity 6, hs 4 iterations). false: converged waits like stalled does.
+  /// rule holds (residual low, the per-bin step to the goal within goal_linear / goal_angular):
+  /// near the goal the residual falls geometrically to its floor, and waiting for the floor took
+  /// the window again (the demo through ROS: intensity 303 -> 278 iterations). Only where the step
+  /// comes from the per-bin terms (goal_near and FeatureResult::has_near): the cells' step says
+  /// 4-23x less than is left at hs_synth's jitter, and 2 more of its runs were called converged
+  /// 0.16-0.17 deg away. false: converged waits like stalled does.
   bool converge_falling = true;
   /// Settled is converged when the mean residual e^T e over the window has fallen to at most
   /// this fraction of the residual of the first frame (relativeResidual) ... Range [0, 1].

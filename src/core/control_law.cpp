@@ -329,7 +329,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   const bool at_noise = r.error_is_residual && params_.noise_factor > 0.0 && noise_ratio_ <= params_.noise_factor;
   const bool low = relative_ <= params_.max_relative_residual || at_noise;
   if (low && goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular &&
-      (!falling || params_.converge_falling))
+      (!falling || (params_.converge_falling && per_bin)))
     return outcome_ = ServoOutcome::Converged;
   if (falling)
     return outcome_ = ServoOutcome::Running;  // on its way: not a stall

@@ -75,13 +75,21 @@ TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
   const Eigen::MatrixXd L = randomL(1);
   Vector6 dr;
   dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
-  const FeatureResult start = synthetic(L, 1000.0 * dr, Eigen::VectorXd::Zero(36));
-  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));  // 1e6 times smaller e^T e
+  FeatureResult start = synthetic(L, 1000.0 * dr, Eigen::VectorXd::Zero(36));
+  FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));  // 1e6 times smaller e^T e
   EXPECT_LT(unexplainedFraction(r, kAll6), 1e-9);
-  for (const bool falling_ok : {true, false})
+  // converge_falling only trusts the per-bin step (has_near), not the cells' (hs_synth).
+  for (const int mode : {0, 1, 2})
   {
+    const bool falling_ok = mode == 0;
     ConvergenceParams p;
-    p.converge_falling = falling_ok;
+    p.converge_falling = mode != 1;
+    for (FeatureResult* x : {&start, &r})
+    {
+      x->has_near = mode != 2;
+      x->H_near = x->H;
+      x->g_near = x->g;
+    }
     ConvergenceMonitor m(p);
     Twist v0 = Twist::Zero();
     v0[2] = 0.01;  // the servo moved at the start
@@ -94,7 +102,7 @@ TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
     {
       EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Running) << "the residual fell over the window";
     }
-    EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Converged) << "converge_falling " << falling_ok;
+    EXPECT_EQ(m.update(r, Twist::Zero(), kAll6), ServoOutcome::Converged) << "mode " << mode;
     EXPECT_LT(m.relativeResidual(), 1e-5);
     EXPECT_STREQ(m.reason(), "");
   }
