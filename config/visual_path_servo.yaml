@@ -6,5 +6,7 @@ feature: hog             # the paper's choice for navigation: invariant to globa
 forward_speed: 0.3       # [m/s], fixed; the recording speed
 depth: 2.0               # corridor depth scale [m] of eq. (22)
 blur_sigma: 2.0          # [px] at 320x240
+blur_scale: 1.0          # hog's 4/3 (config/servo.yaml) doubles the yaw jitter on the straight legs of the
+                         # 30 Hz replay (gtest PathFollower.OpenLoopReplay...: 0.144 rad/s against < 0.1)
 cell_overlap: 0.0        # the paper's disjoint cells: the path results were measured with them (docs/results.md)
 max_angular: 1.0         # [rad/s]

@@ -32,6 +32,10 @@ struct FeatureInfo
   /// FeatureParams::stall_regrid when it is -1: going on with a finer grid after a stall wins
   /// for the feature (measured)
   bool stall_regrid;
+  /// FeatureParams::blur_scale when it is -1: the factor on blur_sigma the feature works with
+  /// (measured: 4/3 for hog, whose gradients of an 8-bit image need more smoothing than a
+  /// histogram of the image itself; 1 for the others)
+  double blur_scale;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -100,6 +104,13 @@ struct FeatureParams
   /// -1 (default): the registry's stall_regrid for the feature (on for hog; off for hs, which stalls
   /// at the rounding floor under falling light and then loses the goal: docs/results.md).
   int stall_regrid = -1;
+  /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid
+  /// level that blur_sigma chooses (every feature works at the same resolution). -1 (default): the registry's blur_scale for the feature: 4/3 for hog (its
+  /// gradients and their derivatives come from an 8-bit image, whose rounding grows as the light
+  /// falls: falling light 77.5 -> 88.2 %, no false success left; chelsea 84.5 -> 88.5 %), 1 for the
+  /// others (hs then loses the goal's precision under falling light: docs/results.md). Range -1 or
+  /// (0, 4].
+  double blur_scale = -1.0;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
@@ -155,6 +166,9 @@ struct FeatureParams
   bool effectiveNearBins() const;
   /// cell_overlap, or the registry's default for the feature when it is -1.
   double effectiveOverlap() const;
+  /// blur_sigma x blur_scale (the registry's blur_scale when it is -1) [px]: the blur the feature
+  /// applies.
+  double effectiveBlur() const;
 };
 
 /// The parameters a loop goes on with after a stall (FeatureParams::stall_regrid): one more row and

@@ -58,6 +58,7 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.hs_synth_hue_origin = 0.0;
   feature.hs_dark = 0.0;
   feature.stall_regrid = 0;
+  feature.blur_scale = 1.0;
   feature.hs_synth_dark = 0.0;
   feature.hellinger = false;
   feature.esm = false;

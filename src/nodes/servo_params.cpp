@@ -30,6 +30,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hs_dark = required<double>(pnh, "hs_dark");
   f.hs_synth_dark = required<double>(pnh, "hs_synth_dark");
   f.stall_regrid = required<int>(pnh, "stall_regrid");
+  f.blur_scale = required<double>(pnh, "blur_scale");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");
   f.hog_relative_gradient = required<double>(pnh, "hog_relative_gradient");
   hbvs::ControlParams& c = p.control;

@@ -11,7 +11,7 @@
 //     y0 0.05 yaw0 3   the start when grid is 0 [m], [deg]
 //     illumination 0.6 occluder 1
 //     gain 5 mu 0.1 max_angular 1 switch_ratio 0.9 min_time 0.3 max_time 1 end_time 0.3
-//     lookahead 1 decision_cells 0.75 feedforward 1 compensate_forward 1 depth 2 blur 2
+//     lookahead 1 decision_cells 0.75 feedforward 1 compensate_forward 1 depth 2 blur 2 blur_scale 1
 #include "hbvs/sim/simulation.h"
 
 #include <algorithm>
@@ -31,7 +31,8 @@ int main(int argc, char** argv)
                                   {"yaw0", 3},           {"illumination", 0.6}, {"occluder", 1},    {"gain", 5},
                                   {"mu", 0.1},           {"max_angular", 1},  {"switch_ratio", 0.9}, {"min_time", 0.3},
                                   {"max_time", 1.0},     {"end_time", 0.3},   {"lookahead", 1},     {"decision_cells", 0.75},
-                                  {"feedforward", 1},    {"compensate_forward", 1}, {"depth", 2},   {"blur", 2}};
+                                  {"feedforward", 1},    {"compensate_forward", 1}, {"depth", 2},   {"blur", 2},
+                                  {"blur_scale", 1}};
   if (argc % 2 == 0)
   {
     std::fprintf(stderr, "usage: %s [name value ...]  (see the source's header for the names)\n", argv[0]);
@@ -66,6 +67,7 @@ int main(int argc, char** argv)
     fp.type = "hog";
     fp.depth = a["depth"];
     fp.blur_sigma = a["blur"];
+    fp.blur_scale = a["blur_scale"];  // config/visual_path_servo.yaml's
     ControlParams cp;
     cp.lambda = a["gain"];
     cp.mu = a["mu"];

@@ -55,7 +55,8 @@ struct Options
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
   double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
-  int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
+  int stall_regrid = FeatureParams().stall_regrid;
+  double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale          // FeatureParams::stall_regrid
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
@@ -115,6 +116,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        (FeatureParams::hs_dark; 0: the paper's) (0)
   --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
                        1 on, 0 off, -1 the feature's: on for hog) (-1)
+  --blur-scale F       the feature smooths with --blur x F (FeatureParams::blur_scale; -1: the feature's,
+                       4/3 for hog, 1 for the others) (-1)
   --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value
                        (FeatureParams::hs_synth_dark; 0: the paper's) (0)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
@@ -312,6 +315,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.hs_dark = o.hs_dark;
   fp.hs_synth_dark = o.hs_synth_dark;
   fp.stall_regrid = o.stall_regrid;
+  fp.blur_scale = o.blur_scale;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
   fp.esm = o.esm;
@@ -565,6 +569,8 @@ int main(int argc, char** argv)
         o.hs_dark = num(next(), "--hs-dark");
       else if (a == "--hs-synth-dark")
         o.hs_synth_dark = num(next(), "--hs-synth-dark");
+      else if (a == "--blur-scale")
+        o.blur_scale = num(next(), "--blur-scale");
       else if (a == "--stall-regrid")
         o.stall_regrid = static_cast<int>(num(next(), "--stall-regrid"));
       else if (a == "--bins")

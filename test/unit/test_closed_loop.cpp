@@ -200,15 +200,18 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
   const Pose start =
       desired * poseFromXyzRpy(0.002818, -0.001096, 0.025412, -0.7992 * kDeg, -0.6117 * kDeg, 12.7834 * kDeg);
-  PositioningResult r[2];
-  for (int regrid = 0; regrid < 2; ++regrid)
+  // Runs 0 and 1 smooth with blur_sigma alone (blur_scale 1), where this start stalls at the 6x6
+  // false minimum; run 2 with hog's own blur_scale (4/3, no regrid), which has no minimum there.
+  PositioningResult r[3];
+  for (int regrid = 0; regrid < 3; ++regrid)
   {
     FeatureParams fp;
     fp.type = "hog";
     fp.depth = depth;
     fp.blur_sigma = 1.5;
+    fp.blur_scale = regrid < 2 ? 1.0 : -1.0;
     fp.cell_overlap = -1.0;
-    fp.stall_regrid = regrid;
+    fp.stall_regrid = regrid == 1;
     auto f = Feature::create(fp, cam);
     ControlParams cp;
     cp.lambda = 10.0;
@@ -219,7 +222,7 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
     pp.max_iterations = 400;
     pp.stop_when_settled = true;
     r[regrid] = runPositioning(s, cam, *f, cp, desired, start, pp);
-    std::printf("[ hog         ] stall_regrid %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n", regrid,
+    std::printf("[ hog         ] run %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n", regrid,
                 toString(r[regrid].outcome), r[regrid].iterations, r[regrid].regrids,
                 1e3 * r[regrid].final_error.translation, r[regrid].final_error.rotation / kDeg);
   }
@@ -229,4 +232,8 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
   EXPECT_LE(r[1].final_error.translation, 0.2e-3);
   EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg);
+  EXPECT_EQ(r[2].regrids, 0);
+  EXPECT_EQ(r[2].outcome, ServoOutcome::Converged) << r[2].reason;
+  EXPECT_LE(r[2].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[2].final_error.rotation, 0.02 * kDeg);
 }

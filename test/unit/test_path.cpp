@@ -33,6 +33,7 @@ FeatureParams hogParams()
   fp.type = "hog";
   fp.depth = 2.0;
   fp.blur_sigma = 2.0;
+  fp.blur_scale = 1.0;
   return fp;
 }
 

@@ -23,6 +23,9 @@ void FeatureParams::validate() const
     requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
   requireAbove("depth", depth, 0.0, 1e6, "m");
   requireRange("blur_sigma", blur_sigma, 0.0, 32.0, "px");
+  if (blur_scale != -1.0)
+    require(blur_scale > 0.0 && blur_scale <= 4.0,
+            "blur_scale = " + showNumber(blur_scale) + ": valid -1 (the feature's) or (0, 4]");
   requireRange("hs_saturation_low", hs_saturation_low, 0.0, 1.0);
   requireRange("hs_saturation_high", hs_saturation_high, 0.0, 1.0);
   require(hs_synth_hue_origin == -1.0 || (hs_synth_hue_origin >= 0.0 && hs_synth_hue_origin < 360.0),
@@ -40,10 +43,10 @@ void FeatureParams::validate() const
   if (pyramid_level >= 0)
   {
     const double v = pyramidVariance(pyramid_level);
-    require(blur_sigma * blur_sigma >= v - 1e-12,
-            "pyramid_level = " + std::to_string(pyramid_level) + " blurs by " + showNumber(std::sqrt(v)) +
-                " px already: blur_sigma (" + showNumber(blur_sigma) +
-                " px) must be at least that, or choose a lower level (-1: automatic)");
+    const double b = std::min(blur_sigma, effectiveBlur());
+    require(b * b >= v - 1e-12, "pyramid_level = " + std::to_string(pyramid_level) + " blurs by " +
+                                    showNumber(std::sqrt(v)) + " px already: blur_sigma (x blur_scale: " +
+                                    showNumber(b) + " px) must be at least that, or choose a lower level (-1: automatic)");
   }
 }
 
@@ -51,6 +54,8 @@ int pyramidLevel(const FeatureParams& params, int width, int height)
 {
   if (params.pyramid_level >= 0)
     return params.pyramid_level;
+  // From blur_sigma, not effectiveBlur: every feature works at the same resolution, and a feature
+  // with blur_scale > 1 smooths more there (workBlur).
   const double s2 = params.blur_sigma * params.blur_sigma;
   int level = 0;
   for (int l = 1; l <= 4; ++l)
@@ -72,7 +77,8 @@ int pyramidLevel(const FeatureParams& params, int width, int height)
 
 double workBlur(const FeatureParams& params, int level)
 {
-  return std::sqrt(std::max(0.0, params.blur_sigma * params.blur_sigma - pyramidVariance(level))) /
+  const double b = params.effectiveBlur();
+  return std::sqrt(std::max(0.0, b * b - pyramidVariance(level))) /
          std::pow(2.0, level);
 }
 
@@ -113,6 +119,11 @@ FeatureParams stallRegrid(const FeatureParams& params)
 bool FeatureParams::effectiveNearBins() const
 {
   return near_bins < 0 ? featureInfo(type).near_terms : near_bins != 0;
+}
+
+double FeatureParams::effectiveBlur() const
+{
+  return blur_sigma * (blur_scale > 0.0 ? blur_scale : featureInfo(type).blur_scale);
 }
 
 double FeatureParams::effectiveOverlap() const

@@ -146,8 +146,8 @@ void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera
   std::vector<float> kernel;
   toGrayFloat(image, a);
   toGrayFloat(desired, b);
-  gaussianBlur(a, ga, params.blur_sigma, tmp, kernel);
-  gaussianBlur(b, gb, params.blur_sigma, tmp, kernel);
+  gaussianBlur(a, ga, params.effectiveBlur(), tmp, kernel);
+  gaussianBlur(b, gb, params.effectiveBlur(), tmp, kernel);
   centralDiff(ga, du, dv);
   const int border = featureBorder(params, 0);
   const int W = camera.width - 2 * border, H = camera.height - 2 * border;
