@@ -115,9 +115,9 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   cfg.depth = fparams_.depth;
   reconfigure_->updateConfig(cfg);
   reconfigure_->setCallback([this](hbvs::ServoConfig& c, uint32_t l) { onReconfigure(c, l); });
-  ROS_INFO("hbvs_servo: feature %s (%d bins, %dx%d cells), robot %s, gain %.3g, mu %.3g, Z %.3g m%s",
+  ROS_INFO("hbvs_servo: feature %s (%d bins, %dx%d cells, blur %.3g px), robot %s, gain %.3g, mu %.3g, Z %.3g m%s",
            fparams_.type.c_str(), fparams_.effectiveBins(), fparams_.grid_cols, fparams_.grid_rows,
-           params_.pioneer ? "pioneer" : "gantry", cparams_.lambda, cparams_.mu, fparams_.depth,
+           fparams_.effectiveBlur(), params_.pioneer ? "pioneer" : "gantry", cparams_.lambda, cparams_.mu, fparams_.depth,
            params_.autostart ? ", autostart" : "");
 }
 

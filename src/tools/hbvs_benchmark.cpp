@@ -80,7 +80,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
     hbvs::Twist v = hbvs::computeVelocity(res.H, res.g, cp);
     benchmark::DoNotOptimize(v);
   }
-  state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.blur_sigma).substr(0, 3) +
+  state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.effectiveBlur()).substr(0, 3) +
                  " px, overlap " + std::to_string(fp.effectiveOverlap()).substr(0, 3) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
                  std::to_string(f->workCamera().height) +
                  (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +
