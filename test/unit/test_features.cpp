@@ -243,6 +243,17 @@ TEST(Features, BadImagesAreRefusedWithClearErrors)
   p = FeatureParams();
   p.depth = -1;
   expectThrow([&] { Feature::create(p, cam); }, "depth");
+  for (double b : {0.0, 4.5, -2.0, std::nan("")})
+  {
+    p = FeatureParams();
+    p.blur_scale = b;
+    expectThrow([&] { Feature::create(p, cam); }, "blur_scale");
+  }
+  p = FeatureParams();
+  p.type = "hog";
+  EXPECT_DOUBLE_EQ(p.effectiveBlur(), p.blur_sigma * 4.0 / 3.0);  // the registry's blur_scale for hog
+  p.blur_scale = 1.0;
+  EXPECT_DOUBLE_EQ(p.effectiveBlur(), p.blur_sigma);
   p = FeatureParams();
   p.grid_rows = 40;
   expectThrow([&] { Feature::create(p, hbvs_test::camera(96, 72)); }, "too small");
