@@ -105,11 +105,12 @@ struct FeatureParams
   /// at the rounding floor under falling light and then loses the goal: docs/results.md).
   int stall_regrid = -1;
   /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid
-  /// level that blur_sigma chooses (every feature works at the same resolution). -1 (default): the registry's blur_scale for the feature: 4/3 for hog (its
-  /// gradients and their derivatives come from an 8-bit image, whose rounding grows as the light
-  /// falls: falling light 77.5 -> 88.2 %, no false success left; chelsea 84.5 -> 88.5 %), 1 for the
-  /// others (hs then loses the goal's precision under falling light: docs/results.md). Range -1 or
-  /// (0, 4].
+  /// level that blur_sigma chooses (every feature works at the same resolution; a scale below 1
+  /// lowers the level so as not to blur more than asked). -1 (default): the registry's blur_scale
+  /// for the feature: 4/3 for hog (its gradients and their derivatives come from an 8-bit image,
+  /// whose rounding grows as the light falls: falling light 77.5 -> 88.2 %, no false success left;
+  /// chelsea 84.5 -> 88.5 %), 1 for the others (hs with 2 px under falling light: 3 runs called
+  /// converged away from the goal: docs/results.md). Range -1 or (0, 4].
   double blur_scale = -1.0;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the

@@ -55,8 +55,10 @@ int pyramidLevel(const FeatureParams& params, int width, int height)
   if (params.pyramid_level >= 0)
     return params.pyramid_level;
   // From blur_sigma, not effectiveBlur: every feature works at the same resolution, and a feature
-  // with blur_scale > 1 smooths more there (workBlur).
-  const double s2 = params.blur_sigma * params.blur_sigma;
+  // with blur_scale > 1 smooths more there (workBlur); one with blur_scale < 1 must not get a level
+  // that blurs more than it asks.
+  const double b = std::min(params.blur_sigma, params.effectiveBlur());
+  const double s2 = b * b;
   int level = 0;
   for (int l = 1; l <= 4; ++l)
   {
