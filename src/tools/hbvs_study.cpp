@@ -55,8 +55,8 @@ struct Options
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
   double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
-  int stall_regrid = FeatureParams().stall_regrid;
-  double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale          // FeatureParams::stall_regrid
+  int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
+  double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
