@@ -9,6 +9,17 @@
 
 namespace hbvs
 {
+namespace
+{
+// The blur a pyramid level may take of the feature's [px]: blur_sigma, not effectiveBlur, so that
+// every feature works at the same resolution and one with blur_scale > 1 smooths more there
+// (workBlur); one with blur_scale < 1 must not get a level that blurs more than it asks.
+double levelBlur(const FeatureParams& params)
+{
+  return std::min(params.blur_sigma, params.effectiveBlur());
+}
+}  // namespace
+
 void FeatureParams::validate() const
 {
   const FeatureInfo& info = featureInfo(type);  // throws naming the valid features
@@ -43,7 +54,7 @@ void FeatureParams::validate() const
   if (pyramid_level >= 0)
   {
     const double v = pyramidVariance(pyramid_level);
-    const double b = std::min(blur_sigma, effectiveBlur());
+    const double b = levelBlur(*this);
     require(b * b >= v - 1e-12, "pyramid_level = " + std::to_string(pyramid_level) + " blurs by " +
                                     showNumber(std::sqrt(v)) + " px already: blur_sigma (x blur_scale: " +
                                     showNumber(b) + " px) must be at least that, or choose a lower level (-1: automatic)");
@@ -54,11 +65,7 @@ int pyramidLevel(const FeatureParams& params, int width, int height)
 {
   if (params.pyramid_level >= 0)
     return params.pyramid_level;
-  // From blur_sigma, not effectiveBlur: every feature works at the same resolution, and a feature
-  // with blur_scale > 1 smooths more there (workBlur); one with blur_scale < 1 must not get a level
-  // that blurs more than it asks.
-  const double b = std::min(params.blur_sigma, params.effectiveBlur());
-  const double s2 = b * b;
+  const double s2 = levelBlur(params) * levelBlur(params);
   int level = 0;
   for (int l = 1; l <= 4; ++l)
   {
