@@ -29,8 +29,10 @@ stall_regrid: -1         # after a stall, go on once with a grid one cell finer 
                          # it: 1 on, 0 off, -1 the feature's (on for hog, whose 6x6 cost has a false minimum near the goal)
 hs_dark: 0.0             # hs: pixel weights fade out below this x the image's mean value (1 above 3x); 0: the paper's
                          # (0.2 wins under falling light, stops at false minima elsewhere: docs/results.md)
-hs_synth_dark: 0.0       # hs_synth: hue and saturation fade out below this x the image's mean value (1 above 3x);
-                         # 0: the paper's (H + S) / 2 (0.2 settles faster on chelsea, false successes at 20 deg: docs/results.md)
+hs_synth_dark: 0.2       # hs_synth: hue and saturation fade out below this x the image's mean value (1 above 3x);
+                         # 0: the paper's (H + S) / 2 (0.2: settles near the goal instead of wandering: docs/results.md)
+hs_synth_hue_fade: 30.0  # hs_synth: the hue term fades to 0 over this many degrees before the cut, so (H + S) / 2 does
+                         # not jump there [deg]; 0: the paper's jump
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
 hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 law: hbvs                # hbvs: the parameters as set here; paper: the paper's literal law for reproductions

@@ -69,7 +69,7 @@ private:
 };
 
 /// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
-/// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0, hs_dark and hs_synth_dark 0), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
+/// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
 /// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no
 /// near-goal switch. Everything else (gain, mu, bins, grid, blur, saturation) stays as set.
 void usePaperLaw(FeatureParams& feature, ControlParams& control);

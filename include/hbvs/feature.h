@@ -131,6 +131,15 @@ struct FeatureParams
   /// brings hs_synth home from the paper's start, and stalls a loop on coffee.png that 0 brings
   /// home). Range -1 or [0, 360).
   double hs_synth_hue_origin = 0.0;
+  /// hs_synth: the hue term fades out over the last hs_synth_hue_fade degrees before the cut (a C1
+  /// smoothstep of the distance to it, 1 at hs_synth_hue_fade away, 0 at the cut), so the
+  /// synthesised image is continuous across the cut instead of jumping by half its range: a pixel
+  /// whose hue crosses the cut moves (H + S) / 2 a little, not from one end of the histogram to the
+  /// other, and the image gradient there (the interaction matrix) is that of a smooth image. Hues
+  /// within the fade share gray levels with hues below it (the map is not one-to-one there).
+  /// 30 (default; measured: docs/results.md, 20 and 45 on either side); 0: the paper's jump.
+  /// Range [0, 180] deg.
+  double hs_synth_hue_fade = 30.0;
   /// hs: dark pixels count as colourless. HSV's hue and saturation divide by the pixel's chroma
   /// and value, so at dark pixels one gray level of rounding moves them by several bins: the 8-bit
   /// camera's rounding then biases and roughens the cost, most of all when the light falls (with
@@ -147,10 +156,10 @@ struct FeatureParams
   /// a millimetre around it instead of settling (hbvs_study --trace; not the 8-bit rounding: with
   /// --float images it is no better). With hs_synth_dark = d > 0, hue and saturation are weighted by
   /// a smoothstep of the value V, 0 below d x the image's mean V and 1 above 3 d x it: relative to
-  /// the mean, so a global illumination gain changes nothing. 0 (default): the paper's (H + S) / 2
-  /// (0.2 settles faster on the tuning scene and stops at the narrow field of view's valley, called
-  /// converged there: docs/results.md). Range [0, 0.3].
-  double hs_synth_dark = 0.0;
+  /// the mean, so a global illumination gain changes nothing. 0: the paper's (H + S) / 2. 0.2
+  /// (default, with the hue fade, the overlapping cells and the per-bin terms: settles within ~55
+  /// iterations where the paper's wanders for its whole budget; docs/results.md). Range [0, 0.3].
+  double hs_synth_dark = 0.2;
   /// hog: pixels whose gradient norm is below max(hog_min_gradient, hog_relative_gradient x the
   /// mean gradient norm of the image's grid) are ignored: their orientation is noise and its
   /// derivative ~1/|grad|. The relative part scales with the illumination, so that a global

@@ -60,6 +60,7 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.stall_regrid = 0;
   feature.blur_scale = 1.0;
   feature.hs_synth_dark = 0.0;
+  feature.hs_synth_hue_fade = 0.0;
   feature.hellinger = false;
   feature.esm = false;
   feature.desired_bins = false;

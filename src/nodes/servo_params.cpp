@@ -29,6 +29,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hs_saturation_high = required<double>(pnh, "hs_saturation_high");
   f.hs_dark = required<double>(pnh, "hs_dark");
   f.hs_synth_dark = required<double>(pnh, "hs_synth_dark");
+  f.hs_synth_hue_fade = required<double>(pnh, "hs_synth_hue_fade");
   f.stall_regrid = required<int>(pnh, "stall_regrid");
   f.blur_scale = required<double>(pnh, "blur_scale");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");

@@ -55,7 +55,9 @@ struct Options
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
   double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
+  double hue_fade = FeatureParams().hs_synth_hue_fade;      // FeatureParams::hs_synth_hue_fade
   int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
+  int near_bins = FeatureParams().near_bins;                // FeatureParams::near_bins
   double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
@@ -116,10 +118,14 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        (FeatureParams::hs_dark; 0: the paper's) (0)
   --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
                        1 on, 0 off, -1 the feature's: on for hog) (-1)
+  --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
+                       1 on, 0 off, -1 the feature's: on for all histogram features) (-1)
   --blur-scale F       the feature smooths with --blur x F (FeatureParams::blur_scale; -1: the feature's,
                        4/3 for hog, 1 for the others) (-1)
   --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value
-                       (FeatureParams::hs_synth_dark; 0: the paper's) (0)
+                       (FeatureParams::hs_synth_dark; 0: the paper's) (0.2)
+  --hue-fade DEG       hs_synth: the hue term fades out over this many degrees before the cut
+                       (FeatureParams::hs_synth_hue_fade; 0: the paper's jump) (30)
   --pyramid L          work at 1/2^L resolution (FeatureParams::pyramid_level; -1: automatic,
                        which is full resolution for blurs under ~2.2 px; 0: full resolution) (-1)
   --matrix current|esm|desired_bins  the interaction matrix at the current image (the paper's), the
@@ -314,7 +320,9 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.hs_synth_hue_origin = o.hue_origin;
   fp.hs_dark = o.hs_dark;
   fp.hs_synth_dark = o.hs_synth_dark;
+  fp.hs_synth_hue_fade = o.hue_fade;
   fp.stall_regrid = o.stall_regrid;
+  fp.near_bins = o.near_bins;
   fp.blur_scale = o.blur_scale;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
@@ -569,10 +577,14 @@ int main(int argc, char** argv)
         o.hs_dark = num(next(), "--hs-dark");
       else if (a == "--hs-synth-dark")
         o.hs_synth_dark = num(next(), "--hs-synth-dark");
+      else if (a == "--hue-fade")
+        o.hue_fade = num(next(), "--hue-fade");
       else if (a == "--blur-scale")
         o.blur_scale = num(next(), "--blur-scale");
       else if (a == "--stall-regrid")
         o.stall_regrid = static_cast<int>(num(next(), "--stall-regrid"));
+      else if (a == "--near-bins")
+        o.near_bins = static_cast<int>(num(next(), "--near-bins"));
       else if (a == "--bins")
         o.bins = static_cast<int>(num(next(), "--bins"));
       else if (a == "--trace")

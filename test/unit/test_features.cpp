@@ -487,11 +487,14 @@ TEST(Parallel, CellsOnSeveralThreadsGiveTheSameBits)
 // esm: the desired image's bin Jacobian dp*/dr (which the ESM-like matrix averages in) against
 // central finite differences of the desired histograms, stacked over all cells and bins. Single bins
 // are a harder target than the cell rows above: besides the model's approximations, pixels crossing
-// a cell's border move mass between bins that the optical-flow model does not see, and on the smooth
-// 32-bin intensity and 10-bin HOG histograms that flux is a larger share of a bin's change (measured
-// cosines 0.84-0.99 for intensity and 0.87-0.95 for hog, 0.97-0.999 for hs_synth and hs). Hence the
-// floor 0.8 here; that the code is the exact contraction partner of the validated rows is checked
-// to rounding by Esm.BinJacobianContractsToTheCurrentImageRow.
+// a cell's border move mass between bins that the optical-flow model does not see. The differences
+// step 0.1 mm / 0.1 mrad: single bins curve within a millimetre (with a 1 mm step the cosines were
+// 0.84-0.99 for intensity, and 0.79-0.97 for hs_synth with its dark weights, whose analytic Jacobian
+// then also came out 1.25-1.35x the differences; with 0.1 mm: 0.94-0.96 and 1.01-1.06). Measured at
+// 0.1 mm: cosines 0.978-0.990 intensity, 0.943-0.964 hs_synth, 0.984-0.993 hs, 0.916-0.973 hog, norm
+// ratios 0.88-1.06. Hence the floor 0.9 and the ratio 0.85-1.15 here; that the code is the exact
+// contraction partner of the validated rows is checked to rounding by
+// Esm.BinJacobianContractsToTheCurrentImageRow.
 class DesiredJacobian : public ::testing::TestWithParam<std::string>
 {
 };
@@ -534,14 +537,14 @@ TEST_P(DesiredJacobian, MatchesFiniteDifferences)
   for (int j = 0; j < 6; ++j)
   {
     Twist xi = Twist::Zero();
-    xi[j] = 1e-3;
-    const Eigen::VectorXd fd = (histogramsAt(desired * se3Exp(xi, 1.0)) - histogramsAt(desired * se3Exp(-xi, 1.0))) / 2e-3;
+    xi[j] = 1e-4;
+    const Eigen::VectorXd fd = (histogramsAt(desired * se3Exp(xi, 1.0)) - histogramsAt(desired * se3Exp(-xi, 1.0))) / 2e-4;
     const double cosine = D.col(j).dot(fd) / (D.col(j).norm() * fd.norm());
     const double ratio = D.col(j).norm() / fd.norm();
     std::printf("[ dp*/dr %-11s ] %s: cosine %.4f, |analytic| / |numeric| %.3f\n", t.c_str(), names[j], cosine, ratio);
-    EXPECT_GE(cosine, 0.8) << t << " " << names[j];
-    EXPECT_GT(ratio, 0.75) << t << " " << names[j];
-    EXPECT_LT(ratio, 1.33) << t << " " << names[j];
+    EXPECT_GE(cosine, 0.9) << t << " " << names[j];
+    EXPECT_GT(ratio, 0.85) << t << " " << names[j];
+    EXPECT_LT(ratio, 1.15) << t << " " << names[j];
   }
   // and without esm or the near-goal terms nothing is computed
   FeatureParams plain = paramsFor(t);
@@ -645,6 +648,46 @@ TEST(HsSynth, HueCutKeepsTheInteractionMatrixOnARedScene)
   {
     FeatureParams p = paramsFor("hs_synth");
     p.hs_synth_hue_origin = bad;
+    EXPECT_THROW(Feature::create(p, cam), std::invalid_argument) << bad;
+  }
+}
+
+TEST(HsSynth, HueFadeMakesTheSynthesisedImageContinuousAcrossTheCut)
+{
+  // Two uniform, fully saturated views whose hues lie 2 deg either side of the cut (HSV's origin):
+  // with the paper's (H + S) / 2 their gray levels are half the range apart (~254 and ~128), so
+  // their histograms share nothing; with hs_synth_hue_fade the hue term is 0 at the cut from both
+  // sides and their histograms nearly coincide. Hues far from the cut are not touched by the fade.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  auto uniform = [&](double hue_deg) {
+    cv::Mat hsv(cam.height, cam.width, CV_32FC3, cv::Scalar(hue_deg, 1.0, 200.0)), bgr;
+    cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+    return bgr;
+  };
+  auto histogram = [&](double fade, double hue_deg) {
+    FeatureParams p = paramsFor("hs_synth");
+    p.hs_synth_hue_fade = fade;
+    auto f = Feature::create(p, cam);
+    f->setDesired(uniform(hue_deg));
+    return f->desiredHistogram(0);
+  };
+  auto matusita = [](const std::vector<double>& a, const std::vector<double>& b) {
+    double d = 0.0;
+    for (size_t i = 0; i < a.size(); ++i)
+      d += (std::sqrt(a[i]) - std::sqrt(b[i])) * (std::sqrt(a[i]) - std::sqrt(b[i]));
+    return d;
+  };
+  const double jump = matusita(histogram(0.0, 358.0), histogram(0.0, 2.0));
+  const double faded = matusita(histogram(30.0, 358.0), histogram(30.0, 2.0));
+  std::printf("[ hs_synth hue fade  ] 358 vs 2 deg: Matusita %.4f without the fade, %.4f with 30 deg\n", jump, faded);
+  EXPECT_GT(jump, 1.9);  // disjoint histograms: 2 at most
+  EXPECT_LT(faded, 0.05);
+  const std::vector<double> a = histogram(0.0, 180.0), b = histogram(30.0, 180.0);
+  EXPECT_LT(matusita(a, b), 1e-12);
+  for (double bad : {-1.0, 181.0, std::nan("")})
+  {
+    FeatureParams p = paramsFor("hs_synth");
+    p.hs_synth_hue_fade = bad;
     EXPECT_THROW(Feature::create(p, cam), std::invalid_argument) << bad;
   }
 }

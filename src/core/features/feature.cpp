@@ -43,6 +43,7 @@ void FeatureParams::validate() const
           "hs_synth_hue_origin = " + showNumber(hs_synth_hue_origin) + ": valid -1 (automatic) or [0, 360) deg");
   requireRange("hs_dark", hs_dark, 0.0, 0.3);
   requireRange("hs_synth_dark", hs_synth_dark, 0.0, 0.3);
+  requireRange("hs_synth_hue_fade", hs_synth_hue_fade, 0.0, 180.0, "deg");
   require(hs_saturation_low < hs_saturation_high, "hs_saturation_low/high = " + showNumber(hs_saturation_low) + "/" +
                                                       showNumber(hs_saturation_high) + ": need low < high");
   requireRange("hellinger_epsilon", hellinger_epsilon, 0.0, 1.0);

@@ -58,7 +58,7 @@ struct HsSynthModel : IntensityModel
     // The colour image is smoothed first (blurring the synthesised plane instead smears its
     // hue-wrap steps into wide ramps, which measured far worse).
     // Hue is measured from origin_ (FeatureParams::hs_synth_hue_origin), the same for the desired
-    // and the current images.
+    // and the current images, and fades out just before the cut (hs_synth_hue_fade).
     gaussianBlur(work, bgr_, sigma, tmp_, kernel_);
     bgrToHsv(bgr_, hue_, sat_, val_);
     if (choose_)
@@ -67,6 +67,7 @@ struct HsSynthModel : IntensityModel
       choose_ = false;
     }
     const float origin = static_cast<float>(origin_);
+    const bool fade = p.hs_synth_hue_fade > 0.0;
     const double dark_low = darkFadeLow(val_, p.hs_synth_dark);  // hs_synth_dark (0: off)
     const bool dark = dark_low > 0.0;
     gray_.create(hue_.size(), CV_32FC1);
@@ -84,7 +85,9 @@ struct HsSynthModel : IntensityModel
         float hue = h[c] - origin;
         if (hue < 0.0f)
           hue += 360.0f;
-        g[c] = static_cast<float>(0.5 * (w * hue * (255.0 / 360.0) + 255.0 * wv * s[c]));
+        // hs_synth_hue_fade: 0 at the cut from both sides, so the image is continuous there
+        const double wc = fade ? smoothstep(360.0 - hue, 0.0, p.hs_synth_hue_fade, ds) : 1.0;
+        g[c] = static_cast<float>(0.5 * (wc * w * hue * (255.0 / 360.0) + 255.0 * wv * s[c]));
       }
     }
     centralDiff(gray_, du_, dv_);
