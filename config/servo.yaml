@@ -6,7 +6,7 @@ bins: 0                  # bins per histogram axis; 0: the paper's (32 intensity
 grid_rows: 6             # cells along the height (paper: 6 x 6)
 grid_cols: 6
 cell_overlap: -1.0       # each cell grows by this fraction of its size on every side [0, 0.5] (0: the paper's
-                         # disjoint cells); -1: the feature's (0.5 intensity, hs, hog; 0 hs_synth; docs/results.md)
+                         # disjoint cells); -1: the feature's (0.5 intensity, hs, hog; 0.25 hs_synth; docs/results.md)
 blur_sigma: 6.0          # Gaussian pre-smoothing [px] before the central-difference derivatives (6 px suits 640x480)
 blur_scale: -1           # the feature smooths with blur_sigma x this; -1: the feature's (4/3 for hog, whose gradients
                          # of an 8-bit image want more smoothing; 1 for the others); or (0, 4]

@@ -61,8 +61,7 @@ struct FeatureParams
   /// Each cell grows by this fraction of its size on every side (0, default: the paper's disjoint
   /// cells; 0.5: every cell twice as wide and high, so that a cell keeps more of its pixels under
   /// larger motions). -1: the registry's default_overlap for the feature (0.5 for intensity, hs
-  /// and hog, 0 for hs_synth: measured, docs/results.md; config/servo.yaml's default). Range -1 or
-  /// [0, 0.5].
+  /// and hog, 0.25 for hs_synth: measured, docs/results.md; config/servo.yaml's default). Range -1 or [0, 0.5].
   double cell_overlap = 0.0;
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
   double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 32] (12 px suits 1280x960).
@@ -94,7 +93,9 @@ struct FeatureParams
   /// (ConvergenceParams::goal_near) and the law that switches to them near the goal
   /// (ControlParams::near_switch) use them. Costs one bins x 6 product per cell. 1: on, 0: off,
   /// -1 (default): the registry's near_terms for the feature (on for intensity, hs and hog; off
-  /// for hs_synth, whose basin the near-goal law shrinks: docs/results.md). With desired_bins,
+  /// for hs_synth: with them it settles within ~55 iterations instead of jittering at the goal, but
+  /// under falling light it settles at the 8-bit camera's rounding floor 0.10-0.15 deg from the goal
+  /// and at 20 deg in the valley 1-2 mm away, and the rule calls both converged: docs/results.md). With desired_bins,
   /// whose own terms they are, it changes nothing. Range -1, 0, 1.
   int near_bins = -1;
   /// A servo loop that the convergence rule calls Stalled goes on once, from where it is, with a
@@ -157,8 +158,8 @@ struct FeatureParams
   /// --float images it is no better). With hs_synth_dark = d > 0, hue and saturation are weighted by
   /// a smoothstep of the value V, 0 below d x the image's mean V and 1 above 3 d x it: relative to
   /// the mean, so a global illumination gain changes nothing. 0: the paper's (H + S) / 2. 0.2
-  /// (default, with the hue fade, the overlapping cells and the per-bin terms: settles within ~55
-  /// iterations where the paper's wanders for its whole budget; docs/results.md). Range [0, 0.3].
+  /// (default; with the hue fade and the overlapping cells it ends ~10x closer to the goal, 0.03 mm
+  /// against 0.37 on the study's chelsea runs; docs/results.md). Range [0, 0.3].
   double hs_synth_dark = 0.2;
   /// hog: pixels whose gradient norm is below max(hog_min_gradient, hog_relative_gradient x the
   /// mean gradient norm of the image's grid) are ignored: their orientation is noise and its

@@ -119,7 +119,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
                        1 on, 0 off, -1 the feature's: on for hog) (-1)
   --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
-                       1 on, 0 off, -1 the feature's: on for all histogram features) (-1)
+                       1 on, 0 off, -1 the feature's: off for hs_synth) (-1)
   --blur-scale F       the feature smooths with --blur x F (FeatureParams::blur_scale; -1: the feature's,
                        4/3 for hog, 1 for the others) (-1)
   --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value

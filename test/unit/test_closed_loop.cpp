@@ -47,7 +47,7 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
 // 160x120, the adaptive damping and the per-bin law near the goal): with the feature's
 // overlapping cells (cell_overlap -1: 0.5 for these) intensity, hs_synth (with its hue fade and dark
 // weights), hs and hog reach the goal within 300 iterations; with the paper's disjoint cells
-// intensity and hog stall 185-245 mm away and hs_synth is still 14 mm away after 300 iterations
+// intensity and hog stall 185-245 mm away and hs_synth is still 11 mm away after 300 iterations
 // (docs/results.md).
 class PaperStart : public ::testing::TestWithParam<std::string>
 {
@@ -80,7 +80,7 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
     pp.max_iterations = 300;
     pp.stop_when_settled = true;
     r[overlap] = runPositioning(s, cam, *f, cp, desired, start, pp);
-    std::printf("[ %-11s ] paper's start %.1f mm %.2f deg, overlap %.1f -> %s, %.4f mm %.5f deg after %d iterations\n",
+    std::printf("[ %-11s ] paper's start %.1f mm %.2f deg, overlap %.2f -> %s, %.4f mm %.5f deg after %d iterations\n",
                 t.c_str(), 1e3 * r[overlap].initial_error.translation, r[overlap].initial_error.rotation / kDeg,
                 fp.effectiveOverlap(), toString(r[overlap].outcome), 1e3 * r[overlap].final_error.translation,
                 r[overlap].final_error.rotation / kDeg, r[overlap].iterations);
