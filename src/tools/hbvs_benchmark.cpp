@@ -2,6 +2,7 @@
 // the histograms of all cells + the interaction matrix + the control law, from an image already
 // converted to the feature's input (8-bit gray or BGR), single thread.
 //   hbvs_benchmark [--benchmark_filter=...]
+#include "hbvs/check.h"
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 #include "hbvs/path_follower.h"
@@ -81,7 +82,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
     benchmark::DoNotOptimize(v);
   }
   state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.effectiveBlur()).substr(0, 3) +
-                 " px, overlap " + std::to_string(fp.effectiveOverlap()).substr(0, 3) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
+                 " px, overlap " + hbvs::showNumber(fp.effectiveOverlap()) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
                  std::to_string(f->workCamera().height) +
                  (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +
                  (fp.esm ? ", esm" : ""));
