@@ -61,7 +61,8 @@ struct FeatureParams
   /// Each cell grows by this fraction of its size on every side (0, default: the paper's disjoint
   /// cells; 0.5: every cell twice as wide and high, so that a cell keeps more of its pixels under
   /// larger motions). -1: the registry's default_overlap for the feature (0.5 for intensity, hs
-  /// and hog, 0.25 for hs_synth: measured, docs/results.md; config/servo.yaml's default). Range -1 or [0, 0.5].
+  /// and hog, 0.25 for hs_synth: measured, docs/results.md; config/servo.yaml's default).
+  /// Range -1 or [0, 0.5].
   double cell_overlap = 0.0;
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
   double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 32] (12 px suits 1280x960).
@@ -95,8 +96,8 @@ struct FeatureParams
   /// -1 (default): the registry's near_terms for the feature (on for intensity, hs and hog; off
   /// for hs_synth: with them it settles within ~55 iterations instead of jittering at the goal, but
   /// under falling light it settles at the 8-bit camera's rounding floor 0.10-0.15 deg from the goal
-  /// and at 20 deg in the valley 1-2 mm away, and the rule calls both converged: docs/results.md). With desired_bins,
-  /// whose own terms they are, it changes nothing. Range -1, 0, 1.
+  /// and at 20 deg in the valley 1-2 mm away, and the rule calls both converged: docs/results.md).
+  /// With desired_bins, whose own terms they are, it changes nothing. Range -1, 0, 1.
   int near_bins = -1;
   /// A servo loop that the convergence rule calls Stalled goes on once, from where it is, with a
   /// grid one cell finer each way (stallRegrid; 6x6 -> 7x7) and the same desired image, before it
@@ -138,8 +139,8 @@ struct FeatureParams
   /// whose hue crosses the cut moves (H + S) / 2 a little, not from one end of the histogram to the
   /// other, and the image gradient there (the interaction matrix) is that of a smooth image. Hues
   /// within the fade share gray levels with hues below it (the map is not one-to-one there).
-  /// 30 (default; measured: docs/results.md, 20 and 45 on either side); 0: the paper's jump.
-  /// Range [0, 180] deg.
+  /// 30 (default; 15 makes the image steep at the cut, with false successes, and 20 stalls more
+  /// runs: docs/results.md); 0: the paper's jump. Range [0, 180] deg.
   double hs_synth_hue_fade = 30.0;
   /// hs: dark pixels count as colourless. HSV's hue and saturation divide by the pixel's chroma
   /// and value, so at dark pixels one gray level of rounding moves them by several bins: the 8-bit

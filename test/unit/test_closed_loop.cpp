@@ -45,7 +45,7 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
 // From the paper's start (section V-A: 14.4 cm, -17.7 cm, 1.3 cm, -28, -18, -2.4 deg at 0.8 m)
 // on the demo's scene at 640x480 with config/servo.yaml's law (the automatic pyramid level:
 // 160x120, the adaptive damping and the per-bin law near the goal): with the feature's
-// overlapping cells (cell_overlap -1: 0.5 for these) intensity, hs_synth (with its hue fade and dark
+// overlapping cells (cell_overlap -1: 0.5, 0.25 for hs_synth) intensity, hs_synth (with its hue fade and dark
 // weights), hs and hog reach the goal within 300 iterations; with the paper's disjoint cells
 // intensity and hog stall 185-245 mm away and hs_synth is still 11 mm away after 300 iterations
 // (docs/results.md).

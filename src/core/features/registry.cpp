@@ -18,10 +18,10 @@ std::unique_ptr<Feature> createPhotometric(const FeatureParams&, const CameraInt
 const std::vector<FeatureInfo>& featureRegistry()
 {
   // name, colour, histogram, default bins (the paper's), default cell overlap (measured, docs/results.md:
-  // overlapping cells widen the basin; hs_synth's, by a quarter, since its hue fade: with 0.5 it lost the 20 deg view and
-  // was called converged away from the goal on retina), near-goal terms by default (not for
-  // hs_synth: they settle it fast but at the 8-bit camera's rounding floor under falling light, 0.10-0.15 deg
-  // from the goal, and the rule calls that converged), a finer grid after a stall by default (hog's
+  // overlapping cells widen the basin; hs_synth's, by a quarter, since its hue fade: with 0.5 it lost the
+  // 20 deg view and was called converged away from the goal on retina), near-goal terms by default (not for
+  // hs_synth: they settle it fast but at the 8-bit camera's rounding floor under falling light, 0.10-0.15
+  // deg from the goal, and the rule calls that converged), a finer grid after a stall by default (hog's
   // 6x6 false minimum; docs/results.md), the factor on blur_sigma (hog's gradients of an 8-bit image), summary,
   // factory
   static const std::vector<FeatureInfo> rows{
