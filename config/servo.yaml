@@ -26,7 +26,7 @@ hs_saturation_high: 0.2  # ... 1 above this
 hs_synth_hue_origin: 0.0 # hs_synth: where the hue circle is cut for (H + S) / 2 [deg]; 0: the paper's (HSV's
                          # origin); -1: the desired image's least populated hue (scene-dependent: docs/results.md)
 stall_regrid: -1         # after a stall, go on once with a grid one cell finer each way (6x6 -> 7x7) before reporting
-                         # it: 1 on, 0 off, -1 the feature's (on for hog, whose 6x6 cost has a false minimum near the goal)
+                         # it: 1 on, 0 off, -1 the feature's (on for hog and hs_synth, whose costs have false minima near the goal)
 hs_dark: 0.0             # hs: pixel weights fade out below this x the image's mean value (1 above 3x); 0: the paper's
                          # (0.2 wins under falling light, stops at false minima elsewhere: docs/results.md)
 hs_synth_dark: 0.2       # hs_synth: hue and saturation fade out below this x the image's mean value (1 above 3x);

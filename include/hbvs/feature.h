@@ -103,7 +103,7 @@ struct FeatureParams
   /// grid one cell finer each way (stallRegrid; 6x6 -> 7x7) and the same desired image, before it
   /// reports the stall: a false minimum of one grid's cost is seldom one of the other's (hog on
   /// chelsea stalls 1.0-1.1 mm / 0.56 deg from the goal with 6x6 and not with 7x7). 1: on, 0: off,
-  /// -1 (default): the registry's stall_regrid for the feature (on for hog; off for hs, which stalls
+  /// -1 (default): the registry's stall_regrid for the feature (on for hog and hs_synth; off for hs, which stalls
   /// at the rounding floor under falling light and then loses the goal: docs/results.md).
   int stall_regrid = -1;
   /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid

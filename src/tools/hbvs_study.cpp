@@ -117,7 +117,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --hs-dark F          hs: pixel weights fade out below F x the image's mean value
                        (FeatureParams::hs_dark; 0: the paper's) (0)
   --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
-                       1 on, 0 off, -1 the feature's: on for hog) (-1)
+                       1 on, 0 off, -1 the feature's: on for hog and hs_synth) (-1)
   --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
                        1 on, 0 off, -1 the feature's: off for hs_synth) (-1)
   --blur-scale F       the feature smooths with --blur x F (FeatureParams::blur_scale; -1: the feature's,

@@ -238,3 +238,45 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   EXPECT_LE(r[2].final_error.translation, 0.2e-3);
   EXPECT_LE(r[2].final_error.rotation, 0.02 * kDeg);
 }
+
+TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
+{
+  // The closed-loop rostest's start (config/scenes/plane.yaml, coffee.png, 320x240, 20 mm / 2-4 deg
+  // at 0.8 m, config/servo.yaml's law): hs_synth's 6x6 cost with a quarter overlap holds the camera
+  // 5.8 mm / 0.43 deg from the goal; the 7x7 cost that the regrid goes on with does not.
+  const Scene s = loadScene(HBVS_SOURCE_DIR "/config/scenes/plane.yaml", hbvs_test::dataDir());
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(320, 240, 60.0);
+  const Pose desired = hbvs_test::desiredPose(0.8);
+  const Pose start = desired * poseFromXyzRpy(0.02, -0.015, 0.02, 2 * kDeg, -2 * kDeg, 4 * kDeg);
+  PositioningResult r[2];
+  for (int regrid = 0; regrid < 2; ++regrid)
+  {
+    FeatureParams fp;
+    fp.type = "hs_synth";
+    fp.depth = 0.8;
+    fp.blur_sigma = 2.0;
+    fp.cell_overlap = -1.0;
+    fp.stall_regrid = regrid ? -1 : 0;  // -1: the registry's (on for hs_synth)
+    auto f = Feature::create(fp, cam);
+    ControlParams cp;
+    cp.lambda = 5.0;
+    cp.mu = 0.1;
+    cp.max_linear = 0.1;
+    cp.max_angular = 0.3;
+    cp.damping.adaptive = true;
+    cp.near_switch = 1e-3;
+    PositioningParams pp;
+    pp.max_iterations = 600;
+    pp.stop_when_settled = true;
+    r[regrid] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    std::printf("[ hs_synth    ] regrid %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n", regrid,
+                toString(r[regrid].outcome), r[regrid].iterations, r[regrid].regrids,
+                1e3 * r[regrid].final_error.translation, r[regrid].final_error.rotation / kDeg);
+  }
+  EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
+  EXPECT_GT(r[0].final_error.translation, 1e-3);
+  EXPECT_EQ(r[1].regrids, 1);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg);
+}
