@@ -49,6 +49,23 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
 // weights), hs and hog reach the goal within 300 iterations; with the paper's disjoint cells
 // intensity and hog stall 185-245 mm away and hs_synth is still 11 mm away after 300 iterations
 // (docs/results.md).
+namespace
+{
+/// config/servo.yaml's law: gain 5, mu 0.1 adapted near the goal, the per-bin law below 1e-3 of the
+/// first cost, the twist saturated at 0.1 m/s and 0.3 rad/s.
+ControlParams servoYamlLaw()
+{
+  ControlParams cp;
+  cp.lambda = 5.0;
+  cp.mu = 0.1;
+  cp.max_linear = 0.1;
+  cp.max_angular = 0.3;
+  cp.damping.adaptive = true;
+  cp.near_switch = 1e-3;
+  return cp;
+}
+}  // namespace
+
 class PaperStart : public ::testing::TestWithParam<std::string>
 {
 };
@@ -69,13 +86,7 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
     fp.blur_sigma = 6.0;
     fp.cell_overlap = overlap ? -1.0 : 0.0;
     auto f = Feature::create(fp, cam);
-    ControlParams cp;
-    cp.lambda = 5.0;
-    cp.mu = 0.1;
-    cp.max_linear = 0.1;
-    cp.max_angular = 0.3;
-    cp.damping.adaptive = true;
-    cp.near_switch = 1e-3;
+    const ControlParams cp = servoYamlLaw();
     PositioningParams pp;
     pp.max_iterations = 300;
     pp.stop_when_settled = true;
@@ -107,6 +118,22 @@ Scene studyScene(double depth)
   s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/chelsea.png", 0.4, 0.0, Pose::Identity(),
                                200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
   return s;
+}
+
+/// The outcome, iterations, regrids and final error of a StallRegrid run.
+void printRegridRun(const char* feature, int run, const PositioningResult& r)
+{
+  std::printf("[ %-11s ] run %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n", feature, run,
+              toString(r.outcome), r.iterations, r.regrids, 1e3 * r.final_error.translation, r.final_error.rotation / kDeg);
+}
+
+/// Converged, after `regrids` regrids, within 0.2 mm and 0.02 deg of the goal.
+void expectConvergedAtTheGoal(const PositioningResult& r, int regrids)
+{
+  EXPECT_EQ(r.regrids, regrids);
+  EXPECT_EQ(r.outcome, ServoOutcome::Converged) << r.reason;
+  EXPECT_LE(r.final_error.translation, 0.2e-3);
+  EXPECT_LE(r.final_error.rotation, 0.02 * kDeg);
 }
 }  // namespace
 
@@ -223,20 +250,12 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
     pp.max_iterations = 400;
     pp.stop_when_settled = true;
     r[regrid] = runPositioning(s, cam, *f, cp, desired, start, pp);
-    std::printf("[ hog         ] run %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n", regrid,
-                toString(r[regrid].outcome), r[regrid].iterations, r[regrid].regrids,
-                1e3 * r[regrid].final_error.translation, r[regrid].final_error.rotation / kDeg);
+    printRegridRun("hog", regrid, r[regrid]);
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
   EXPECT_GT(r[0].final_error.translation, 0.5e-3);
-  EXPECT_EQ(r[1].regrids, 1);
-  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
-  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
-  EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg);
-  EXPECT_EQ(r[2].regrids, 0);
-  EXPECT_EQ(r[2].outcome, ServoOutcome::Converged) << r[2].reason;
-  EXPECT_LE(r[2].final_error.translation, 0.2e-3);
-  EXPECT_LE(r[2].final_error.rotation, 0.02 * kDeg);
+  expectConvergedAtTheGoal(r[1], 1);
+  expectConvergedAtTheGoal(r[2], 0);
 }
 
 TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
@@ -258,25 +277,14 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
     fp.cell_overlap = -1.0;
     fp.stall_regrid = regrid ? -1 : 0;  // -1: the registry's (on for hs_synth)
     auto f = Feature::create(fp, cam);
-    ControlParams cp;
-    cp.lambda = 5.0;
-    cp.mu = 0.1;
-    cp.max_linear = 0.1;
-    cp.max_angular = 0.3;
-    cp.damping.adaptive = true;
-    cp.near_switch = 1e-3;
+    const ControlParams cp = servoYamlLaw();
     PositioningParams pp;
     pp.max_iterations = 600;
     pp.stop_when_settled = true;
     r[regrid] = runPositioning(s, cam, *f, cp, desired, start, pp);
-    std::printf("[ hs_synth    ] regrid %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n", regrid,
-                toString(r[regrid].outcome), r[regrid].iterations, r[regrid].regrids,
-                1e3 * r[regrid].final_error.translation, r[regrid].final_error.rotation / kDeg);
+    printRegridRun("hs_synth", regrid, r[regrid]);
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
   EXPECT_GT(r[0].final_error.translation, 1e-3);
-  EXPECT_EQ(r[1].regrids, 1);
-  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
-  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
-  EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg);
+  expectConvergedAtTheGoal(r[1], 1);
 }
