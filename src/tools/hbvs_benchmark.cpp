@@ -81,7 +81,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
     hbvs::Twist v = hbvs::computeVelocity(res.H, res.g, cp);
     benchmark::DoNotOptimize(v);
   }
-  state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + std::to_string(fp.effectiveBlur()).substr(0, 3) +
+  state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + hbvs::showNumber(fp.effectiveBlur()) +
                  " px, overlap " + hbvs::showNumber(fp.effectiveOverlap()) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
                  std::to_string(f->workCamera().height) +
                  (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +

@@ -66,7 +66,7 @@ int pyramidLevel(const FeatureParams& params, int width, int height)
 {
   if (params.pyramid_level >= 0)
     return params.pyramid_level;
-  const double s2 = levelBlur(params) * levelBlur(params);
+  const double b = levelBlur(params), s2 = b * b;
   int level = 0;
   for (int l = 1; l <= 4; ++l)
   {

@@ -22,8 +22,8 @@ const std::vector<FeatureInfo>& featureRegistry()
   // 20 deg view and was called converged away from the goal on retina), near-goal terms by default (not for
   // hs_synth: they settle it fast but at the 8-bit camera's rounding floor under falling light, 0.10-0.15
   // deg from the goal, and the rule calls that converged), a finer grid after a stall by default (hog's
-  // 6x6 false minimum, hs_synth's quarter-overlap one on coffee; docs/results.md), the factor on blur_sigma (hog's gradients of an 8-bit image), summary,
-  // factory
+  // 6x6 false minimum, hs_synth's quarter-overlap one on coffee; docs/results.md), the factor on blur_sigma
+  // (hog's gradients of an 8-bit image), summary, factory
   static const std::vector<FeatureInfo> rows{
       {"intensity", false, true, 32, 0.5, true, false, 1.0, "gray-level histogram, eqs. (7), (14)-(17)", features::createIntensity},
       {"hs_synth", true, true, 32, 0.25, false, true, 1.0, "gray image synthesised from hue and saturation, then intensity (IV-A3)",
