@@ -18,6 +18,7 @@ float64 relative_residual    # mean residual over the convergence window / the f
 float64 noise_ratio          # mean residual / its frame-to-frame noise over the convergence window
 float64 goal_linear          # translation the undamped Gauss-Newton step says is left to the goal [m] (hbvs::gaussNewtonStep)
 float64 goal_angular         # ... and rotation [rad]
+float64 floor_ratio          # residual / what the goal itself gives under this light and noise, at the last converged verdict (0 before one)
 uint32 iteration             # images processed since servoing started
 float64 computation_time     # image received -> twist published, this image [s]
 float64 latency_median       # ... median over the last 256 twists published while servoing [s]

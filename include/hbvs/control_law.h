@@ -146,6 +146,20 @@ struct ConvergenceParams
   /// cells, the hog rostest), 0.6-1.4 mm said 0.02-0.09 mm from it (hs, the near-goal law); the
   /// per-bin residual is linear in the pose error there, with the desired image's exact matrix.
   bool goal_near = true;
+  /// ... and, in a loop that can form it (confirmAtGoal), only when that mean residual is at most
+  /// floor_factor x the goal's own floor: the residual the desired image itself gives under the
+  /// current image's light with floor_noise of camera noise and the camera's rounding
+  /// (goalFloorResidual). At the goal the residual is at that floor (1e-5 - 1e-3 of it in the
+  /// studies, falling light included); a local minimum near the goal in a weak valley keeps 14-70x
+  /// more (hog on chelsea and hs_synth on coffee at 0.8 m, intensity on coffee at 0.1 m:
+  /// docs/results.md), while its residual relative to the start and its Gauss-Newton step can look
+  /// like the goal's. 0 disables it. Range [0, 1e6].
+  double floor_factor = 10.0;
+  /// The probe's noise [gray levels, before the light's gain]: the current image's own rounding
+  /// against the desired image's (their difference has variance 1/6 of a level squared; the
+  /// probe's final rounding adds 1/12, so sqrt(1/12) = 0.29 here). confirmAtGoal adds the camera's
+  /// noise, measured, in quadrature. Range [0, 255].
+  double floor_noise = 0.29;
   /// Fewer valid cells than this fraction of the grid is a fault (a colour feature on a
   /// colourless view, a textureless view), never a small cost. Range [0, 1].
   double min_valid_fraction = 0.5;
@@ -196,6 +210,17 @@ public:
   double goalAngular() const { return goal_angular_; }
   /// Mean residual e^T e over the window divided by that of the first update after a reset.
   double relativeResidual() const { return relative_; }
+  /// Mean residual e^T e over the window.
+  double meanResidual() const { return mean_residual_; }
+  /// The rule's last clause (ConvergenceParams::floor_factor) for a verdict of Converged: it stands
+  /// when the window's mean residual is at most floor_factor x `floor_residual`
+  /// (goalFloorResidual at this frame), else it becomes Stalled with the reason. Returns the
+  /// verdict. confirmAtGoal (feature.h) forms the floor and calls it.
+  ServoOutcome confirmFloor(double floor_residual);
+  /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0.
+  bool wantsFloor() const { return outcome_ == ServoOutcome::Converged && params_.floor_factor > 0.0; }
+  /// The window's mean residual over the goal's floor at the last confirmFloor (0 before one).
+  double floorRatio() const { return floor_ratio_; }
   const ConvergenceParams& params() const { return params_; }
 
 private:
@@ -211,6 +236,6 @@ private:
   ServoOutcome outcome_ = ServoOutcome::Running;
   char reason_[256] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
-         goal_angular_ = 0.0;
+         goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0;
 };
 }  // namespace hbvs

@@ -3,6 +3,7 @@
 // interaction matrix; no ROS.
 #pragma once
 
+#include "hbvs/control_law.h"
 #include "hbvs/types.h"
 
 #include <opencv2/core.hpp>
@@ -270,6 +271,44 @@ protected:
   CameraIntrinsics camera_;
   bool has_desired_ = false;
 };
+
+/// Scratch of goalFloorResidual (allocation-free once warm).
+struct GoalFloorScratch
+{
+  cv::Mat probe, noise, rounded;
+  FeatureResult result;
+  cv::Mat sampled, previous;  ///< every 4th row of this frame and of the previous one (confirmAtGoal)
+  std::vector<float> values;  ///< temporalNoise's scratch
+  double camera_noise = 0.0;  ///< the camera noise of confirmAtGoal's last verdict [gray levels before the light's gain]
+};
+
+/// The global illumination gain of `current` against `desired`: the ratio of their mean values.
+double lightGain(const cv::Mat& desired, const cv::Mat& current);
+
+/// The per-frame noise [gray levels] of two frames of a still camera: the median absolute deviation
+/// of their difference, as a Gaussian's standard deviation, over sqrt(2) (robust to the few pixels
+/// that a residual motion changes). 0 for images that do not match (or an empty one).
+double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& scratch);
+
+/// The residual e^T e that `feature` gives at the goal under the light of `current`: the larger of
+/// the residuals of two probes made of the desired image scaled by lightGain (a global
+/// illumination gain): scaled and rounded like the current image (the 8-bit camera's rounding at
+/// this light, a bias the histograms see; nothing at full light), and with Gaussian noise of
+/// `noise` gray levels added before the scaling (the current image's own rounding, and the
+/// camera's noise: ConvergenceParams::floor_noise), then rounded. Computes `feature` on both
+/// (its last result is then a probe's).
+double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
+                         GoalFloorScratch& scratch);
+
+/// The convergence rule's last clause (ConvergenceParams::floor_factor) for the frame `current`
+/// that `monitor` has just judged, called after every ConvergenceMonitor::update: when its verdict
+/// is Converged, the goal's floor is formed (goalFloorResidual: one feature computation) with
+/// floor_noise and the camera's own noise (temporalNoise against every 4th row of the previous
+/// frame, which it keeps: a quarter of a copy per frame) in quadrature, and
+/// ConvergenceMonitor::confirmFloor keeps or overturns the verdict. Returns the verdict. The node
+/// and the in-process loops call it. Allocation-free once warm.
+ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
+                           const cv::Mat& current, GoalFloorScratch& scratch);
 
 /// Photometric baseline with access to the full N x 6 interaction matrix (for tests).
 /// Rows follow the valid pixels in row-major order.

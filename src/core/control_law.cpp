@@ -215,6 +215,8 @@ void ConvergenceParams::validate() const
   requireAbove("goal_linear", goal_linear, 0.0, 10.0, "m");
   requireAbove("goal_angular", goal_angular, 0.0, 10.0, "rad");
   requireRange("min_valid_fraction", min_valid_fraction, 0.0, 1.0);
+  requireRange("floor_factor", floor_factor, 0.0, 1e6);
+  requireRange("floor_noise", floor_noise, 0.0, 255.0);
 }
 
 Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask)
@@ -260,7 +262,7 @@ void ConvergenceMonitor::reset()
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
   reason_[0] = '\0';
-  unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = 0.0;
+  unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = mean_residual_ = floor_ratio_ = 0.0;
   relative_ = 1.0;
 }
 
@@ -320,6 +322,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   goal_linear_ = mean_step.head<3>().norm();
   goal_angular_ = mean_step.tail<3>().norm();
   const double noise = d_sum_ / count_, resid = r_sum_ / count_;
+  mean_residual_ = resid;
   noise_ratio_ = noise > 0.0 ? resid / noise : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   relative_ = first_ > 0.0 ? resid / first_ : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   const Twist mean = v_sum_ / count_;
@@ -354,6 +357,21 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
                   "tolerance %.3g mm, %.3g deg): the damping holds the servo in a weak direction of the cost",
                   1e3 * goal_linear_, goal_angular_ * 180.0 / M_PI, 1e3 * params_.goal_linear,
                   params_.goal_angular * 180.0 / M_PI);
+  return outcome_ = ServoOutcome::Stalled;
+}
+
+ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual)
+{
+  if (!wantsFloor())
+    return outcome_;
+  floor_ratio_ = floor_residual > 0.0 ? mean_residual_ / floor_residual
+                                      : (mean_residual_ > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+  if (floor_ratio_ <= params_.floor_factor)
+    return outcome_;
+  std::snprintf(reason_, sizeof(reason_),
+                "the motion settled with the residual %.3g times what the goal itself gives under this light and "
+                "%.2g gray levels of camera noise (the goal needs <= %.3g): a local minimum of the cost near the goal",
+                floor_ratio_, params_.floor_noise, params_.floor_factor);
   return outcome_ = ServoOutcome::Stalled;
 }
 }  // namespace hbvs

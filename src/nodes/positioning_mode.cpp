@@ -15,7 +15,8 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     law.mu = damping_.update(result_.residual);
     const bool near = near_.update(result_);
     v = hbvs::computeVelocity(near ? result_.H_near : result_.H, near ? result_.g_near : result_.g, law, &solved);
-    const hbvs::ServoOutcome outcome = monitor_.update(result_, v, cparams_.dof_mask);
+    monitor_.update(result_, v, cparams_.dof_mask);
+    const hbvs::ServoOutcome outcome = hbvs::confirmAtGoal(monitor_, *feature_, desired_, img, floor_);
     if (outcome == hbvs::ServoOutcome::Fault)
       throw std::invalid_argument(std::string("feature ") + fparams_.type + ": " + monitor_.reason());
     if (!solved || !v.allFinite())

@@ -567,6 +567,7 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.relative_residual = monitor_.relativeResidual();
   s.goal_linear = monitor_.goalLinear();
   s.goal_angular = monitor_.goalAngular();
+  s.floor_ratio = monitor_.floorRatio();
   s.iteration = iteration_;
   s.computation_time = last_time_;
   const size_t n = std::min(latency_count_, latencies_.size());

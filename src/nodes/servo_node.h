@@ -124,6 +124,7 @@ private:
   hbvs::NearGoalSwitch near_;
   std::unique_ptr<hbvs::Feature> feature_;
   hbvs::FeatureResult result_;
+  hbvs::GoalFloorScratch floor_;  // the convergence rule's floor_factor clause (confirmAtGoal)
   hbvs::CameraIntrinsics intrinsics_;
   bool have_info_ = false;
   std::string info_error_ = "no camera_info received yet";

@@ -79,6 +79,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.goal_linear = required<double>(pnh, "goal_linear");
   m.goal_angular = required<double>(pnh, "goal_angular");
   m.goal_near = required<bool>(pnh, "goal_near");
+  m.floor_factor = required<double>(pnh, "floor_factor");
+  m.floor_noise = required<double>(pnh, "floor_noise");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
   m.validate();
 

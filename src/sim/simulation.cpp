@@ -33,6 +33,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   std::mt19937 rng(params.seed);
   FeatureResult fr;
   PositioningResult res;
+  GoalFloorScratch floor;
   res.initial_error = poseError(desired, start);
   for (int k = 0; k < params.max_iterations; ++k)
   {
@@ -54,7 +55,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       res.velocities.push_back(v);
       res.errors.push_back(poseError(desired, camera.pose()));
     }
-    res.outcome = monitor.update(fr, v, control.dof_mask);
+    monitor.update(fr, v, control.dof_mask);
+    res.outcome = confirmAtGoal(monitor, *active, desired_img, img, floor);
     res.unexplained = monitor.unexplained();
     res.relative_residual = monitor.relativeResidual();
     res.noise_ratio = monitor.noiseRatio();
@@ -99,6 +101,13 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   }
   res.final_error = poseError(desired, camera.pose());
   res.reason = monitor.reason();
+  if (!img.empty() && res.outcome != ServoOutcome::Fault && !res.diverged)
+  {
+    // reported for every run (the rule forms it only for a Converged verdict)
+    const double fn = monitor.params().floor_noise;
+    const double f = goalFloorResidual(*active, desired_img, img, std::hypot(fn, floor.camera_noise), floor);
+    res.floor_ratio = f > 0.0 ? monitor.meanResidual() / f : 0.0;
+  }
   return res;
 }
 namespace

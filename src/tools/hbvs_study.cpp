@@ -41,6 +41,7 @@ struct Options
   double sigma_rxy = 10.0, sigma_rz = 20.0;                 // [deg]
   bool illumination = false;                                // Fig. 5b
   double illumination_last = 0.1;                           // illumination at the last step
+  double image_noise = 0.0;                                 // camera noise [gray levels]
   std::string texture, data_dir;
   double plane_width = 0.4;                                 // [m]
   std::string scene_file;                                   // a scene YAML instead of the single plane
@@ -71,6 +72,8 @@ struct Options
   double settled_linear = ConvergenceParams().settled_linear;    // [m/s]
   double settled_angular = ConvergenceParams().settled_angular;  // [rad/s]
   bool converge_falling = ConvergenceParams().converge_falling;
+  double floor_factor = ConvergenceParams().floor_factor;
+  double floor_noise = ConvergenceParams().floor_noise;  // [gray levels]
   double gain = 10.0, mu = 1e-3, blur = 1.5;
   unsigned seed = 1;
   int threads = 0;
@@ -96,6 +99,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --illumination       also lower the current image's illumination linearly from 100 % at the first
                        step to --illumination-last at the last (Fig. 5b)
   --illumination-last F (0.1)
+  --image-noise S      additive Gaussian camera noise on every current image [gray levels] (0)
   --texture FILE       plane texture (data/textures/chelsea.png)
   --plane-width M      [m] (0.4; height from the texture's aspect ratio)
   --scene FILE         a scene YAML (config/scenes/*.yaml, textures from --data-dir) instead of the plane;
@@ -145,6 +149,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        settled_angular; config/servo.yaml converged_linear, converged_angular) [m/s], [rad/s]
   --converged-falling N  1: a settled run whose residual still falls is converged when the rest of the rule
                        holds; 0: it waits for the residual's floor (ConvergenceParams::converge_falling) (1)
+  --floor-factor F --floor-noise N  converged needs the residual <= F x the goal's own floor under the
+                       current light with N gray levels of noise (ConvergenceParams::floor_factor,
+                       floor_noise; config/servo.yaml; F 0: off) (10, 0.29)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
   --seed S             (1)
   --threads N          (0: all cores)
@@ -187,26 +194,27 @@ struct Result
   double relative = 1;     // its relativeResidual at the end
   double noise_ratio = 0;  // its noiseRatio at the end
   double gn_mm = 0, gn_deg = 0;  // its goalLinear [mm], goalAngular [deg] at the end
+  double floor_ratio = 0;  // PositioningResult::floor_ratio
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg";
+    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg,floor_ratio";
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm, r.gn_deg);
+                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm, r.gn_deg, r.floor_ratio);
   return buf;
 }
 
 bool fromCsv(const std::string& line, Result& r)
 {
   const std::vector<std::string> f = split(line, ',');
-  if (f.size() != 22 || f[0] == "method")
+  if (f.size() != 23 || f[0] == "method")
     return false;
   r.method = f[0];
   r.step = std::stoi(f[1]);
@@ -226,6 +234,7 @@ bool fromCsv(const std::string& line, Result& r)
   r.noise_ratio = std::stod(f[19]);
   r.gn_mm = std::stod(f[20]);
   r.gn_deg = std::stod(f[21]);
+  r.floor_ratio = std::stod(f[22]);
   return true;
 }
 
@@ -378,11 +387,14 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.convergence.settled_linear = o.settled_linear;
   pp.convergence.settled_angular = o.settled_angular;
   pp.convergence.converge_falling = o.converge_falling;
+  pp.convergence.floor_factor = o.floor_factor;
+  pp.convergence.floor_noise = o.floor_noise;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
       o.illumination ? 1.0 - (1.0 - o.illumination_last) * (o.steps > 1 ? double(j.step) / (o.steps - 1) : 1.0) : 1.0;
   pp.effects.illumination = r.illumination;
+  pp.effects.noise_sigma = o.image_noise;
   const bool trace = !o.trace.empty() && j.method == 0 && j.step == o.steps - 1 && j.run == 0;
   pp.record = trace;
   const PositioningResult res = runPositioning(scene, cam, *feature, cp, desired, start, pp);
@@ -410,6 +422,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.unexplained = res.unexplained;
   r.relative = res.relative_residual;
   r.noise_ratio = res.noise_ratio;
+  r.floor_ratio = res.floor_ratio;
   r.gn_mm = 1e3 * res.goal_linear;
   r.gn_deg = res.goal_angular / d;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -507,6 +520,8 @@ int main(int argc, char** argv)
         o.illumination = true;
       else if (a == "--illumination-last")
         o.illumination_last = num(next(), "--illumination-last");
+      else if (a == "--image-noise")
+        o.image_noise = num(next(), "--image-noise");
       else if (a == "--texture")
         o.texture = next();
       else if (a == "--data-dir")
@@ -595,6 +610,10 @@ int main(int argc, char** argv)
         o.settled_angular = num(next(), "--settled-angular");
       else if (a == "--converged-falling")
         o.converge_falling = num(next(), "--converged-falling") != 0.0;
+      else if (a == "--floor-factor")
+        o.floor_factor = num(next(), "--floor-factor");
+      else if (a == "--floor-noise")
+        o.floor_noise = num(next(), "--floor-noise");
       else if (a == "--max-linear")
         o.max_linear = num(next(), "--max-linear");
       else if (a == "--max-angular")
@@ -646,6 +665,16 @@ int main(int argc, char** argv)
       throw std::invalid_argument("--steps, --runs and --max-iterations must be >= 1");
     if (!(o.depth > 0) || !(o.plane_width > 0) || o.width < 32 || o.height < 32)
       throw std::invalid_argument("--depth and --plane-width must be > 0, images at least 32x32");
+    if (!(o.image_noise >= 0.0 && o.image_noise <= 100.0))
+      throw std::invalid_argument("--image-noise must be in [0, 100] gray levels");
+    {
+      ConvergenceParams rule;  // the rule's options, refused here rather than in a worker thread
+      rule.settled_linear = o.settled_linear;
+      rule.settled_angular = o.settled_angular;
+      rule.floor_factor = o.floor_factor;
+      rule.floor_noise = o.floor_noise;
+      rule.validate();
+    }
     for (const auto& m : o.methods)
     {
       featureInfo(m);  // throws on an unknown method

@@ -120,6 +120,27 @@ Scene studyScene(double depth)
   return s;
 }
 
+/// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
+/// below 0.1 % of the first cost) ...
+ControlParams studyLaw()
+{
+  ControlParams cp;
+  cp.lambda = 10.0;
+  cp.mu = 1e-3;
+  cp.damping.adaptive = true;
+  cp.near_switch = 1e-3;
+  return cp;
+}
+
+/// ... and its run: 400 iterations at most, stopped at the rule's verdict.
+PositioningParams studyRun()
+{
+  PositioningParams pp;
+  pp.max_iterations = 400;
+  pp.stop_when_settled = true;
+  return pp;
+}
+
 /// The outcome, iterations, regrids and final error of a StallRegrid run.
 void printRegridRun(const char* feature, int run, const PositioningResult& r)
 {
@@ -241,15 +262,7 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
     fp.cell_overlap = -1.0;
     fp.stall_regrid = regrid == 1;
     auto f = Feature::create(fp, cam);
-    ControlParams cp;
-    cp.lambda = 10.0;
-    cp.mu = 1e-3;
-    cp.damping.adaptive = true;
-    cp.near_switch = 1e-3;
-    PositioningParams pp;
-    pp.max_iterations = 400;
-    pp.stop_when_settled = true;
-    r[regrid] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    r[regrid] = runPositioning(s, cam, *f, studyLaw(), desired, start, studyRun());
     printRegridRun("hog", regrid, r[regrid]);
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
@@ -287,4 +300,71 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
   EXPECT_GT(r[0].final_error.translation, 1e-3);
   expectConvergedAtTheGoal(r[1], 1);
+}
+
+// ConvergenceParams::floor_factor: local minima near the goal that the rest of the rule took for it
+// (hbvs_study's protocol at 0.8 m: 640x480, a 1.4 m plane, the study's law, starts of 2-5 cm /
+// 2-5 deg; docs/results.md "the goal's own floor"). Without the clause hog on chelsea is called
+// converged 3.4 mm / 0.23 deg from the goal and hs_synth on coffee 2.6 mm / 0.17 deg away, their
+// residual 150-370x what the goal itself gives; with it hog's verdict is a stall, which its regrid
+// carries to the goal, and hs_synth ends stalled (its 7x7 grid stops there too): never converged
+// away from the goal.
+TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
+{
+  struct Case
+  {
+    const char* feature;
+    const char* texture;
+    double start[6];  // x y z [m], rx ry rz [deg]
+    bool reaches_goal;  // with the clause: the stall's regrid goes on to the goal
+  };
+  const Case cases[] = {{"hog", "chelsea.png", {-0.034, 0.013, -0.016, -0.0918, -0.0426, -3.3327}, true},
+                        {"hs_synth", "coffee.png", {0.025, -0.012, -0.010, -3.2581, 4.1507, -6.2352}, false}};
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
+  const double depth = 0.8;
+  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
+  for (const Case& c : cases)
+  {
+    Scene s;
+    s.background = cv::Vec3f(0, 0, 0);
+    s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + c.texture, 1.4, 0.0, Pose::Identity(),
+                                 640 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+    const Pose start = desired * poseFromXyzRpy(c.start[0], c.start[1], c.start[2], c.start[3] * kDeg,
+                                                c.start[4] * kDeg, c.start[5] * kDeg);
+    PositioningResult r[2];
+    for (int clause = 0; clause < 2; ++clause)
+    {
+      FeatureParams fp;
+      fp.type = c.feature;
+      fp.depth = depth;
+      fp.blur_sigma = 1.5;
+      fp.cell_overlap = -1.0;  // the registry's
+      auto f = Feature::create(fp, cam);
+      PositioningParams pp = studyRun();
+      pp.convergence.floor_factor = clause ? ConvergenceParams().floor_factor : 0.0;
+      r[clause] = runPositioning(s, cam, *f, studyLaw(), desired, start, pp);
+      std::printf("[ %-11s ] %s, floor_factor %g: %s after %d iterations (%d regrids), %.4f mm %.4f deg, residual %.0f x "
+                  "the goal's floor\n",
+                  c.feature, c.texture, pp.convergence.floor_factor, toString(r[clause].outcome), r[clause].iterations,
+                  r[clause].regrids, 1e3 * r[clause].final_error.translation, r[clause].final_error.rotation / kDeg,
+                  r[clause].floor_ratio);
+    }
+    // without the clause: the false success it exists for
+    EXPECT_EQ(r[0].outcome, ServoOutcome::Converged) << c.feature;
+    EXPECT_GT(r[0].final_error.translation, 2e-3) << c.feature;
+    EXPECT_GT(r[0].floor_ratio, 10.0 * ConvergenceParams().floor_factor) << c.feature;
+    // with it: converged only at the goal
+    EXPECT_EQ(r[1].regrids, 1) << c.feature;
+    EXPECT_EQ(r[1].outcome == ServoOutcome::Converged, c.reaches_goal) << c.feature;
+    if (r[1].outcome == ServoOutcome::Converged)
+    {
+      EXPECT_LE(r[1].final_error.translation, 0.2e-3) << c.feature;
+      EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg) << c.feature;
+    }
+    else
+    {
+      EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << c.feature;
+      EXPECT_GT(r[1].final_error.translation, 1e-3) << c.feature;
+    }
+  }
 }

@@ -210,6 +210,119 @@ TEST(Convergence, MaskedDoFOnly)
   EXPECT_GT(unexplainedFraction(r, wy), 0.5);
 }
 
+TEST(Convergence, TheGoalsFloorOverturnsAConvergedVerdictFarAboveIt)
+{
+  // ConvergenceParams::floor_factor: a Converged verdict stands only where the residual is within
+  // floor_factor x what the goal itself gives (confirmFloor); with 0 it is not asked for.
+  const Eigen::MatrixXd L = randomL(1);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult start = synthetic(L, 1000.0 * dr, Eigen::VectorXd::Zero(36));
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  for (const double factor : {0.0, 5.0})
+    for (const double floor : {r.residual, 0.1 * r.residual})
+    {
+      ConvergenceParams p;
+      p.floor_factor = factor;
+      ConvergenceMonitor m(p);
+      Twist v0 = Twist::Zero();
+      v0[2] = 0.01;
+      m.update(start, v0, kAll6);
+      ServoOutcome o = ServoOutcome::Running;
+      for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+        o = m.update(r, Twist::Zero(), kAll6);
+      ASSERT_EQ(o, ServoOutcome::Converged);
+      EXPECT_EQ(m.wantsFloor(), factor > 0.0);
+      o = m.confirmFloor(floor);
+      const bool overturned = factor > 0.0 && floor < r.residual;  // 10x above it: a local minimum
+      EXPECT_EQ(o, overturned ? ServoOutcome::Stalled : ServoOutcome::Converged) << factor << " " << floor;
+      EXPECT_EQ(m.outcome(), o);
+      if (factor > 0.0)
+      {
+        EXPECT_NEAR(m.floorRatio(), r.residual / floor, 1e-9 * m.floorRatio());
+      }
+      if (overturned)
+      {
+        EXPECT_NE(std::string(m.reason()).find("what the goal itself gives"), std::string::npos) << m.reason();
+      }
+      else
+      {
+        EXPECT_STREQ(m.reason(), "");
+      }
+    }
+}
+
+TEST(GoalFloor, TheGoalUnderAnyLightIsWithinItsFloorAndAnOffsetIsNot)
+{
+  // goalFloorResidual: the desired image at the current image's light with floor_noise gray levels of
+  // noise. At the goal under 100 % / 50 % / 20 % light every histogram feature's residual is within
+  // the default floor_factor of it; 2 mm / 0.15 deg along the x-translation / y-rotation valley at
+  // full light is far above it (the local minima the clause catches lie there).
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  const Pose desired = hbvs_test::desiredPose();
+  const ConvergenceParams rule;
+  for (const std::string& t : histogramFeatureNames())
+  {
+    FeatureParams fp;
+    fp.type = t;
+    auto f = Feature::create(fp, cam);
+    const int type = needsColour(t) ? CV_8UC3 : CV_8UC1;
+    Renderer ren;
+    cv::Mat want, img;
+    ren.render(s, cam, desired, type, want);
+    f->setDesired(want);
+    GoalFloorScratch scratch;
+    FeatureResult fr;
+    for (const double light : {1.0, 0.5, 0.2})
+    {
+      if (t == "intensity" && light < 1.0)
+        continue;  // its histogram is the light's: the goal's floor there is the light's, not the camera's
+      ImageEffects fx;
+      fx.illumination = light;
+      std::mt19937 rng(1);
+      ren.render(s, cam, desired, type, img, fx, 0.0, rng);
+      EXPECT_NEAR(lightGain(want, img), light, 0.02 * light) << t;
+      const double floor = goalFloorResidual(*f, want, img, rule.floor_noise, scratch);
+      f->compute(img, fr);
+      std::printf("[ %-11s ] at the goal, %3.0f %% light: residual %.3g, the goal's floor %.3g\n", t.c_str(),
+                  100.0 * light, fr.residual, floor);
+      EXPECT_GT(floor, 0.0) << t;
+      EXPECT_LE(fr.residual, rule.floor_factor * floor) << t << " at " << light;
+    }
+    for (const double sgn : {1.0, -1.0}) {
+    ren.render(s, cam, desired * poseFromXyzRpy(0.003, 0, 0, 0, sgn * 0.215 * kDeg, 0), type, img);
+    const double floor = goalFloorResidual(*f, want, img, rule.floor_noise, scratch);
+    f->compute(img, fr);
+    std::printf("[ %-11s ] 3 mm / 0.215 deg along the valley: residual %.3g = %.1f x the goal's floor\n", t.c_str(),
+                fr.residual, fr.residual / floor);
+    EXPECT_GT(fr.residual, rule.floor_factor * floor) << t;
+    }
+  }
+}
+
+TEST(GoalFloor, TemporalNoiseMeasuresTheCameraNoise)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  const Pose desired = hbvs_test::desiredPose();
+  Renderer ren;
+  cv::Mat a, b;
+  GoalFloorScratch scratch;
+  for (const double sigma : {0.0, 1.0, 3.0})
+  {
+    ImageEffects fx;
+    fx.noise_sigma = sigma;
+    std::mt19937 rng(2);
+    ren.render(s, cam, desired, CV_8UC3, a, fx, 0.0, rng);
+    ren.render(s, cam, desired, CV_8UC3, b, fx, 0.0, rng);
+    const double measured = temporalNoise(a, b, scratch);
+    std::printf("[ noise      ] %.1f gray levels: measured %.3f\n", sigma, measured);
+    EXPECT_NEAR(measured, sigma, 0.15 * sigma + 0.05);  // the 8-bit rounding adds its own
+  }
+  EXPECT_EQ(temporalNoise(a, cv::Mat(), scratch), 0.0);
+}
+
 TEST(Convergence, BadParametersAreRefused)
 {
   ConvergenceParams p;
@@ -217,6 +330,12 @@ TEST(Convergence, BadParametersAreRefused)
   EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
   p = ConvergenceParams();
   p.max_relative_residual = std::nan("");
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p = ConvergenceParams();
+  p.floor_factor = -1.0;
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p = ConvergenceParams();
+  p.floor_noise = std::nan("");
   EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
 }
 

@@ -39,6 +39,9 @@ struct PositioningResult
   double unexplained = 0.0;         ///< unexplainedFraction at the last iteration
   double relative_residual = 1.0;   ///< the monitor's relativeResidual at the last iteration
   double noise_ratio = 0.0;         ///< the monitor's noiseRatio at the last iteration
+  /// The monitor's mean residual at the end over goalFloorResidual at the last image (0 for a
+  /// fault or a divergence): the convergence rule's floor_factor clause, formed for every run.
+  double floor_ratio = 0.0;
   double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
   double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)

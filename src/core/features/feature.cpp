@@ -1,5 +1,6 @@
 // What every feature shares: its parameters, the cell grid and the input checks.
 #include "hbvs/check.h"
+#include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 #include "hbvs/image_ops.h"
 
@@ -218,5 +219,104 @@ void Feature::checkImage(const cv::Mat& image, const char* what) const
                                 " image, got a 1-channel image: use a colour camera stream or feature intensity/hog");
   if (d == CV_32F && !cv::checkRange(image))
     throw std::invalid_argument(std::string(what) + " image contains NaN or Inf");
+}
+}  // namespace hbvs
+
+namespace hbvs
+{
+double lightGain(const cv::Mat& desired, const cv::Mat& current)
+{
+  const cv::Scalar md = cv::mean(desired), mc = cv::mean(current);
+  const double sd = md[0] + md[1] + md[2], sc = mc[0] + mc[1] + mc[2];
+  return sd > 0.0 ? sc / sd : 1.0;
+}
+
+double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& s)
+{
+  if (a.empty() || a.size() != b.size() || a.type() != b.type())
+    return 0.0;
+  a.convertTo(s.probe, CV_32F);
+  b.convertTo(s.noise, CV_32F);
+  s.probe -= s.noise;  // the difference of two frames of a still camera: twice the noise variance
+  s.values.clear();
+  for (int r = 0; r < s.probe.rows; ++r)
+    s.values.insert(s.values.end(), s.probe.ptr<float>(r), s.probe.ptr<float>(r) + s.probe.cols * s.probe.channels());
+  if (s.values.empty())
+    return 0.0;
+  auto mid = s.values.begin() + s.values.size() / 2;
+  std::nth_element(s.values.begin(), mid, s.values.end());
+  const float median = *mid;
+  for (float& v : s.values)
+    v = std::abs(v - median);
+  std::nth_element(s.values.begin(), mid, s.values.end());
+  return 1.4826 * *mid / std::sqrt(2.0);  // the median absolute deviation of a Gaussian, per frame
+}
+
+namespace
+{
+/// Every kNoiseRowStep-th row of an image: what confirmAtGoal keeps of each frame to measure the
+/// camera's noise (a quarter of a copy).
+constexpr int kNoiseRowStep = 4;
+void sampleRows(const cv::Mat& image, cv::Mat& out)
+{
+  out.create((image.rows + kNoiseRowStep - 1) / kNoiseRowStep, image.cols, image.type());
+  for (int r = 0; r < out.rows; ++r)
+    image.row(r * kNoiseRowStep).copyTo(out.row(r));
+}
+}  // namespace
+
+double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
+                         GoalFloorScratch& s)
+{
+  feature.checkImage(desired, "desired");
+  feature.checkImage(current, "current");
+  const double gain = lightGain(desired, current);
+  const bool rounds = current.depth() == CV_8U;
+  double floor = 0.0;
+  // 1. The camera's rounding at this light, as it is: the desired image scaled and rounded again
+  //    (without noise a dim 8-bit image's rounding is a bias, not noise: the histograms see it;
+  //    the double rounding of an 8-bit desired image overstates it 1-3x). Nothing at full light.
+  if (rounds)
+  {
+    desired.convertTo(s.rounded, CV_8U, gain);
+    feature.compute(s.rounded, s.result);
+    floor = s.result.residual;
+  }
+  // 2. Noise before the gain (two renders' rounding, the camera's noise), rounded again: this
+  //    dithers the rounding, so it is the floor at full light and under-states the bias of 1.
+  desired.convertTo(s.probe, CV_32F);
+  if (noise > 0.0)
+  {
+    s.noise.create(s.probe.size(), s.probe.type());
+    cv::RNG rng(0x9e3779b97f4a7c15ULL);  // the same probe every time: a rule, not a sample
+    rng.fill(s.noise, cv::RNG::NORMAL, 0.0, noise);
+    s.probe += s.noise;
+  }
+  s.probe *= gain;
+  if (rounds)
+    s.probe.convertTo(s.rounded, CV_8U);
+  else
+    s.rounded = cv::max(s.probe, 0.0);
+  feature.compute(s.rounded, s.result);
+  return std::max(floor, s.result.residual);
+}
+
+ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
+                           const cv::Mat& current, GoalFloorScratch& s)
+{
+  ServoOutcome out = monitor.outcome();
+  sampleRows(current, s.sampled);
+  if (monitor.wantsFloor())
+  {
+    // The probe's noise before the light's gain: the rounding (floor_noise) and the camera's own
+    // noise, measured against the previous frame, in quadrature.
+    const double gain = std::max(lightGain(desired, current), 1e-3);
+    const double camera = temporalNoise(s.sampled, s.previous, s) / gain;
+    s.camera_noise = camera;
+    const double noise = std::hypot(monitor.params().floor_noise, camera);
+    out = monitor.confirmFloor(goalFloorResidual(feature, desired, current, noise, s));
+  }
+  cv::swap(s.sampled, s.previous);  // this frame's rows are the next verdict's previous frame
+  return out;
 }
 }  // namespace hbvs
