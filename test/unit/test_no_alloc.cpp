@@ -60,8 +60,11 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     FeatureResult res;
     ControlParams cp;
     ConvergenceMonitor monitor;
+    GoalFloorScratch floor;  // confirmAtGoal keeps every frame's rows for the camera's noise
     f->compute(current, res);  // warm-up: buffers get their size
     monitor.update(res, computeVelocity(res.H, res.g, cp), cp.dof_mask);
+    confirmAtGoal(monitor, *f, desired, current, floor);
+    confirmAtGoal(monitor, *f, desired, current, floor);
     const long before = g_allocs.load();
     for (int k = 0; k < 12; ++k)  // more than the monitor's window
     {
@@ -69,6 +72,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
       const Twist v = computeVelocity(res.H, res.g, cp);
       ASSERT_TRUE(v.allFinite());
       monitor.update(res, v, cp.dof_mask);
+      ASSERT_NE(confirmAtGoal(monitor, *f, desired, current, floor), ServoOutcome::Converged);
     }
     if (level == 3)
     {

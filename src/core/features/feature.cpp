@@ -1,4 +1,5 @@
-// What every feature shares: its parameters, the cell grid and the input checks.
+// What every feature shares: its parameters, the cell grid and the input checks; and the goal's
+// own floor that the convergence rule compares with (goalFloorResidual, confirmAtGoal).
 #include "hbvs/check.h"
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
@@ -220,10 +221,7 @@ void Feature::checkImage(const cv::Mat& image, const char* what) const
   if (d == CV_32F && !cv::checkRange(image))
     throw std::invalid_argument(std::string(what) + " image contains NaN or Inf");
 }
-}  // namespace hbvs
 
-namespace hbvs
-{
 double lightGain(const cv::Mat& desired, const cv::Mat& current)
 {
   const cv::Scalar md = cv::mean(desired), mc = cv::mean(current);
@@ -296,7 +294,7 @@ double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat
   if (rounds)
     s.probe.convertTo(s.rounded, CV_8U);
   else
-    s.rounded = cv::max(s.probe, 0.0);
+    cv::max(cv::min(s.probe, 255.0), 0.0, s.rounded);  // a float camera's range
   feature.compute(s.rounded, s.result);
   return std::max(floor, s.result.residual);
 }
