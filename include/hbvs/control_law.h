@@ -149,10 +149,10 @@ struct ConvergenceParams
   /// ... and, in a loop that can form it (confirmAtGoal), only when that mean residual is at most
   /// floor_factor x the goal's own floor: the residual the desired image itself gives under the
   /// current image's light with floor_noise of camera noise and the camera's rounding
-  /// (goalFloorResidual). At the goal the residual is at that floor (1e-5 - 1e-3 of it in the
-  /// studies, falling light included); a local minimum near the goal in a weak valley keeps 14-70x
-  /// more (hog on chelsea and hs_synth on coffee at 0.8 m, intensity on coffee at 0.1 m:
-  /// docs/results.md), while its residual relative to the start and its Gauss-Newton step can look
+  /// (goalFloorResidual). At the goal the residual is at most ~4x that floor (the default study,
+  /// falling light included); local minima near the goal in the x-translation / y-rotation valley
+  /// keep 150-370x (hog on chelsea and hs_synth on coffee at 0.8 m, intensity on coffee at 0.1 m:
+  /// docs/results.md), while their residual relative to the start and their Gauss-Newton step look
   /// like the goal's. 0 disables it. Range [0, 1e6].
   double floor_factor = 10.0;
   /// The probe's noise [gray levels, before the light's gain]: the current image's own rounding

@@ -369,9 +369,9 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual)
   if (floor_ratio_ <= params_.floor_factor)
     return outcome_;
   std::snprintf(reason_, sizeof(reason_),
-                "the motion settled with the residual %.3g times what the goal itself gives under this light and "
-                "%.2g gray levels of camera noise (the goal needs <= %.3g): a local minimum of the cost near the goal",
-                floor_ratio_, params_.floor_noise, params_.floor_factor);
+                "the motion settled with the residual %.3g times what the goal itself gives under this light with "
+                "the camera's rounding and noise (the goal needs <= %.3g): a local minimum of the cost near the goal",
+                floor_ratio_, params_.floor_factor);
   return outcome_ = ServoOutcome::Stalled;
 }
 }  // namespace hbvs
