@@ -276,6 +276,7 @@ protected:
 struct GoalFloorScratch
 {
   cv::Mat probe, noise, rounded;
+  cv::Mat unit_noise;         ///< the probe's noise pattern at 1 gray level (drawn once per image size)
   FeatureResult result;
   cv::Mat sampled, previous;  ///< every 4th row of this frame and of the previous one (confirmAtGoal)
   std::vector<float> values;  ///< temporalNoise's scratch

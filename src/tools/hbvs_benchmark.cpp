@@ -89,6 +89,37 @@ void servoIteration(benchmark::State& state, const std::string& type)
   cv::setNumThreads(1);
 }
 
+// The convergence rule's floor clause (ConvergenceParams::floor_factor) for hs at 640x480 with the
+// node's blur and the automatic level: confirmAtGoal on a frame whose verdict is not Converged (what
+// every frame pays: every 4th row kept for the camera's noise), and goalFloorResidual, formed once
+// at a Converged verdict.
+void goalFloor(benchmark::State& state)
+{
+  const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(640, 480, 60.0);
+  hbvs::FeatureParams fp;
+  fp.type = "hs";
+  fp.blur_sigma = defaultBlur640();
+  fp.cell_overlap = defaultOverlap();
+  auto f = hbvs::Feature::create(fp, cam);
+  hbvs::Renderer r;
+  cv::Mat desired, current;
+  r.render(scene(), cam, hbvs::poseFromXyzRpy(0, 0, -0.8, 0, 0, 0), CV_8UC3, desired);
+  r.render(scene(), cam, hbvs::poseFromXyzRpy(0.0001, 0, -0.8, 0, 0, 0), CV_8UC3, current);
+  f->setDesired(desired);
+  hbvs::ConvergenceMonitor monitor;
+  hbvs::GoalFloorScratch scratch;
+  const bool probe = state.range(0) != 0;
+  for (auto _ : state)
+  {
+    if (probe)
+      benchmark::DoNotOptimize(hbvs::goalFloorResidual(*f, desired, current, 0.29, scratch));
+    else
+      benchmark::DoNotOptimize(hbvs::confirmAtGoal(monitor, *f, desired, current, scratch));
+  }
+  state.SetLabel(probe ? "hs 640x480 bgr8: goalFloorResidual (once, at a Converged verdict)"
+                       : "hs 640x480 bgr8: confirmAtGoal, every frame");
+}
+
 void render(benchmark::State& state)
 {
   const int w = static_cast<int>(state.range(0)), h = w * 3 / 4;
@@ -160,6 +191,7 @@ void keyframeYaw(benchmark::State& state)
 BENCHMARK(pathStep)->Unit(benchmark::kMillisecond);
 BENCHMARK(keyframeYaw)->Unit(benchmark::kMillisecond);
 BENCHMARK(render)->Args({640, CV_8UC1})->Args({640, CV_8UC3})->Unit(benchmark::kMillisecond);
+BENCHMARK(goalFloor)->ArgName("probe")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 int main(int argc, char** argv)
 {

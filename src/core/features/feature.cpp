@@ -285,10 +285,13 @@ double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat
   desired.convertTo(s.probe, CV_32F);
   if (noise > 0.0)
   {
-    s.noise.create(s.probe.size(), s.probe.type());
-    cv::RNG rng(0x9e3779b97f4a7c15ULL);  // the same probe every time: a rule, not a sample
-    rng.fill(s.noise, cv::RNG::NORMAL, 0.0, noise);
-    s.probe += s.noise;
+    if (s.unit_noise.size() != s.probe.size() || s.unit_noise.type() != s.probe.type())
+    {
+      s.unit_noise.create(s.probe.size(), s.probe.type());
+      cv::RNG rng(0x9e3779b97f4a7c15ULL);  // the same probe every time: a rule, not a sample
+      rng.fill(s.unit_noise, cv::RNG::NORMAL, 0.0, 1.0);
+    }
+    cv::scaleAdd(s.unit_noise, noise, s.probe, s.probe);
   }
   s.probe *= gain;
   if (rounds)
