@@ -275,7 +275,7 @@ protected:
 /// Scratch of goalFloorResidual (allocation-free once warm).
 struct GoalFloorScratch
 {
-  cv::Mat probe, noise, rounded;
+  cv::Mat probe, frame, rounded;
   cv::Mat unit_noise;         ///< the probe's noise pattern at 1 gray level (drawn once per image size)
   FeatureResult result;
   cv::Mat sampled, previous;  ///< every 4th row of this frame and of the previous one (confirmAtGoal)
@@ -301,11 +301,16 @@ double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& scrat
 double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
                          GoalFloorScratch& scratch);
 
+/// goalFloorResidual with the rule's noise: floor_noise and the camera's own noise (temporalNoise
+/// of scratch's `sampled` rows against its `previous` ones, left in camera_noise) in quadrature.
+double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
+                 GoalFloorScratch& scratch);
+
 /// The convergence rule's last clause (ConvergenceParams::floor_factor) for the frame `current`
 /// that `monitor` has just judged, called after every ConvergenceMonitor::update: when its verdict
-/// is Converged, the goal's floor is formed (goalFloorResidual: one feature computation) with
-/// floor_noise and the camera's own noise (temporalNoise against every 4th row of the previous
-/// frame, which it keeps: a quarter of a copy per frame) in quadrature, and
+/// is Converged, the goal's floor is formed (goalFloor: two feature computations) with floor_noise
+/// and the camera's own noise (temporalNoise against every 4th row of the previous frame, which it
+/// keeps: a quarter of a copy per frame) in quadrature, and
 /// ConvergenceMonitor::confirmFloor keeps or overturns the verdict. Returns the verdict. The node
 /// and the in-process loops call it. Allocation-free once warm.
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,

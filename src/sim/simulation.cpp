@@ -103,9 +103,10 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   res.reason = monitor.reason();
   if (!img.empty() && res.outcome != ServoOutcome::Fault && !res.diverged)
   {
-    // reported for every run (the rule forms it only for a Converged verdict)
-    const double fn = monitor.params().floor_noise;
-    const double f = goalFloorResidual(*active, desired_img, img, std::hypot(fn, floor.camera_noise), floor);
+    // reported for every run (the rule forms it only for a Converged verdict); the camera's noise
+    // from the last two frames, as the rule measures it
+    cv::swap(floor.sampled, floor.previous);
+    const double f = goalFloor(monitor.params(), *active, desired_img, img, floor);
     res.floor_ratio = f > 0.0 ? monitor.meanResidual() / f : 0.0;
   }
   return res;

@@ -290,13 +290,14 @@ TEST(GoalFloor, TheGoalUnderAnyLightIsWithinItsFloorAndAnOffsetIsNot)
       EXPECT_GT(floor, 0.0) << t;
       EXPECT_LE(fr.residual, rule.floor_factor * floor) << t << " at " << light;
     }
-    for (const double sgn : {1.0, -1.0}) {
-    ren.render(s, cam, desired * poseFromXyzRpy(0.003, 0, 0, 0, sgn * 0.215 * kDeg, 0), type, img);
-    const double floor = goalFloorResidual(*f, want, img, rule.floor_noise, scratch);
-    f->compute(img, fr);
-    std::printf("[ %-11s ] 3 mm / 0.215 deg along the valley: residual %.3g = %.1f x the goal's floor\n", t.c_str(),
-                fr.residual, fr.residual / floor);
-    EXPECT_GT(fr.residual, rule.floor_factor * floor) << t;
+    for (const double sgn : {1.0, -1.0})  // the valley is one of the two signs
+    {
+      ren.render(s, cam, desired * poseFromXyzRpy(0.003, 0, 0, 0, sgn * 0.215 * kDeg, 0), type, img);
+      const double floor = goalFloorResidual(*f, want, img, rule.floor_noise, scratch);
+      f->compute(img, fr);
+      std::printf("[ %-11s ] 3 mm / 0.215 deg along the valley: residual %.3g = %.1f x the goal's floor\n", t.c_str(),
+                  fr.residual, fr.residual / floor);
+      EXPECT_GT(fr.residual, rule.floor_factor * floor) << t;
     }
   }
 }

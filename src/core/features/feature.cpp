@@ -1,7 +1,6 @@
 // What every feature shares: its parameters, the cell grid and the input checks; and the goal's
 // own floor that the convergence rule compares with (goalFloorResidual, confirmAtGoal).
 #include "hbvs/check.h"
-#include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 #include "hbvs/image_ops.h"
 
@@ -234,13 +233,10 @@ double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& s)
   if (a.empty() || a.size() != b.size() || a.type() != b.type())
     return 0.0;
   a.convertTo(s.probe, CV_32F);
-  b.convertTo(s.noise, CV_32F);
-  s.probe -= s.noise;  // the difference of two frames of a still camera: twice the noise variance
-  s.values.clear();
-  for (int r = 0; r < s.probe.rows; ++r)
-    s.values.insert(s.values.end(), s.probe.ptr<float>(r), s.probe.ptr<float>(r) + s.probe.cols * s.probe.channels());
-  if (s.values.empty())
-    return 0.0;
+  b.convertTo(s.frame, CV_32F);
+  s.probe -= s.frame;  // the difference of two frames of a still camera: twice the noise variance
+  const float* d = s.probe.ptr<float>(0);  // continuous: convertTo allocated it
+  s.values.assign(d, d + s.probe.total() * s.probe.channels());
   auto mid = s.values.begin() + s.values.size() / 2;
   std::nth_element(s.values.begin(), mid, s.values.end());
   const float median = *mid;
@@ -261,14 +257,11 @@ void sampleRows(const cv::Mat& image, cv::Mat& out)
   for (int r = 0; r < out.rows; ++r)
     image.row(r * kNoiseRowStep).copyTo(out.row(r));
 }
-}  // namespace
 
-double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
-                         GoalFloorScratch& s)
+/// goalFloorResidual at a given light gain.
+double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double gain, double noise,
+                   GoalFloorScratch& s)
 {
-  feature.checkImage(desired, "desired");
-  feature.checkImage(current, "current");
-  const double gain = lightGain(desired, current);
   const bool rounds = current.depth() == CV_8U;
   double floor = 0.0;
   // 1. The camera's rounding at this light, as it is: the desired image scaled and rounded again
@@ -301,6 +294,27 @@ double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat
   feature.compute(s.rounded, s.result);
   return std::max(floor, s.result.residual);
 }
+}  // namespace
+
+double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
+                         GoalFloorScratch& s)
+{
+  feature.checkImage(desired, "desired");
+  feature.checkImage(current, "current");
+  return floorAtGain(feature, desired, current, lightGain(desired, current), noise, s);
+}
+
+double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
+                 GoalFloorScratch& s)
+{
+  feature.checkImage(desired, "desired");
+  feature.checkImage(current, "current");
+  // The probe's noise before the light's gain: the rounding (floor_noise) and the camera's own
+  // noise, measured against the previous frame's rows (if any), in quadrature.
+  const double gain = lightGain(desired, current);
+  s.camera_noise = temporalNoise(s.sampled, s.previous, s) / std::max(gain, 1e-3);
+  return floorAtGain(feature, desired, current, gain, std::hypot(rule.floor_noise, s.camera_noise), s);
+}
 
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
                            const cv::Mat& current, GoalFloorScratch& s)
@@ -308,15 +322,7 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
   ServoOutcome out = monitor.outcome();
   sampleRows(current, s.sampled);
   if (monitor.wantsFloor())
-  {
-    // The probe's noise before the light's gain: the rounding (floor_noise) and the camera's own
-    // noise, measured against the previous frame, in quadrature.
-    const double gain = std::max(lightGain(desired, current), 1e-3);
-    const double camera = temporalNoise(s.sampled, s.previous, s) / gain;
-    s.camera_noise = camera;
-    const double noise = std::hypot(monitor.params().floor_noise, camera);
-    out = monitor.confirmFloor(goalFloorResidual(feature, desired, current, noise, s));
-  }
+    out = monitor.confirmFloor(goalFloor(monitor.params(), feature, desired, current, s));
   cv::swap(s.sampled, s.previous);  // this frame's rows are the next verdict's previous frame
   return out;
 }
