@@ -49,6 +49,10 @@ near_switch: 0.001       # [0, 1]: once the cost is below this x its first value
                          # residual with the desired image's matrix (settles near the goal instead of jittering,
                          # leaves the false minima of the cell cost; not hs_synth, which has no such terms:
                          # docs/results.md); 0: the paper's law throughout
+near_linear: 0.002       # ... or from a start where that residual's own Gauss-Newton step says at most this translation [m] ...
+near_angular: 0.0035     # ... and rotation [rad] (0.2 deg) are left: a start near the goal, whose cost cannot fall
+                         # by near_switch (there the cell terms, flat at the goal, jitter), until its cost doubles;
+                         # 0: near_switch alone
 mu_min: 0.0001
 mu_max: 1.0
 mu_decrease: 0.7
@@ -75,6 +79,8 @@ goal_near: true          # ... and the same step from the per-bin residual at th
 floor_factor: 10.0       # ... and the residual is at most this x what the goal itself gives under the current light
                          # with the camera's rounding and noise (0: off); else: stalled (a local minimum near the goal)
 floor_noise: 0.29        # the 8-bit rounding part of that probe's noise [gray levels]; the camera's own noise is measured
+start_floor_factor: 100.0 # a run whose first residual was within this x that floor started at the goal: its residual
+                         # cannot fall to max_relative_residual of its start, so the floor decides (0: off)
 min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)

@@ -40,6 +40,13 @@ struct ControlParams
   /// (FeatureResult::H_near, g_near; FeatureParams::near_bins, the default); back to the
   /// paper's terms if the cost rises above it again. 0: never (the paper's law). Range [0, 1].
   double near_switch = 0.0;
+  /// ... or from the first frame, when the per-bin terms' own Gauss-Newton step there says at most
+  /// this translation [m] and rotation [rad] are left (a start near the goal, whose cost cannot fall
+  /// by near_switch: there the cells' terms, flat at the goal, jitter), until the cost exceeds twice
+  /// its first value. Asked at the first frame only: far from the goal that step can say little too.
+  /// 0: the cost's ratio alone. Ranges [0, 10].
+  double near_linear = 0.0;
+  double near_angular = 0.0;
   /// Throws std::invalid_argument naming the bad value and its valid range.
   void validate() const;
 };
@@ -58,14 +65,24 @@ Twist saturate(const Twist& v, double max_linear, double max_angular);
 class NearGoalSwitch
 {
 public:
-  explicit NearGoalSwitch(double ratio = 0.0) : ratio_(ratio) {}
+  explicit NearGoalSwitch(double ratio = 0.0, double linear = 0.0, double angular = 0.0)
+    : ratio_(ratio), linear_(linear), angular_(angular)
+  {
+  }
+  /// ControlParams::near_switch, near_linear, near_angular.
+  explicit NearGoalSwitch(const ControlParams& c) : NearGoalSwitch(c.near_switch, c.near_linear, c.near_angular) {}
   /// Starts over: the next frame's cost is the reference.
-  void reset() { first_ = -1.0; }
+  void reset()
+  {
+    first_ = -1.0;
+    start_near_ = false;
+  }
   /// True when this frame's twist should come from r.H_near, r.g_near.
   bool update(const FeatureResult& r);
 
 private:
-  double ratio_ = 0.0, first_ = -1.0;
+  double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, first_ = -1.0;
+  bool start_near_ = false;  // the first frame's per-bin step was within linear_ / angular_
 };
 
 /// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
@@ -160,6 +177,14 @@ struct ConvergenceParams
   /// probe's final rounding adds 1/12, so sqrt(1/12) = 0.29 here). confirmAtGoal adds the camera's
   /// noise, measured, in quadrature. Range [0, 255].
   double floor_noise = 0.29;
+  /// A run whose first residual was at most start_floor_factor x the goal's floor under the desired
+  /// image's own light (confirmFloor's start_floor) started at the goal, as far as the cost can tell: its residual cannot fall to max_relative_residual of its
+  /// start (the floor is above that), so there a settled run whose step to the goal is within
+  /// goal_linear / goal_angular is converged when its residual is within floor_factor x the floor
+  /// (confirmAtGoal), and stalled otherwise. From a start 0.1 mm from the goal the first residual is
+  /// 0.1-7x the floor; the runs of the default study start at >= 1000x (docs/results.md). 0: the
+  /// relative residual alone decides. Range [0, 1e6].
+  double start_floor_factor = 100.0;
   /// Fewer valid cells than this fraction of the grid is a fault (a colour feature on a
   /// colourless view, a textureless view), never a small cost. Range [0, 1].
   double min_valid_fraction = 0.5;
@@ -191,6 +216,10 @@ public:
   explicit ConvergenceMonitor(const ConvergenceParams& params = ConvergenceParams());
   /// Forgets the history (a new goal or a restart).
   void reset();
+  /// Forgets the history but not how far the residual has fallen: the next update's residual
+  /// counts as relativeResidual() of the start (a regrid after a stall: the finer grid's residual
+  /// has a scale of its own, and the run did not start at the stall).
+  void resetKeepingStart();
   /// One control iteration: the feature's result and the commanded camera twist [m/s, rad/s]
   /// over the servoed DoF. Allocation-free once it has seen an error vector of this size.
   ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask);
@@ -216,9 +245,18 @@ public:
   /// when the window's mean residual is at most floor_factor x `floor_residual`
   /// (goalFloorResidual at this frame), else it becomes Stalled with the reason. Returns the
   /// verdict. confirmAtGoal (feature.h) forms the floor and calls it.
-  ServoOutcome confirmFloor(double floor_residual);
+  /// For a Stalled verdict that only the relative residual made (start_floor_factor), the floor
+  /// decides: Converged when the first residual was at most start_floor_factor x `start_floor`
+  /// (the goal's floor under the desired image's own light: rounding and noise, no light change, so
+  /// a start whose residual is a change of light or a far view is never a start at the goal) and the
+  /// residual is within floor_factor x `floor_residual`; else the stall stands.
+  ServoOutcome confirmFloor(double floor_residual, double start_floor = 0.0);
   /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0.
-  bool wantsFloor() const { return outcome_ == ServoOutcome::Converged && params_.floor_factor > 0.0; }
+  bool wantsFloor() const
+  {
+    return params_.floor_factor > 0.0 &&
+           (outcome_ == ServoOutcome::Converged || (floor_decides_ && params_.start_floor_factor > 0.0));
+  }
   /// The window's mean residual over the goal's floor at the last confirmFloor (0 before one).
   double floorRatio() const { return floor_ratio_; }
   const ConvergenceParams& params() const { return params_; }
@@ -234,7 +272,9 @@ private:
   Eigen::VectorXd previous_;
   int count_ = 0, next_ = 0;
   ServoOutcome outcome_ = ServoOutcome::Running;
+  bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
   char reason_[256] = "";
+  double carried_ = 1.0;  // resetKeepingStart: the relative residual the next first frame counts as
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
          goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0;
 };

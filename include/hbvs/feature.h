@@ -281,6 +281,11 @@ struct GoalFloorScratch
   cv::Mat sampled, previous;  ///< every 4th row of this frame and of the previous one (confirmAtGoal)
   std::vector<float> values;  ///< temporalNoise's scratch
   double camera_noise = 0.0;  ///< the camera noise of confirmAtGoal's last verdict [gray levels before the light's gain]
+  /// The goal's apparent offset under this light: the larger translation [m] and rotation [rad] of
+  /// the two probes' Gauss-Newton steps (the rule's step: per-bin where the feature has it). The
+  /// probes are the goal itself, so this is how far from the goal the rounding and the noise move
+  /// the cost's minimum, to first order (the perturbation's step).
+  double offset_linear = 0.0, offset_angular = 0.0;
 };
 
 /// The global illumination gain of `current` against `desired`: the ratio of their mean values.

@@ -17,6 +17,8 @@ void ControlParams::validate() const
   requireRange("max_linear", max_linear, 0.0, 1e3, "m/s (0: no limit)");
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
   requireRange("near_switch", near_switch, 0.0, 1.0, "(0: the paper's law throughout)");
+  requireRange("near_linear", near_linear, 0.0, 10.0, "m (0: near_switch alone)");
+  requireRange("near_angular", near_angular, 0.0, 10.0, "rad (0: near_switch alone)");
   damping.validate();
   bool any = false;
   for (bool b : dof_mask)
@@ -47,9 +49,25 @@ void DampingParams::validate() const
 
 bool NearGoalSwitch::update(const FeatureResult& r)
 {
+  if (ratio_ <= 0.0 || !r.has_near)
+  {
+    if (first_ < 0.0)
+      first_ = r.cost;
+    return false;
+  }
   if (first_ < 0.0)
+  {
+    // A start near the goal, told once by the per-bin step at the first frame (far from the goal
+    // that step can say little too: it is never asked again).
     first_ = r.cost;
-  return ratio_ > 0.0 && r.has_near && r.cost < ratio_ * first_;
+    const DofMask all{{true, true, true, true, true, true}};
+    const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
+    start_near_ = (linear_ > 0.0 || angular_ > 0.0) && step.allFinite() && step.head<3>().norm() <= linear_ &&
+                  step.tail<3>().norm() <= angular_;
+  }
+  if (start_near_ && r.cost > 2.0 * first_)
+    start_near_ = false;  // it was not: the cost's ratio alone from here
+  return start_near_ || r.cost < ratio_ * first_;
 }
 
 void usePaperLaw(FeatureParams& feature, ControlParams& control)
@@ -66,6 +84,7 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.desired_bins = false;
   control.damping.adaptive = false;
   control.near_switch = 0.0;
+  control.near_linear = control.near_angular = 0.0;
 }
 
 AdaptiveDamping::AdaptiveDamping(const DampingParams& params) : params_(params)
@@ -217,6 +236,7 @@ void ConvergenceParams::validate() const
   requireRange("min_valid_fraction", min_valid_fraction, 0.0, 1.0);
   requireRange("floor_factor", floor_factor, 0.0, 1e6);
   requireRange("floor_noise", floor_noise, 0.0, 255.0);
+  requireRange("start_floor_factor", start_floor_factor, 0.0, 1e6, "(0: the relative residual alone)");
 }
 
 Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask)
@@ -254,13 +274,22 @@ ConvergenceMonitor::ConvergenceMonitor(const ConvergenceParams& params) : params
   params_.validate();
 }
 
+void ConvergenceMonitor::resetKeepingStart()
+{
+  const double carried = relative_ > 0.0 && relative_ < 1.0 ? relative_ : 1.0;
+  reset();
+  carried_ = carried;
+}
+
 void ConvergenceMonitor::reset()
 {
+  carried_ = 1.0;
   v_sum_.setZero();
   s_sum_.setZero();
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
+  floor_decides_ = false;
   reason_[0] = '\0';
   unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = mean_residual_ = floor_ratio_ = 0.0;
   relative_ = 1.0;
@@ -269,6 +298,7 @@ void ConvergenceMonitor::reset()
 ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask)
 {
   reason_[0] = '\0';
+  floor_decides_ = false;
   const int cells = static_cast<int>(r.error.size());
   if (cells == 0 || r.valid_cells < params_.min_valid_fraction * cells)
   {
@@ -286,7 +316,10 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
     change = 0.5 * (r.error - previous_).squaredNorm();
   previous_ = r.error;  // allocates only when the size changes
   if (count_ == 0)
-    first_ = r.residual;
+  {
+    first_ = r.residual / carried_;  // resetKeepingStart: as far below the start as the run had come
+    carried_ = 1.0;
+  }
   // Running means of the last `window` frames (image noise makes single frames jitter).
   Vector6 step = gaussNewtonStep(r, mask);  // serves the explained fraction (and the goal test without per-bin terms)
   unexplained_ = unexplainedFromStep(r, step);
@@ -346,11 +379,16 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
                   1e3 * goal_linear_, goal_angular_ * 180.0 / M_PI, 1e3 * params_.goal_linear,
                   params_.goal_angular * 180.0 / M_PI);
   else if (!low)
+  {
+    // the step says the goal: whether the residual is the goal's own is the floor's to tell
+    // (confirmAtGoal) when the run started within start_floor_factor x it
+    floor_decides_ = goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular;
     std::snprintf(reason_, sizeof(reason_),
                   "the motion settled with the residual at %.3g of its start (the goal needs <= %.3g) and %.3g times "
                   "its frame-to-frame noise, %.0f %% of it unexplained by any camera motion: a local minimum of the "
                   "cost",
                   relative_, params_.max_relative_residual, noise_ratio_, 100.0 * unexplained_);
+  }
   else
     std::snprintf(reason_, sizeof(reason_),
                   "the motion settled but the undamped Gauss-Newton step says %.3g mm and %.3g deg remain (goal "
@@ -360,12 +398,23 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   return outcome_ = ServoOutcome::Stalled;
 }
 
-ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual)
+ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double start_floor)
 {
   if (!wantsFloor())
     return outcome_;
   floor_ratio_ = floor_residual > 0.0 ? mean_residual_ / floor_residual
                                       : (mean_residual_ > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+  if (outcome_ == ServoOutcome::Stalled)
+  {
+    // floor_decides_: a start at the goal (start_floor_factor) at the goal's floor is converged
+    floor_decides_ = false;
+    if (first_ <= params_.start_floor_factor * start_floor && floor_ratio_ <= params_.floor_factor)
+    {
+      reason_[0] = '\0';
+      outcome_ = ServoOutcome::Converged;
+    }
+    return outcome_;
+  }
   if (floor_ratio_ <= params_.floor_factor)
     return outcome_;
   std::snprintf(reason_, sizeof(reason_),

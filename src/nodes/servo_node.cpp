@@ -75,7 +75,7 @@ cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
 
 ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_), params_(readServoParams(pnh)), monitor_(params_.convergence),
-    damping_(params_.control.damping), near_(params_.control.near_switch)
+    damping_(params_.control.damping), near_(params_.control)
 {
   colour_input_ = hbvs::needsColour(fparams_.type);
   damping_.reset(cparams_.mu);

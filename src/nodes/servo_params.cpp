@@ -49,6 +49,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.damping.decrease = required<double>(pnh, "mu_decrease");
   c.damping.increase = required<double>(pnh, "mu_increase");
   c.near_switch = required<double>(pnh, "near_switch");
+  c.near_linear = required<double>(pnh, "near_linear");
+  c.near_angular = required<double>(pnh, "near_angular");
   const std::string law = required<std::string>(pnh, "law");
   if (law != "hbvs" && law != "paper")
     throw std::invalid_argument("parameter ~law = '" + law + "': valid are hbvs (the parameters as set), paper (the "
@@ -81,6 +83,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.goal_near = required<bool>(pnh, "goal_near");
   m.floor_factor = required<double>(pnh, "floor_factor");
   m.floor_noise = required<double>(pnh, "floor_noise");
+  m.start_floor_factor = required<double>(pnh, "start_floor_factor");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
   m.validate();
 

@@ -20,7 +20,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   ConvergenceMonitor monitor(params.convergence);
   AdaptiveDamping damping(control.damping);
   damping.reset(control.mu);
-  NearGoalSwitch near(control.near_switch);
+  NearGoalSwitch near(control);
   ControlParams law = control;
   Renderer renderer;
   cv::Mat img, desired_img;
@@ -84,7 +84,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       regridded = Feature::create(stallRegrid(active->params()), cam);
       regridded->setDesired(desired_img);
       active = regridded.get();
-      monitor.reset();
+      monitor.resetKeepingStart();
       damping.reset(control.mu);
       res.outcome = ServoOutcome::Running;
       ++res.regrids;
@@ -108,6 +108,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     cv::swap(floor.sampled, floor.previous);
     const double f = goalFloor(monitor.params(), *active, desired_img, img, floor);
     res.floor_ratio = f > 0.0 ? monitor.meanResidual() / f : 0.0;
+    res.floor_offset_linear = floor.offset_linear;
+    res.floor_offset_angular = floor.offset_angular;
   }
   return res;
 }

@@ -64,6 +64,8 @@ struct Options
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
+  double near_linear = 0.002, near_angular_deg = 0.2;       // ControlParams::near_linear, near_angular, as config/servo.yaml
+  double start_floor_factor = ConvergenceParams().start_floor_factor;
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -137,6 +139,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        with the desired image's matrix (FeatureParams::desired_bins) (current)
   --near-switch F      below F x the first cost, the twist from the per-bin residual with the desired
                        image's matrix (ControlParams::near_switch; 0: never) (0.001, the node's default)
+  --near-linear M --near-angular DEG  ... or from a start where the per-bin step says at most M [m] and DEG (a
+                       start near the goal; ControlParams::near_linear, near_angular; 0: the cost's ratio alone)
+                       (0.002, 0.2)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
@@ -152,6 +157,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --floor-factor F --floor-noise N  converged needs the residual <= F x the goal's own floor under the
                        current light with N gray levels of noise (ConvergenceParams::floor_factor,
                        floor_noise; config/servo.yaml; F 0: off) (10, 0.29)
+  --start-floor-factor F  a start within F x the goal's floor is at the goal: there the floor, not the
+                       residual's fall, decides (ConvergenceParams::start_floor_factor; 0: off) (100)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
   --seed S             (1)
   --threads N          (0: all cores)
@@ -195,26 +202,28 @@ struct Result
   double noise_ratio = 0;  // its noiseRatio at the end
   double gn_mm = 0, gn_deg = 0;  // its goalLinear [mm], goalAngular [deg] at the end
   double floor_ratio = 0;  // PositioningResult::floor_ratio
+  double offset_mm = 0, offset_deg = 0;  // PositioningResult::floor_offset_* [mm], [deg]
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg,floor_ratio";
+    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg,floor_ratio,goal_offset_mm,goal_offset_deg";
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm, r.gn_deg, r.floor_ratio);
+                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm, r.gn_deg, r.floor_ratio,
+                r.offset_mm, r.offset_deg);
   return buf;
 }
 
 bool fromCsv(const std::string& line, Result& r)
 {
   const std::vector<std::string> f = split(line, ',');
-  if (f.size() != 23 || f[0] == "method")
+  if (f.size() != 25 || f[0] == "method")
     return false;
   r.method = f[0];
   r.step = std::stoi(f[1]);
@@ -235,6 +244,8 @@ bool fromCsv(const std::string& line, Result& r)
   r.gn_mm = std::stod(f[20]);
   r.gn_deg = std::stod(f[21]);
   r.floor_ratio = std::stod(f[22]);
+  r.offset_mm = std::stod(f[23]);
+  r.offset_deg = std::stod(f[24]);
   return true;
 }
 
@@ -347,6 +358,8 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.damping.engage = o.engage;
   cp.max_angular = o.max_angular;
   cp.near_switch = o.near_switch;
+  cp.near_linear = o.near_linear;
+  cp.near_angular = o.near_angular_deg * M_PI / 180.0;
   if (o.paper_law)
     usePaperLaw(fp, cp);
 }
@@ -389,6 +402,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.convergence.converge_falling = o.converge_falling;
   pp.convergence.floor_factor = o.floor_factor;
   pp.convergence.floor_noise = o.floor_noise;
+  pp.convergence.start_floor_factor = o.start_floor_factor;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
@@ -423,6 +437,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.relative = res.relative_residual;
   r.noise_ratio = res.noise_ratio;
   r.floor_ratio = res.floor_ratio;
+  r.offset_mm = 1e3 * res.floor_offset_linear;
+  r.offset_deg = res.floor_offset_angular / d;
   r.gn_mm = 1e3 * res.goal_linear;
   r.gn_deg = res.goal_angular / d;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -614,6 +630,12 @@ int main(int argc, char** argv)
         o.floor_factor = num(next(), "--floor-factor");
       else if (a == "--floor-noise")
         o.floor_noise = num(next(), "--floor-noise");
+      else if (a == "--start-floor-factor")
+        o.start_floor_factor = num(next(), "--start-floor-factor");
+      else if (a == "--near-linear")
+        o.near_linear = num(next(), "--near-linear");
+      else if (a == "--near-angular")
+        o.near_angular_deg = num(next(), "--near-angular");
       else if (a == "--max-linear")
         o.max_linear = num(next(), "--max-linear");
       else if (a == "--max-angular")
@@ -673,7 +695,12 @@ int main(int argc, char** argv)
       rule.settled_angular = o.settled_angular;
       rule.floor_factor = o.floor_factor;
       rule.floor_noise = o.floor_noise;
+      rule.start_floor_factor = o.start_floor_factor;
       rule.validate();
+      ControlParams law;
+      law.near_linear = o.near_linear;
+      law.near_angular = o.near_angular_deg * M_PI / 180.0;
+      law.validate();
     }
     for (const auto& m : o.methods)
     {

@@ -62,6 +62,8 @@ ControlParams servoYamlLaw()
   cp.max_angular = 0.3;
   cp.damping.adaptive = true;
   cp.near_switch = 1e-3;
+  cp.near_linear = 2e-3;
+  cp.near_angular = 0.2 * kDeg;
   return cp;
 }
 }  // namespace
@@ -129,6 +131,8 @@ ControlParams studyLaw()
   cp.mu = 1e-3;
   cp.damping.adaptive = true;
   cp.near_switch = 1e-3;
+  cp.near_linear = 2e-3;
+  cp.near_angular = 0.2 * kDeg;
   return cp;
 }
 
@@ -234,6 +238,51 @@ TEST(NearGoalSwitch, SwitchesBelowTheRatioOfTheFirstCostAndBack)
   EXPECT_THROW(cp.validate(), std::invalid_argument);
 }
 
+TEST(NearGoalSwitch, SwitchesWhereThePerBinStepSaysTheGoalIsNear)
+{
+  // ControlParams::near_linear / near_angular: a start near the goal, whose cost cannot fall by
+  // near_switch, gets the per-bin terms while their own Gauss-Newton step is within the bounds.
+  NearGoalSwitch sw(1e-3, 2e-3, 0.2 * kDeg);
+  FeatureResult r;
+  r.has_near = true;
+  r.cost = 1.0;
+  r.H_near = Matrix6::Identity();
+  r.g_near << 1e-3, -1e-3, 0, 0, 1e-3, 0;  // 1.4 mm, 0.057 deg
+  EXPECT_TRUE(sw.update(r));                // the first frame already: the cost has not fallen at all
+  r.g_near[0] = 3e-3;                        // 3.2 mm: asked at the first frame only
+  EXPECT_TRUE(sw.update(r));
+  r.cost = 2.1;  // the cost doubled: it was not a start at the goal
+  EXPECT_FALSE(sw.update(r));
+  r.cost = 1.0;
+  EXPECT_FALSE(sw.update(r));  // for good: the cost's ratio alone from here
+  r.cost = 1e-4;
+  EXPECT_TRUE(sw.update(r));
+  for (int k = 0; k < 2; ++k)  // the first frame's step too large: 3.2 mm, then 0.24 deg
+  {
+    FeatureResult f = r;
+    f.cost = 1.0;
+    f.g_near << 1e-3, -1e-3, 0, 0, 1e-3, 0;
+    f.g_near[k == 0 ? 0 : 5] = k == 0 ? 3e-3 : 4e-3;
+    NearGoalSwitch far(1e-3, 2e-3, 0.2 * kDeg);
+    EXPECT_FALSE(far.update(f));
+    f.g_near << 1e-3, -1e-3, 0, 0, 1e-3, 0;
+    EXPECT_FALSE(far.update(f)) << "a later small step is not asked";
+  }
+  r.cost = 1.0;
+  r.g_near << 1e-3, -1e-3, 0, 0, 1e-3, 0;
+  EXPECT_FALSE(NearGoalSwitch(1e-3).update(r));                   // the cost's ratio alone
+  EXPECT_FALSE(NearGoalSwitch(0.0, 2e-3, 0.2 * kDeg).update(r));  // the paper's law: never
+  NearGoalSwitch again(1e-3, 2e-3, 0.2 * kDeg);
+  r.has_near = false;
+  EXPECT_FALSE(again.update(r));
+  ControlParams cp;
+  cp.near_linear = -1e-3;
+  EXPECT_THROW(cp.validate(), std::invalid_argument);
+  cp = ControlParams();
+  cp.near_angular = std::nan("");
+  EXPECT_THROW(cp.validate(), std::invalid_argument);
+}
+
 INSTANTIATE_TEST_SUITE_P(ColourAndGradient, DesiredBins, ::testing::Values("hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
@@ -270,6 +319,54 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   expectConvergedAtTheGoal(r[1], 1);
   expectConvergedAtTheGoal(r[2], 0);
 }
+
+class NearStart : public ::testing::TestWithParam<std::string>
+{
+};
+
+// A start 0.1 mm / 0.01 deg from the goal (the default study's conditions): its cost cannot fall by
+// near_switch, so without near_linear / near_angular the cells' terms, flat at the goal, jitter (hs
+// 0.3 mm / 0.15 deg away after 400 iterations), and its residual cannot fall to
+// max_relative_residual of its start, so without start_floor_factor no verdict can be converged.
+// With both the loop must converge at the goal and say so.
+TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
+{
+  const std::string t = GetParam();
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
+  const double depth = 0.1;
+  const Scene s = studyScene(depth);
+  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
+  const Pose start = desired * poseFromXyzRpy(0.0001, 0, 0, 0, 0, 0.01 * kDeg);
+  PositioningResult r[2];
+  for (int on = 0; on < 2; ++on)
+  {
+    FeatureParams fp;
+    fp.type = t;
+    fp.depth = depth;
+    fp.blur_sigma = 1.5;
+    fp.cell_overlap = -1.0;
+    auto f = Feature::create(fp, cam);
+    ControlParams cp = studyLaw();
+    PositioningParams pp = studyRun();
+    if (!on)
+    {
+      cp.near_linear = cp.near_angular = 0.0;
+      pp.convergence.start_floor_factor = 0.0;
+    }
+    r[on] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    std::printf("[ %-11s ] near start, %s: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
+                on ? "default" : "without near_linear/start_floor_factor", toString(r[on].outcome), r[on].iterations,
+                1e3 * r[on].final_error.translation, r[on].final_error.rotation / kDeg);
+  }
+  EXPECT_NE(r[0].outcome, ServoOutcome::Converged);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].iterations, 100);
+  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+}
+
+INSTANTIATE_TEST_SUITE_P(PerBinFeatures, NearStart, ::testing::Values("hs", "hog"),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
 {

@@ -324,6 +324,75 @@ TEST(GoalFloor, TemporalNoiseMeasuresTheCameraNoise)
   EXPECT_EQ(temporalNoise(a, cv::Mat(), scratch), 0.0);
 }
 
+TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
+{
+  // ConvergenceParams::start_floor_factor: a run that settles where the step says the goal, but whose
+  // residual has not fallen (it started there), is stalled by the relative residual; the floor then
+  // decides (confirmFloor): converged when the start was within start_floor_factor x the floor and
+  // the residual within floor_factor x it, else it stays stalled. A stall away from the goal is never
+  // put to the floor.
+  const Eigen::MatrixXd L = randomL(3);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  for (const double start_factor : {0.0, 100.0})
+    for (const double start_floor : {r.residual, 1e-3 * r.residual})
+    {
+      ConvergenceParams p;
+      p.start_floor_factor = start_factor;
+      ConvergenceMonitor m(p);
+      ServoOutcome o = ServoOutcome::Running;
+      for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+        o = m.update(r, Twist::Zero(), kAll6);
+      ASSERT_EQ(o, ServoOutcome::Stalled);
+      EXPECT_NEAR(m.relativeResidual(), 1.0, 1e-9);
+      EXPECT_EQ(m.wantsFloor(), start_factor > 0.0);
+      // at the floor under this light (ratio 1); the start 1x or 1000x the floor under the desired
+      // image's own light (1000x: the start's residual was a change of light or a far view)
+      o = m.confirmFloor(r.residual, start_floor);
+      const bool at_goal = start_factor > 0.0 && start_floor == r.residual;
+      EXPECT_EQ(o, at_goal ? ServoOutcome::Converged : ServoOutcome::Stalled) << start_factor << " " << start_floor;
+      EXPECT_EQ(m.outcome(), o);
+      if (at_goal)
+      {
+        EXPECT_STREQ(m.reason(), "");
+      }
+      else
+      {
+        EXPECT_NE(std::string(m.reason()).find("of its start"), std::string::npos) << m.reason();
+      }
+    }
+  // settled 5 mm away: the step says so, the floor is not asked
+  ConvergenceMonitor m;
+  const FeatureResult far = synthetic(L, 500.0 * dr, Eigen::VectorXd::Zero(36));
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+    o = m.update(far, Twist::Zero(), kAll6);
+  EXPECT_EQ(o, ServoOutcome::Stalled);
+  EXPECT_FALSE(m.wantsFloor());
+}
+
+TEST(Convergence, ARegridKeepsHowFarTheResidualHasFallen)
+{
+  // resetKeepingStart (the stall regrid): the finer grid's first residual counts as the relative
+  // residual the run had reached, not as a new start (which a start at the goal would be).
+  const Eigen::MatrixXd L = randomL(5);
+  const Vector6 dr = Vector6::Constant(1e-3);
+  ConvergenceMonitor m;
+  m.update(synthetic(L, dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
+  for (int k = 0; k < m.params().window; ++k)
+    m.update(synthetic(L, 0.03 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
+  EXPECT_NEAR(m.relativeResidual(), 9e-4, 1e-9);
+  m.resetKeepingStart();
+  m.update(synthetic(L, 0.5 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);  // another scale
+  EXPECT_NEAR(m.relativeResidual(), 9e-4, 1e-9);
+  m.update(synthetic(L, 0.25 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
+  EXPECT_NEAR(m.relativeResidual(), 9e-4 * (0.25 + 0.0625) / (2.0 * 0.25), 1e-9);  // the window mean
+  m.reset();  // a new goal: a new start
+  m.update(synthetic(L, 0.5 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
+  EXPECT_NEAR(m.relativeResidual(), 1.0, 1e-12);
+}
+
 TEST(Convergence, BadParametersAreRefused)
 {
   ConvergenceParams p;
@@ -337,6 +406,9 @@ TEST(Convergence, BadParametersAreRefused)
   EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
   p = ConvergenceParams();
   p.floor_noise = std::nan("");
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p = ConvergenceParams();
+  p.start_floor_factor = -1.0;
   EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
 }
 

@@ -55,11 +55,12 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
   ASSERT_NE(out.find("convergence [%]"), std::string::npos) << out;
   const auto rows = readCsv(dir + "/a.csv");
   ASSERT_EQ(rows.size(), 1u + 5 * 2 * 3) << "header + methods x steps x runs";
-  ASSERT_EQ(rows[0].size(), 23u);
+  ASSERT_EQ(rows[0].size(), 25u);
   EXPECT_EQ(rows[0][0], "method");
+  EXPECT_EQ(rows[0][23], "goal_offset_mm");
   for (size_t k = 1; k < rows.size(); ++k)
   {
-    ASSERT_EQ(rows[k].size(), 23u);
+    ASSERT_EQ(rows[k].size(), 25u);
     if (rows[k][1] == "0")  // step 0: no noise at all, the start is the goal
     {
       EXPECT_EQ(rows[k][11], "1") << rows[k][0] << " run " << rows[k][2] << " did not converge from zero noise";
@@ -109,4 +110,6 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--frobnicate").find("unknown option"), std::string::npos);
   EXPECT_NE(run("--image-noise -1").find("--image-noise"), std::string::npos);
   EXPECT_NE(run("--floor-factor -1").find("floor_factor"), std::string::npos);
+  EXPECT_NE(run("--start-floor-factor -1").find("start_floor_factor"), std::string::npos);
+  EXPECT_NE(run("--near-linear -1").find("near_linear"), std::string::npos);
 }

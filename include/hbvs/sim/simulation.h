@@ -42,6 +42,7 @@ struct PositioningResult
   /// The monitor's mean residual at the end over goalFloorResidual at the last image (0 for a
   /// fault or a divergence): the convergence rule's floor_factor clause, formed for every run.
   double floor_ratio = 0.0;
+  double floor_offset_linear = 0.0, floor_offset_angular = 0.0;  ///< GoalFloorScratch::offset_* at the end [m], [rad]
   double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
   double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)

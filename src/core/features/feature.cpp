@@ -1,6 +1,7 @@
 // What every feature shares: its parameters, the cell grid and the input checks; and the goal's
 // own floor that the convergence rule compares with (goalFloorResidual, confirmAtGoal).
 #include "hbvs/check.h"
+#include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 #include "hbvs/image_ops.h"
 
@@ -258,12 +259,25 @@ void sampleRows(const cv::Mat& image, cv::Mat& out)
     image.row(r * kNoiseRowStep).copyTo(out.row(r));
 }
 
+/// The step to the goal that a probe's result says (the rule's: per-bin where the feature has it),
+/// kept in s.offset_* when it is the larger.
+void probeOffset(const FeatureResult& r, GoalFloorScratch& s)
+{
+  const DofMask all{{true, true, true, true, true, true}};
+  Vector6 step = r.has_near ? gaussNewtonStep(r.H_near, r.g_near, all) : gaussNewtonStep(r, all);
+  if (!step.allFinite())
+    return;  // a probe with nothing to say (no gradient): the residual speaks
+  s.offset_linear = std::max(s.offset_linear, step.head<3>().norm());
+  s.offset_angular = std::max(s.offset_angular, step.tail<3>().norm());
+}
+
 /// goalFloorResidual at a given light gain.
 double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double gain, double noise,
                    GoalFloorScratch& s)
 {
   const bool rounds = current.depth() == CV_8U;
   double floor = 0.0;
+  s.offset_linear = s.offset_angular = 0.0;
   // 1. The camera's rounding at this light, as it is: the desired image scaled and rounded again
   //    (without noise a dim 8-bit image's rounding is a bias, not noise: the histograms see it;
   //    the double rounding of an 8-bit desired image overstates it 1-3x). Nothing at full light.
@@ -272,6 +286,7 @@ double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& curr
     desired.convertTo(s.rounded, CV_8U, gain);
     feature.compute(s.rounded, s.result);
     floor = s.result.residual;
+    probeOffset(s.result, s);
   }
   // 2. Noise before the gain (two renders' rounding, the camera's noise), rounded again: this
   //    dithers the rounding, so it is the floor at full light and under-states the bias of 1.
@@ -292,6 +307,7 @@ double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& curr
   else
     cv::max(cv::min(s.probe, 255.0), 0.0, s.rounded);  // a float camera's range
   feature.compute(s.rounded, s.result);
+  probeOffset(s.result, s);
   return std::max(floor, s.result.residual);
 }
 }  // namespace
@@ -316,13 +332,33 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
   return floorAtGain(feature, desired, current, gain, std::hypot(rule.floor_noise, s.camera_noise), s);
 }
 
+namespace
+{
+/// The goal's floor under the desired image's own light (gain 1: its rounding and noise alone), with
+/// the noise goalFloor last used.
+double startFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
+                  GoalFloorScratch& s)
+{
+  const double lin = s.offset_linear, ang = s.offset_angular;  // the verdict's probes' offset stays reported
+  const double f = floorAtGain(feature, desired, current, 1.0, std::hypot(rule.floor_noise, s.camera_noise), s);
+  s.offset_linear = lin;
+  s.offset_angular = ang;
+  return f;
+}
+}  // namespace
+
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
                            const cv::Mat& current, GoalFloorScratch& s)
 {
   ServoOutcome out = monitor.outcome();
   sampleRows(current, s.sampled);
   if (monitor.wantsFloor())
-    out = monitor.confirmFloor(goalFloor(monitor.params(), feature, desired, current, s));
+  {
+    const double floor = goalFloor(monitor.params(), feature, desired, current, s);
+    // a stall that only the relative residual made: is the start the goal's? (start_floor_factor)
+    const double start = out == ServoOutcome::Stalled ? startFloor(monitor.params(), feature, desired, current, s) : 0.0;
+    out = monitor.confirmFloor(floor, start);
+  }
   cv::swap(s.sampled, s.previous);  // this frame's rows are the next verdict's previous frame
   return out;
 }
