@@ -63,7 +63,7 @@ ControlParams servoYamlLaw()
   cp.damping.adaptive = true;
   cp.near_switch = 1e-3;
   cp.near_linear = 2e-3;
-  cp.near_angular = 0.2 * kDeg;
+  cp.near_angular = 0.5 * kDeg;
   return cp;
 }
 }  // namespace
@@ -122,6 +122,26 @@ Scene studyScene(double depth)
   return s;
 }
 
+/// hbvs_study's default view: its camera (200x150, 60 deg) 10 cm in front of studyScene's plane.
+struct StudyView
+{
+  double depth = 0.1;
+  CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
+  Scene scene = studyScene(0.1);
+  Pose desired = poseFromXyzRpy(0, 0, -0.1, 0, 0, 0);
+};
+
+/// ... and its feature: `type` at that depth, blur 1.5 px, the registry's cell overlap.
+FeatureParams studyFeature(const std::string& type)
+{
+  FeatureParams fp;
+  fp.type = type;
+  fp.depth = 0.1;
+  fp.blur_sigma = 1.5;
+  fp.cell_overlap = -1.0;
+  return fp;
+}
+
 /// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
 /// below 0.1 % of the first cost) ...
 ControlParams studyLaw()
@@ -132,7 +152,7 @@ ControlParams studyLaw()
   cp.damping.adaptive = true;
   cp.near_switch = 1e-3;
   cp.near_linear = 2e-3;
-  cp.near_angular = 0.2 * kDeg;
+  cp.near_angular = 0.5 * kDeg;
   return cp;
 }
 
@@ -174,18 +194,16 @@ class DesiredBins : public ::testing::TestWithParam<std::string>
 TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
 {
   const std::string t = GetParam();
-  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
-  const double depth = 0.1;
-  const Scene s = studyScene(depth);
-  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
+  const StudyView v;
+  const CameraIntrinsics& cam = v.cam;
+  const Scene& s = v.scene;
+  const Pose& desired = v.desired;
   const Pose start = desired * poseFromXyzRpy(0.003, -0.003, 0.01, 3 * kDeg, -3 * kDeg, 5 * kDeg);
   PositioningResult r[3];
   for (int law = 0; law < 3; ++law)  // the paper's, desired_bins, the paper's switching to it (near_switch)
   {
-    FeatureParams fp;
-    fp.type = t;
-    fp.depth = depth;
-    fp.blur_sigma = 1.5;
+    FeatureParams fp = studyFeature(t);
+    fp.cell_overlap = 0.0;  // disjoint cells
     fp.desired_bins = law == 1;
     fp.near_bins = law == 2;
     auto f = Feature::create(fp, cam);
@@ -292,26 +310,19 @@ INSTANTIATE_TEST_SUITE_P(ColourAndGradient, DesiredBins, ::testing::Values("hs",
 // going on with a 7x7 grid from there must reach the goal, and the loop must say so.
 TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
 {
-  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
-  const double depth = 0.1;
-  const Scene s = studyScene(depth);
-  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
+  const StudyView v;
   const Pose start =
-      desired * poseFromXyzRpy(0.002818, -0.001096, 0.025412, -0.7992 * kDeg, -0.6117 * kDeg, 12.7834 * kDeg);
+      v.desired * poseFromXyzRpy(0.002818, -0.001096, 0.025412, -0.7992 * kDeg, -0.6117 * kDeg, 12.7834 * kDeg);
   // Runs 0 and 1 smooth with blur_sigma alone (blur_scale 1), where this start stalls at the 6x6
   // false minimum; run 2 with hog's own blur_scale (4/3, no regrid), which has no minimum there.
   PositioningResult r[3];
   for (int regrid = 0; regrid < 3; ++regrid)
   {
-    FeatureParams fp;
-    fp.type = "hog";
-    fp.depth = depth;
-    fp.blur_sigma = 1.5;
+    FeatureParams fp = studyFeature("hog");
     fp.blur_scale = regrid < 2 ? 1.0 : -1.0;
-    fp.cell_overlap = -1.0;
     fp.stall_regrid = regrid == 1;
-    auto f = Feature::create(fp, cam);
-    r[regrid] = runPositioning(s, cam, *f, studyLaw(), desired, start, studyRun());
+    auto f = Feature::create(fp, v.cam);
+    r[regrid] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, studyRun());
     printRegridRun("hog", regrid, r[regrid]);
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
@@ -332,20 +343,12 @@ class NearStart : public ::testing::TestWithParam<std::string>
 TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
 {
   const std::string t = GetParam();
-  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
-  const double depth = 0.1;
-  const Scene s = studyScene(depth);
-  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
-  const Pose start = desired * poseFromXyzRpy(0.0001, 0, 0, 0, 0, 0.01 * kDeg);
+  const StudyView v;
+  const Pose start = v.desired * poseFromXyzRpy(0.0001, 0, 0, 0, 0, 0.01 * kDeg);
   PositioningResult r[2];
   for (int on = 0; on < 2; ++on)
   {
-    FeatureParams fp;
-    fp.type = t;
-    fp.depth = depth;
-    fp.blur_sigma = 1.5;
-    fp.cell_overlap = -1.0;
-    auto f = Feature::create(fp, cam);
+    auto f = Feature::create(studyFeature(t), v.cam);
     ControlParams cp = studyLaw();
     PositioningParams pp = studyRun();
     if (!on)
@@ -353,7 +356,7 @@ TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
       cp.near_linear = cp.near_angular = 0.0;
       pp.convergence.start_floor_factor = 0.0;
     }
-    r[on] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    r[on] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
     std::printf("[ %-11s ] near start, %s: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
                 on ? "default" : "without near_linear/start_floor_factor", toString(r[on].outcome), r[on].iterations,
                 1e3 * r[on].final_error.translation, r[on].final_error.rotation / kDeg);
