@@ -50,7 +50,7 @@ near_switch: 0.001       # [0, 1]: once the cost is below this x its first value
                          # leaves the false minima of the cell cost; not hs_synth, which has no such terms:
                          # docs/results.md); 0: the paper's law throughout
 near_linear: 0.002       # ... or from a start where that residual's own Gauss-Newton step says at most this translation [m] ...
-near_angular: 0.0035     # ... and rotation [rad] (0.2 deg) are left: a start near the goal, whose cost cannot fall
+near_angular: 0.0087     # ... and rotation [rad] (0.5 deg) are left: a start near the goal, whose cost cannot fall
                          # by near_switch (there the cell terms, flat at the goal, jitter), until its cost doubles;
                          # 0: near_switch alone
 mu_min: 0.0001

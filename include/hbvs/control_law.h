@@ -178,9 +178,10 @@ struct ConvergenceParams
   /// noise, measured, in quadrature. Range [0, 255].
   double floor_noise = 0.29;
   /// A run whose first residual was at most start_floor_factor x the goal's floor under the desired
-  /// image's own light (confirmFloor's start_floor) started at the goal, as far as the cost can tell: its residual cannot fall to max_relative_residual of its
-  /// start (the floor is above that), so there a settled run whose step to the goal is within
-  /// goal_linear / goal_angular is converged when its residual is within floor_factor x the floor
+  /// image's own light (confirmFloor's start_floor) started at the goal, as far as the cost can
+  /// tell: its residual cannot fall to max_relative_residual of its start (the floor is above
+  /// that), so there a settled run whose step to the goal is within goal_linear / goal_angular is
+  /// converged when its residual is within floor_factor x the floor under the current light
   /// (confirmAtGoal), and stalled otherwise. From a start 0.1 mm from the goal the first residual is
   /// 0.1-7x the floor; the runs of the default study start at >= 1000x (docs/results.md). 0: the
   /// relative residual alone decides. Range [0, 1e6].
@@ -216,10 +217,6 @@ public:
   explicit ConvergenceMonitor(const ConvergenceParams& params = ConvergenceParams());
   /// Forgets the history (a new goal or a restart).
   void reset();
-  /// Forgets the history but not how far the residual has fallen: the next update's residual
-  /// counts as relativeResidual() of the start (a regrid after a stall: the finer grid's residual
-  /// has a scale of its own, and the run did not start at the stall).
-  void resetKeepingStart();
   /// One control iteration: the feature's result and the commanded camera twist [m/s, rad/s]
   /// over the servoed DoF. Allocation-free once it has seen an error vector of this size.
   ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask);
@@ -251,7 +248,8 @@ public:
   /// a start whose residual is a change of light or a far view is never a start at the goal) and the
   /// residual is within floor_factor x `floor_residual`; else the stall stands.
   ServoOutcome confirmFloor(double floor_residual, double start_floor = 0.0);
-  /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0.
+  /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0, or a stall
+  /// that only the relative residual made, with the step at the goal (start_floor_factor > 0).
   bool wantsFloor() const
   {
     return params_.floor_factor > 0.0 &&
@@ -274,7 +272,6 @@ private:
   ServoOutcome outcome_ = ServoOutcome::Running;
   bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
   char reason_[256] = "";
-  double carried_ = 1.0;  // resetKeepingStart: the relative residual the next first frame counts as
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
          goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0;
 };

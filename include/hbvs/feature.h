@@ -284,7 +284,8 @@ struct GoalFloorScratch
   /// The goal's apparent offset under this light: the larger translation [m] and rotation [rad] of
   /// the two probes' Gauss-Newton steps (the rule's step: per-bin where the feature has it). The
   /// probes are the goal itself, so this is how far from the goal the rounding and the noise move
-  /// the cost's minimum, to first order (the perturbation's step).
+  /// the cost's minimum, to first order (the perturbation's step), for one draw: at full light near
+  /// where runs end, under falling light up to 12x more (docs/results.md). Reported, not judged.
   double offset_linear = 0.0, offset_angular = 0.0;
 };
 

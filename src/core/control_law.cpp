@@ -274,16 +274,8 @@ ConvergenceMonitor::ConvergenceMonitor(const ConvergenceParams& params) : params
   params_.validate();
 }
 
-void ConvergenceMonitor::resetKeepingStart()
-{
-  const double carried = relative_ > 0.0 && relative_ < 1.0 ? relative_ : 1.0;
-  reset();
-  carried_ = carried;
-}
-
 void ConvergenceMonitor::reset()
 {
-  carried_ = 1.0;
   v_sum_.setZero();
   s_sum_.setZero();
   r_sum_ = d_sum_ = 0.0;
@@ -316,10 +308,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
     change = 0.5 * (r.error - previous_).squaredNorm();
   previous_ = r.error;  // allocates only when the size changes
   if (count_ == 0)
-  {
-    first_ = r.residual / carried_;  // resetKeepingStart: as far below the start as the run had come
-    carried_ = 1.0;
-  }
+    first_ = r.residual;
   // Running means of the last `window` frames (image noise makes single frames jitter).
   Vector6 step = gaussNewtonStep(r, mask);  // serves the explained fraction (and the goal test without per-bin terms)
   unexplained_ = unexplainedFromStep(r, step);

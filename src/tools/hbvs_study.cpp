@@ -64,7 +64,7 @@ struct Options
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
-  double near_linear = 0.002, near_angular_deg = 0.2;       // ControlParams::near_linear, near_angular, as config/servo.yaml
+  double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
@@ -141,7 +141,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        image's matrix (ControlParams::near_switch; 0: never) (0.001, the node's default)
   --near-linear M --near-angular DEG  ... or from a start where the per-bin step says at most M [m] and DEG (a
                        start near the goal; ControlParams::near_linear, near_angular; 0: the cost's ratio alone)
-                       (0.002, 0.2)
+                       (0.002, 0.5)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
                        Gauss-Newton distance, eigenvalues of H)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)

@@ -372,27 +372,6 @@ TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
   EXPECT_FALSE(m.wantsFloor());
 }
 
-TEST(Convergence, ARegridKeepsHowFarTheResidualHasFallen)
-{
-  // resetKeepingStart (the stall regrid): the finer grid's first residual counts as the relative
-  // residual the run had reached, not as a new start (which a start at the goal would be).
-  const Eigen::MatrixXd L = randomL(5);
-  const Vector6 dr = Vector6::Constant(1e-3);
-  ConvergenceMonitor m;
-  m.update(synthetic(L, dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
-  for (int k = 0; k < m.params().window; ++k)
-    m.update(synthetic(L, 0.03 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
-  EXPECT_NEAR(m.relativeResidual(), 9e-4, 1e-9);
-  m.resetKeepingStart();
-  m.update(synthetic(L, 0.5 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);  // another scale
-  EXPECT_NEAR(m.relativeResidual(), 9e-4, 1e-9);
-  m.update(synthetic(L, 0.25 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
-  EXPECT_NEAR(m.relativeResidual(), 9e-4 * (0.25 + 0.0625) / (2.0 * 0.25), 1e-9);  // the window mean
-  m.reset();  // a new goal: a new start
-  m.update(synthetic(L, 0.5 * dr, Eigen::VectorXd::Zero(36)), Twist::Zero(), kAll6);
-  EXPECT_NEAR(m.relativeResidual(), 1.0, 1e-12);
-}
-
 TEST(Convergence, BadParametersAreRefused)
 {
   ConvergenceParams p;
