@@ -49,22 +49,20 @@ void DampingParams::validate() const
 
 bool NearGoalSwitch::update(const FeatureResult& r)
 {
-  if (ratio_ <= 0.0 || !r.has_near)
-  {
-    if (first_ < 0.0)
-      first_ = r.cost;
-    return false;
-  }
   if (first_ < 0.0)
   {
+    first_ = r.cost;
     // A start near the goal, told once by the per-bin step at the first frame (far from the goal
     // that step can say little too: it is never asked again).
-    first_ = r.cost;
-    const DofMask all{{true, true, true, true, true, true}};
-    const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
-    start_near_ = (linear_ > 0.0 || angular_ > 0.0) && step.allFinite() && step.head<3>().norm() <= linear_ &&
-                  step.tail<3>().norm() <= angular_;
+    if (ratio_ > 0.0 && r.has_near && (linear_ > 0.0 || angular_ > 0.0))
+    {
+      const DofMask all{{true, true, true, true, true, true}};
+      const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
+      start_near_ = step.allFinite() && step.head<3>().norm() <= linear_ && step.tail<3>().norm() <= angular_;
+    }
   }
+  if (ratio_ <= 0.0 || !r.has_near)
+    return false;
   if (start_near_ && r.cost > 2.0 * first_)
     start_near_ = false;  // it was not: the cost's ratio alone from here
   return start_near_ || r.cost < ratio_ * first_;

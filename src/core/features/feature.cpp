@@ -271,22 +271,25 @@ void probeOffset(const FeatureResult& r, GoalFloorScratch& s)
   s.offset_angular = std::max(s.offset_angular, step.tail<3>().norm());
 }
 
-/// goalFloorResidual at a given light gain.
+/// goalFloorResidual at a given light gain; with `offset`, the probes' step in s.offset_*.
 double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double gain, double noise,
-                   GoalFloorScratch& s)
+                   GoalFloorScratch& s, bool offset = true)
 {
   const bool rounds = current.depth() == CV_8U;
   double floor = 0.0;
-  s.offset_linear = s.offset_angular = 0.0;
+  if (offset)
+    s.offset_linear = s.offset_angular = 0.0;
   // 1. The camera's rounding at this light, as it is: the desired image scaled and rounded again
   //    (without noise a dim 8-bit image's rounding is a bias, not noise: the histograms see it;
-  //    the double rounding of an 8-bit desired image overstates it 1-3x). Nothing at full light.
-  if (rounds)
+  //    the double rounding of an 8-bit desired image overstates it 1-3x). Nothing at full light,
+  //    and at a gain of exactly 1 the probe is the desired image itself: residual and step 0.
+  if (rounds && gain != 1.0)
   {
     desired.convertTo(s.rounded, CV_8U, gain);
     feature.compute(s.rounded, s.result);
     floor = s.result.residual;
-    probeOffset(s.result, s);
+    if (offset)
+      probeOffset(s.result, s);
   }
   // 2. Noise before the gain (two renders' rounding, the camera's noise), rounded again: this
   //    dithers the rounding, so it is the floor at full light and under-states the bias of 1.
@@ -307,7 +310,8 @@ double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& curr
   else
     cv::max(cv::min(s.probe, 255.0), 0.0, s.rounded);  // a float camera's range
   feature.compute(s.rounded, s.result);
-  probeOffset(s.result, s);
+  if (offset)
+    probeOffset(s.result, s);
   return std::max(floor, s.result.residual);
 }
 }  // namespace
@@ -335,15 +339,11 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
 namespace
 {
 /// The goal's floor under the desired image's own light (gain 1: its rounding and noise alone), with
-/// the noise goalFloor last used.
+/// the noise goalFloor last used; the verdict's probes' offset stays reported.
 double startFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
                   GoalFloorScratch& s)
 {
-  const double lin = s.offset_linear, ang = s.offset_angular;  // the verdict's probes' offset stays reported
-  const double f = floorAtGain(feature, desired, current, 1.0, std::hypot(rule.floor_noise, s.camera_noise), s);
-  s.offset_linear = lin;
-  s.offset_angular = ang;
-  return f;
+  return floorAtGain(feature, desired, current, 1.0, std::hypot(rule.floor_noise, s.camera_noise), s, false);
 }
 }  // namespace
 
