@@ -186,6 +186,24 @@ struct ConvergenceParams
   /// 0.1-7x the floor; the runs of the default study start at >= 1000x (docs/results.md). 0: the
   /// relative residual alone decides. Range [0, 1e6].
   double start_floor_factor = 100.0;
+  /// A camera with noise keeps commanding a twist at the goal: the law's response to the noise
+  /// (0.5 gray levels at the default study's 200x150 px and gain 10: up to 5 mm/s and 0.09 rad/s
+  /// for hs), never under settled_linear / settled_angular. Where the window's step says the goal but
+  /// the motion has not settled, the loop (confirmAtGoal with the law) measures the camera's noise
+  /// frame to frame; from noise_min gray levels on the run is noise-limited: settled then also means
+  /// a window mean twist within noise_settle x the twist the law commands at the goal under that
+  /// noise (a probe: the desired image with the measured noise), and a residual that cannot fall to
+  /// max_relative_residual of the start is judged by the goal's floor under that noise (floor_factor)
+  /// instead. 0 disables it (the settled velocity alone). Range [0, 1e3].
+  double noise_settle = 0.25;
+  /// ... the camera noise [gray levels, before the light's gain] from which it applies: below it the
+  /// rounding of a noiseless camera's images, which is no temporal noise (temporalNoise reads 0
+  /// there), decides as before. Range (0, 255].
+  double noise_min = 0.2;
+  /// The camera's noise [gray levels], when known; -1 (default): measured on frames of the still
+  /// camera (the node's idle frames before a start, the in-process loop's first pose; see
+  /// GoalFloorScratch::still_noise). Range -1 or [0, 255].
+  double camera_noise = -1.0;
   /// Fewer valid cells than this fraction of the grid is a fault (a colour feature on a
   /// colourless view, a textureless view), never a small cost. Range [0, 1].
   double min_valid_fraction = 0.5;
@@ -253,8 +271,19 @@ public:
   bool wantsFloor() const
   {
     return params_.floor_factor > 0.0 &&
-           (outcome_ == ServoOutcome::Converged || (floor_decides_ && params_.start_floor_factor > 0.0));
+           (outcome_ == ServoOutcome::Converged || (floor_decides_ && (params_.start_floor_factor > 0.0 || noise_limited_)));
   }
+  /// Whether the loop should measure the twist the camera's noise commands at the goal
+  /// (noise_settle): the window is full, its step says the goal, the motion has not settled, and the
+  /// last measurement is at least a window old.
+  bool wantsNoise() const { return noise_candidate_; }
+  /// The twist [m/s, rad/s] the law commands at the goal under the camera's noise, as measured by
+  /// the loop (confirmAtGoal); `noise` [gray levels] at or above noise_min makes the run
+  /// noise-limited from the next update on (see noise_settle), below it the run is not.
+  void setNoiseTwist(double noise, double linear, double angular);
+  /// Whether the run is noise-limited (setNoiseTwist), and the camera noise last measured.
+  bool noiseLimited() const { return noise_limited_; }
+  double cameraNoise() const { return camera_noise_; }
   /// The window's mean residual over the goal's floor at the last confirmFloor (0 before one).
   double floorRatio() const { return floor_ratio_; }
   const ConvergenceParams& params() const { return params_; }
@@ -271,6 +300,9 @@ private:
   int count_ = 0, next_ = 0;
   ServoOutcome outcome_ = ServoOutcome::Running;
   bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
+  bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
+  int noise_age_ = 64;                                    // updates since the last setNoiseTwist
+  double noise_linear_ = 0.0, noise_angular_ = 0.0, camera_noise_ = 0.0;
   char reason_[256] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
          goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0;

@@ -281,6 +281,12 @@ struct GoalFloorScratch
   cv::Mat sampled, previous;  ///< every 4th row of this frame and of the previous one (confirmAtGoal)
   std::vector<float> values;  ///< temporalNoise's scratch
   double camera_noise = 0.0;  ///< the camera noise of confirmAtGoal's last verdict [gray levels before the light's gain]
+  /// The camera's noise [gray levels] measured on frames of a still camera (temporalNoise of two
+  /// frames before the servo moves it: the in-process loop's first pose, the node's idle frames),
+  /// -1 when unknown. Known, the rule uses it (noise_settle, the floor); unknown, the floor measures
+  /// it against the previous frame at a verdict and no run is noise-limited. The frames of a moving
+  /// camera differ by the motion too (a noiseless 640x480 run near the goal read 0.2-0.3).
+  double still_noise = -1.0;
   /// The goal's apparent offset under this light: the larger translation [m] and rotation [rad] of
   /// the two probes' Gauss-Newton steps (the rule's step: per-bin where the feature has it). The
   /// probes are the goal itself, so this is how far from the goal the rounding and the noise move
@@ -292,9 +298,11 @@ struct GoalFloorScratch
 /// The global illumination gain of `current` against `desired`: the ratio of their mean values.
 double lightGain(const cv::Mat& desired, const cv::Mat& current);
 
-/// The per-frame noise [gray levels] of two frames of a still camera: the median absolute deviation
-/// of their difference, as a Gaussian's standard deviation, over sqrt(2) (robust to the few pixels
-/// that a residual motion changes). 0 for images that do not match (or an empty one).
+/// The per-frame noise [gray levels] of two frames of a still camera, before an 8-bit camera's
+/// rounding: the second moment of the central 90 % of their difference, as a Gaussian's variance
+/// (robust to the few pixels that a residual motion changes; an 8-bit difference is an integer, so
+/// a median absolute deviation cannot tell 0.3 from 0.7 gray levels), less the two frames' rounding,
+/// over 2. 0 for images that do not match (or an empty one).
 double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& scratch);
 
 /// The residual e^T e that `feature` gives at the goal under the light of `current`: the larger of
@@ -307,8 +315,9 @@ double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& scrat
 double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
                          GoalFloorScratch& scratch);
 
-/// goalFloorResidual with the rule's noise: floor_noise and the camera's own noise (temporalNoise
-/// of scratch's `sampled` rows against its `previous` ones, left in camera_noise) in quadrature.
+/// goalFloorResidual with the rule's noise: floor_noise and the camera's own noise (scratch's
+/// still_noise, or when unknown temporalNoise of its `sampled` rows against its `previous` ones; left
+/// in camera_noise) in quadrature.
 double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
                  GoalFloorScratch& scratch);
 
@@ -319,8 +328,12 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
 /// keeps: a quarter of a copy per frame) in quadrature, and
 /// ConvergenceMonitor::confirmFloor keeps or overturns the verdict. Returns the verdict. The node
 /// and the in-process loops call it. Allocation-free once warm.
+/// With `law` (the control law of this frame, its damping included) it also measures, when the
+/// monitor asks (ConvergenceMonitor::wantsNoise, ConvergenceParams::noise_settle), the camera's noise
+/// and the twist the law commands at the goal under it (one feature computation on a probe, at most
+/// once a window) and hands both to the monitor.
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
-                           const cv::Mat& current, GoalFloorScratch& scratch);
+                           const cv::Mat& current, GoalFloorScratch& scratch, const ControlParams* law = nullptr);
 
 /// Photometric baseline with access to the full N x 6 interaction matrix (for tests).
 /// Rows follow the valid pixels in row-major order.

@@ -4,6 +4,7 @@
 
 #include <Eigen/Cholesky>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -235,6 +236,10 @@ void ConvergenceParams::validate() const
   requireRange("floor_factor", floor_factor, 0.0, 1e6);
   requireRange("floor_noise", floor_noise, 0.0, 255.0);
   requireRange("start_floor_factor", start_floor_factor, 0.0, 1e6, "(0: the relative residual alone)");
+  requireRange("noise_settle", noise_settle, 0.0, 1e3, "(0: the settled velocity alone)");
+  requireAbove("noise_min", noise_min, 0.0, 255.0, "gray levels");
+  if (camera_noise != -1.0)
+    requireRange("camera_noise", camera_noise, 0.0, 255.0, "gray levels (-1: measured on still frames)");
 }
 
 Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask)
@@ -279,7 +284,9 @@ void ConvergenceMonitor::reset()
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
-  floor_decides_ = false;
+  floor_decides_ = noise_candidate_ = noise_limited_ = false;
+  noise_age_ = 64;  // at least a window: measure at the first chance
+  noise_linear_ = noise_angular_ = camera_noise_ = 0.0;
   reason_[0] = '\0';
   unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = mean_residual_ = floor_ratio_ = 0.0;
   relative_ = 1.0;
@@ -347,13 +354,20 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   relative_ = first_ > 0.0 ? resid / first_ : (resid > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   const Twist mean = v_sum_ / count_;
   const bool falling = r.residual < (1.0 - params_.settled_decrease) * oldest;
-  const bool still = count_ >= w && mean.head<3>().norm() <= params_.settled_linear &&
-                     mean.tail<3>().norm() <= params_.settled_angular;
+  // noise_settle: a noise-limited run is settled within the twist its camera's noise commands
+  const double still_linear = std::max(params_.settled_linear, noise_linear_);
+  const double still_angular = std::max(params_.settled_angular, noise_angular_);
+  const bool still =
+      count_ >= w && mean.head<3>().norm() <= still_linear && mean.tail<3>().norm() <= still_angular;
+  const bool step_at_goal = goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular;
+  ++noise_age_;
+  noise_candidate_ = params_.noise_settle > 0.0 && count_ >= w && !still && step_at_goal &&
+                     noise_age_ >= w;
   if (!still)
     return outcome_ = ServoOutcome::Running;
   const bool at_noise = r.error_is_residual && params_.noise_factor > 0.0 && noise_ratio_ <= params_.noise_factor;
   const bool low = relative_ <= params_.max_relative_residual || at_noise;
-  if (low && goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular &&
+  if (low && step_at_goal &&
       (!falling || (params_.converge_falling && per_bin)))
     return outcome_ = ServoOutcome::Converged;
   if (falling)
@@ -368,8 +382,8 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   else if (!low)
   {
     // the step says the goal: whether the residual is the goal's own is the floor's to tell
-    // (confirmAtGoal) when the run started within start_floor_factor x it
-    floor_decides_ = goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular;
+    // (confirmAtGoal) when the run started within start_floor_factor x it, or is noise-limited
+    floor_decides_ = step_at_goal;
     std::snprintf(reason_, sizeof(reason_),
                   "the motion settled with the residual at %.3g of its start (the goal needs <= %.3g) and %.3g times "
                   "its frame-to-frame noise, %.0f %% of it unexplained by any camera motion: a local minimum of the "
@@ -385,6 +399,17 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   return outcome_ = ServoOutcome::Stalled;
 }
 
+void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angular)
+{
+  noise_age_ = 0;
+  noise_candidate_ = false;
+  camera_noise_ = std::isfinite(noise) ? noise : 0.0;
+  noise_limited_ = params_.noise_settle > 0.0 && noise >= params_.noise_min && std::isfinite(linear) &&
+                   std::isfinite(angular);
+  noise_linear_ = noise_limited_ ? params_.noise_settle * linear : 0.0;
+  noise_angular_ = noise_limited_ ? params_.noise_settle * angular : 0.0;
+}
+
 ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double start_floor)
 {
   if (!wantsFloor())
@@ -393,9 +418,11 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double star
                                       : (mean_residual_ > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   if (outcome_ == ServoOutcome::Stalled)
   {
-    // floor_decides_: a start at the goal (start_floor_factor) at the goal's floor is converged
+    // floor_decides_: a start at the goal (start_floor_factor), or a noise-limited run (noise_settle),
+    // at the goal's floor is converged
     floor_decides_ = false;
-    if (first_ <= params_.start_floor_factor * start_floor && floor_ratio_ <= params_.floor_factor)
+    const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * start_floor;
+    if ((start_at_goal || noise_limited_) && floor_ratio_ <= params_.floor_factor)
     {
       reason_[0] = '\0';
       outcome_ = ServoOutcome::Converged;

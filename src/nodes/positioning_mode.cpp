@@ -9,6 +9,18 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
 {
   try
   {
+    if (iteration_ == 0)
+    {
+      // the camera's noise for the rule (noise_settle, the goal's floor): measured while it was still
+      floor_.still_noise = stillNoise();
+      still_previous_.release();  // the next still frames pair among themselves
+      still_count_ = 0;
+      if (floor_.still_noise >= 0.0)
+        ROS_INFO("hbvs_servo: camera noise %.2f gray levels (%s)", floor_.still_noise,
+                 params_.convergence.camera_noise >= 0.0 ? "camera_noise" : "measured on the still frames before the start");
+      else
+        ROS_INFO("hbvs_servo: camera noise unknown (no two still frames before the start): measured at a verdict");
+    }
     feature_->compute(img, result_);
     bool solved = false;
     hbvs::ControlParams law = cparams_;
@@ -16,7 +28,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     const bool near = near_.update(result_);
     v = hbvs::computeVelocity(near ? result_.H_near : result_.H, near ? result_.g_near : result_.g, law, &solved);
     monitor_.update(result_, v, cparams_.dof_mask);
-    const hbvs::ServoOutcome outcome = hbvs::confirmAtGoal(monitor_, *feature_, desired_, img, floor_);
+    const hbvs::ServoOutcome outcome = hbvs::confirmAtGoal(monitor_, *feature_, desired_, img, floor_, &law);
     if (outcome == hbvs::ServoOutcome::Fault)
       throw std::invalid_argument(std::string("feature ") + fparams_.type + ": " + monitor_.reason());
     if (!solved || !v.allFinite())

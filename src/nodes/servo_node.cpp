@@ -3,6 +3,7 @@
 
 #include "hbvs/se3.h"
 
+#include <algorithm>
 #include <cv_bridge/cv_bridge.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <opencv2/imgcodecs.hpp>
@@ -497,12 +498,14 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   }
   if (desired_.empty() || !servo_requested_)
   {
+    noteStillFrame(img);
     state_ = IDLE;
     publishZero();
     return publishStatus(msg->header, desired_.empty() ? "no desired image: call ~set_desired_image" : "stopped");
   }
   if (state_ == CONVERGED || state_ == STALLED)
   {
+    noteStillFrame(img);
     publishZero();
     return publishStatus(msg->header, state_message_);
   }
@@ -532,6 +535,22 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   publishStatus(msg->header, "");
   if (error_pub_.getNumSubscribers() > 0)
     publishErrorImage(msg->header, img);
+}
+
+void ServoNode::noteStillFrame(const cv::Mat& img)
+{
+  if (!still_previous_.empty() && still_previous_.size() == img.size() && still_previous_.type() == img.type())
+    still_noises_[still_count_++ % kStillPairs] = hbvs::temporalNoise(img, still_previous_, floor_);
+  img.copyTo(still_previous_);
+}
+
+double ServoNode::stillNoise() const
+{
+  if (params_.convergence.camera_noise >= 0.0)
+    return params_.convergence.camera_noise;
+  if (still_count_ == 0)
+    return -1.0;  // unknown: no two still frames yet
+  return *std::min_element(still_noises_, still_noises_ + std::min(still_count_, kStillPairs));
 }
 
 void ServoNode::publishErrorImage(const std_msgs::Header& header, const cv::Mat& current)

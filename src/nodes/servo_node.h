@@ -125,6 +125,14 @@ private:
   std::unique_ptr<hbvs::Feature> feature_;
   hbvs::FeatureResult result_;
   hbvs::GoalFloorScratch floor_;  // the convergence rule's floor_factor clause (confirmAtGoal)
+  // The camera's noise on frames of the still camera (idle, or stopped at a verdict): the smallest of
+  // the last kStillPairs frame-pair measurements (a frame of a camera still settling reads more)
+  static constexpr int kStillPairs = 8;
+  cv::Mat still_previous_;
+  double still_noises_[kStillPairs] = {0};
+  int still_count_ = 0;
+  void noteStillFrame(const cv::Mat& img);
+  double stillNoise() const;
   hbvs::CameraIntrinsics intrinsics_;
   bool have_info_ = false;
   std::string info_error_ = "no camera_info received yet";

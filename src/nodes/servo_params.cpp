@@ -84,6 +84,9 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.floor_factor = required<double>(pnh, "floor_factor");
   m.floor_noise = required<double>(pnh, "floor_noise");
   m.start_floor_factor = required<double>(pnh, "start_floor_factor");
+  m.noise_settle = required<double>(pnh, "noise_settle");
+  m.noise_min = required<double>(pnh, "noise_min");
+  m.camera_noise = required<double>(pnh, "camera_noise");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
   m.validate();
 

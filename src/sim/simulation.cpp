@@ -35,6 +35,17 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   PositioningResult res;
   GoalFloorScratch floor;
   res.initial_error = poseError(desired, start);
+  if (params.convergence.camera_noise >= 0.0)
+    floor.still_noise = params.convergence.camera_noise;
+  else if (params.still_noise)
+  {
+    // two frames of the still camera before it moves: the camera's noise (ConvergenceParams::noise_settle)
+    std::mt19937 still_rng(params.seed ^ 0x5bd1e995u);
+    cv::Mat a, b;
+    renderer.render(scene, cam, start, type, a, params.effects, 0.0, still_rng);
+    renderer.render(scene, cam, start, type, b, params.effects, 0.0, still_rng);
+    floor.still_noise = temporalNoise(a, b, floor);
+  }
   for (int k = 0; k < params.max_iterations; ++k)
   {
     renderer.render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
@@ -56,7 +67,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       res.errors.push_back(poseError(desired, camera.pose()));
     }
     monitor.update(fr, v, control.dof_mask);
-    res.outcome = confirmAtGoal(monitor, *active, desired_img, img, floor);
+    res.outcome = confirmAtGoal(monitor, *active, desired_img, img, floor, &law);
     res.unexplained = monitor.unexplained();
     res.relative_residual = monitor.relativeResidual();
     res.noise_ratio = monitor.noiseRatio();
@@ -101,6 +112,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   }
   res.final_error = poseError(desired, camera.pose());
   res.reason = monitor.reason();
+  res.camera_noise = monitor.cameraNoise();
   if (!img.empty() && res.outcome != ServoOutcome::Fault && !res.diverged)
   {
     // reported for every run (the rule forms it only for a Converged verdict); the camera's noise

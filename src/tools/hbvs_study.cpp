@@ -66,6 +66,9 @@ struct Options
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
+  double noise_settle = ConvergenceParams().noise_settle;   // ConvergenceParams::noise_settle
+  double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
+  double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -159,6 +162,12 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        floor_noise; config/servo.yaml; F 0: off) (10, 0.29)
   --start-floor-factor F  a start within F x the goal's floor is at the goal: there the floor, not the
                        residual's fall, decides (ConvergenceParams::start_floor_factor; 0: off) (100)
+  --noise-settle F --noise-min N  with a camera noise of at least N gray levels (measured frame to frame
+                       where the step says the goal), settled also means a window mean twist within F x the
+                       twist that noise commands at the goal, and the goal's floor judges the residual
+                       (ConvergenceParams::noise_settle, noise_min; F 0: off) (0.25, 0.2)
+  --camera-noise N     the camera's noise as known [gray levels] (ConvergenceParams::camera_noise; -1: measured
+                       on two frames of the still camera at the start, the run's own draws unchanged) (-1)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
   --seed S             (1)
   --threads N          (0: all cores)
@@ -203,27 +212,28 @@ struct Result
   double gn_mm = 0, gn_deg = 0;  // its goalLinear [mm], goalAngular [deg] at the end
   double floor_ratio = 0;  // PositioningResult::floor_ratio
   double offset_mm = 0, offset_deg = 0;  // PositioningResult::floor_offset_* [mm], [deg]
+  double camera_noise = 0;  // PositioningResult::camera_noise [gray levels]
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg,floor_ratio,goal_offset_mm,goal_offset_deg";
+    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg,floor_ratio,goal_offset_mm,goal_offset_deg,camera_noise";
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.4g",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
                 r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm, r.gn_deg, r.floor_ratio,
-                r.offset_mm, r.offset_deg);
+                r.offset_mm, r.offset_deg, r.camera_noise);
   return buf;
 }
 
 bool fromCsv(const std::string& line, Result& r)
 {
   const std::vector<std::string> f = split(line, ',');
-  if (f.size() != 25 || f[0] == "method")
+  if (f.size() != 26 || f[0] == "method")
     return false;
   r.method = f[0];
   r.step = std::stoi(f[1]);
@@ -246,6 +256,7 @@ bool fromCsv(const std::string& line, Result& r)
   r.floor_ratio = std::stod(f[22]);
   r.offset_mm = std::stod(f[23]);
   r.offset_deg = std::stod(f[24]);
+  r.camera_noise = std::stod(f[25]);
   return true;
 }
 
@@ -403,6 +414,9 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.convergence.floor_factor = o.floor_factor;
   pp.convergence.floor_noise = o.floor_noise;
   pp.convergence.start_floor_factor = o.start_floor_factor;
+  pp.convergence.noise_settle = o.noise_settle;
+  pp.convergence.noise_min = o.noise_min;
+  pp.convergence.camera_noise = o.camera_noise;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
@@ -439,6 +453,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.floor_ratio = res.floor_ratio;
   r.offset_mm = 1e3 * res.floor_offset_linear;
   r.offset_deg = res.floor_offset_angular / d;
+  r.camera_noise = res.camera_noise;
   r.gn_mm = 1e3 * res.goal_linear;
   r.gn_deg = res.goal_angular / d;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -632,6 +647,12 @@ int main(int argc, char** argv)
         o.floor_noise = num(next(), "--floor-noise");
       else if (a == "--start-floor-factor")
         o.start_floor_factor = num(next(), "--start-floor-factor");
+      else if (a == "--noise-settle")
+        o.noise_settle = num(next(), "--noise-settle");
+      else if (a == "--noise-min")
+        o.noise_min = num(next(), "--noise-min");
+      else if (a == "--camera-noise")
+        o.camera_noise = num(next(), "--camera-noise");
       else if (a == "--near-linear")
         o.near_linear = num(next(), "--near-linear");
       else if (a == "--near-angular")
@@ -696,6 +717,9 @@ int main(int argc, char** argv)
       rule.floor_factor = o.floor_factor;
       rule.floor_noise = o.floor_noise;
       rule.start_floor_factor = o.start_floor_factor;
+      rule.noise_settle = o.noise_settle;
+      rule.noise_min = o.noise_min;
+      rule.camera_noise = o.camera_noise;
       rule.validate();
       ControlParams law;
       law.near_linear = o.near_linear;

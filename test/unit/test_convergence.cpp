@@ -310,7 +310,7 @@ TEST(GoalFloor, TemporalNoiseMeasuresTheCameraNoise)
   Renderer ren;
   cv::Mat a, b;
   GoalFloorScratch scratch;
-  for (const double sigma : {0.0, 1.0, 3.0})
+  for (const double sigma : {0.0, 0.3, 0.5, 0.7, 1.0, 3.0})
   {
     ImageEffects fx;
     fx.noise_sigma = sigma;
@@ -319,7 +319,7 @@ TEST(GoalFloor, TemporalNoiseMeasuresTheCameraNoise)
     ren.render(s, cam, desired, CV_8UC3, b, fx, 0.0, rng);
     const double measured = temporalNoise(a, b, scratch);
     std::printf("[ noise      ] %.1f gray levels: measured %.3f\n", sigma, measured);
-    EXPECT_NEAR(measured, sigma, 0.15 * sigma + 0.05);  // the 8-bit rounding adds its own
+    EXPECT_NEAR(measured, sigma, 0.15 * sigma + 0.05);  // its rounding dithered by the noise
   }
   EXPECT_EQ(temporalNoise(a, cv::Mat(), scratch), 0.0);
 }

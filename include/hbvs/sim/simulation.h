@@ -26,6 +26,11 @@ struct PositioningParams
   /// Stop as soon as the monitor says converged, stalled or fault (false: run max_iterations).
   bool stop_when_settled = false;
   bool record = false;  ///< keep per-iteration velocity, cost and pose error
+  /// Measure the camera's noise on two frames of the still camera at the start before the first
+  /// motion (GoalFloorScratch::still_noise, with their own noise draws: the run's are unchanged), as
+  /// the node does on its idle frames; ConvergenceParams::camera_noise >= 0 replaces it. false:
+  /// unknown (the rule is never noise-limited).
+  bool still_noise = true;
 };
 
 struct PositioningResult
@@ -43,6 +48,7 @@ struct PositioningResult
   /// fault or a divergence): the convergence rule's floor_factor clause, formed for every run.
   double floor_ratio = 0.0;
   double floor_offset_linear = 0.0, floor_offset_angular = 0.0;  ///< GoalFloorScratch::offset_* at the end [m], [rad]
+  double camera_noise = 0.0;  ///< the camera noise the rule last measured (ConvergenceMonitor::cameraNoise) [gray levels]
   double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
   double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)

@@ -238,13 +238,33 @@ double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& s)
   s.probe -= s.frame;  // the difference of two frames of a still camera: twice the noise variance
   const float* d = s.probe.ptr<float>(0);  // continuous: convertTo allocated it
   s.values.assign(d, d + s.probe.total() * s.probe.channels());
-  auto mid = s.values.begin() + s.values.size() / 2;
+  const size_t n = s.values.size();
+  auto mid = s.values.begin() + n / 2;
   std::nth_element(s.values.begin(), mid, s.values.end());
   const float median = *mid;
   for (float& v : s.values)
     v = std::abs(v - median);
-  std::nth_element(s.values.begin(), mid, s.values.end());
-  return 1.4826 * *mid / std::sqrt(2.0);  // the median absolute deviation of a Gaussian, per frame
+  // The second moment of the 90 % smallest deviations (the pixels a residual motion changes are in
+  // the rest), ties at the cut counted in part: an 8-bit camera's differences are integers, so a
+  // median absolute deviation reads 0 or 1.05 gray levels for any noise from 0.3 to 0.7.
+  const size_t k = std::max<size_t>(1, (9 * n) / 10);
+  auto cut = s.values.begin() + (k - 1);
+  std::nth_element(s.values.begin(), cut, s.values.end());
+  const double q = *cut;
+  double sum = 0.0;
+  size_t below = 0;
+  for (const float v : s.values)
+    if (v < q)
+    {
+      sum += double(v) * v;
+      ++below;
+    }
+  sum += double(k - std::min(k, below)) * q * q;
+  // A Gaussian's second moment within its central 90 % is 0.623 of its variance.
+  double var = sum / k / 0.62299;
+  if (a.depth() == CV_8U)
+    var -= 1.0 / 6.0;  // the two frames' rounding (1/12 each): the floor's floor_noise counts it
+  return var > 0.0 ? std::sqrt(0.5 * var) : 0.0;
 }
 
 namespace
@@ -271,6 +291,31 @@ void probeOffset(const FeatureResult& r, GoalFloorScratch& s)
   s.offset_angular = std::max(s.offset_angular, step.tail<3>().norm());
 }
 
+/// The goal under this light and noise: the desired image with `noise` gray levels of Gaussian noise
+/// added (a fixed pattern: a rule, not a sample), scaled by `gain` and rounded like `current`;
+/// `feature` computed on it into s.result.
+void noiseProbe(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double gain, double noise,
+                GoalFloorScratch& s)
+{
+  desired.convertTo(s.probe, CV_32F);
+  if (noise > 0.0)
+  {
+    if (s.unit_noise.size() != s.probe.size() || s.unit_noise.type() != s.probe.type())
+    {
+      s.unit_noise.create(s.probe.size(), s.probe.type());
+      cv::RNG rng(0x9e3779b97f4a7c15ULL);  // the same probe every time: a rule, not a sample
+      rng.fill(s.unit_noise, cv::RNG::NORMAL, 0.0, 1.0);
+    }
+    cv::scaleAdd(s.unit_noise, noise, s.probe, s.probe);
+  }
+  s.probe *= gain;
+  if (current.depth() == CV_8U)
+    s.probe.convertTo(s.rounded, CV_8U);
+  else
+    cv::max(cv::min(s.probe, 255.0), 0.0, s.rounded);  // a float camera's range
+  feature.compute(s.rounded, s.result);
+}
+
 /// goalFloorResidual at a given light gain; with `offset`, the probes' step in s.offset_*.
 double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double gain, double noise,
                    GoalFloorScratch& s, bool offset = true)
@@ -293,23 +338,7 @@ double floorAtGain(Feature& feature, const cv::Mat& desired, const cv::Mat& curr
   }
   // 2. Noise before the gain (two renders' rounding, the camera's noise), rounded again: this
   //    dithers the rounding, so it is the floor at full light and under-states the bias of 1.
-  desired.convertTo(s.probe, CV_32F);
-  if (noise > 0.0)
-  {
-    if (s.unit_noise.size() != s.probe.size() || s.unit_noise.type() != s.probe.type())
-    {
-      s.unit_noise.create(s.probe.size(), s.probe.type());
-      cv::RNG rng(0x9e3779b97f4a7c15ULL);  // the same probe every time: a rule, not a sample
-      rng.fill(s.unit_noise, cv::RNG::NORMAL, 0.0, 1.0);
-    }
-    cv::scaleAdd(s.unit_noise, noise, s.probe, s.probe);
-  }
-  s.probe *= gain;
-  if (rounds)
-    s.probe.convertTo(s.rounded, CV_8U);
-  else
-    cv::max(cv::min(s.probe, 255.0), 0.0, s.rounded);  // a float camera's range
-  feature.compute(s.rounded, s.result);
+  noiseProbe(feature, desired, current, gain, noise, s);
   if (offset)
     probeOffset(s.result, s);
   return std::max(floor, s.result.residual);
@@ -332,7 +361,8 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
   // The probe's noise before the light's gain: the rounding (floor_noise) and the camera's own
   // noise, measured against the previous frame's rows (if any), in quadrature.
   const double gain = lightGain(desired, current);
-  s.camera_noise = temporalNoise(s.sampled, s.previous, s) / std::max(gain, 1e-3);
+  const double measured = s.still_noise >= 0.0 ? s.still_noise : temporalNoise(s.sampled, s.previous, s);
+  s.camera_noise = measured / std::max(gain, 1e-3);
   return floorAtGain(feature, desired, current, gain, std::hypot(rule.floor_noise, s.camera_noise), s);
 }
 
@@ -348,10 +378,32 @@ double startFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat
 }  // namespace
 
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
-                           const cv::Mat& current, GoalFloorScratch& s)
+                           const cv::Mat& current, GoalFloorScratch& s, const ControlParams* law)
 {
   ServoOutcome out = monitor.outcome();
   sampleRows(current, s.sampled);
+  if (law != nullptr && monitor.wantsNoise())
+  {
+    // noise_settle: the camera's noise (measured on still frames only: frames of a moving camera
+    // differ by the motion too), and the twist the law commands at the goal under it
+    double noise = 0.0, linear = 0.0, angular = 0.0;
+    if (s.still_noise >= 0.0)
+    {
+      feature.checkImage(desired, "desired");
+      feature.checkImage(current, "current");
+      const double gain = lightGain(desired, current);
+      noise = s.still_noise / std::max(gain, 1e-3);  // before the light's gain, as the probe adds it
+      if (noise >= monitor.params().noise_min)
+      {
+        noiseProbe(feature, desired, current, gain, noise, s);
+        const FeatureResult& r = s.result;
+        const Twist v = computeVelocity(r.has_near ? r.H_near : r.H, r.has_near ? r.g_near : r.g, *law);
+        linear = v.head<3>().norm();
+        angular = v.tail<3>().norm();
+      }
+    }
+    monitor.setNoiseTwist(noise, linear, angular);
+  }
   if (monitor.wantsFloor())
   {
     const double floor = goalFloor(monitor.params(), feature, desired, current, s);
