@@ -81,10 +81,11 @@ floor_factor: 10.0       # ... and the residual is at most this x what the goal 
 floor_noise: 0.29        # the 8-bit rounding part of that probe's noise [gray levels]; the camera's own noise is measured
 start_floor_factor: 100.0 # a run whose first residual was within this x that floor started at the goal: its residual
                          # cannot fall to max_relative_residual of its start, so the floor decides (0: off)
-noise_settle: 0.25       # a camera with noise (>= noise_min, measured frame to frame where the step says the goal) is
+noise_settle: 0.25       # a camera with noise (>= noise_min, measured on still frames: camera_noise) is
                          # settled within this x the twist its noise commands at the goal, and the floor judges its
                          # residual (0: off, the converged_linear / converged_angular velocity alone)
 noise_min: 0.2           # [gray levels] the camera noise from which that applies
+noise_floor_factor: 3.0  # ... and such a residual is the goal's within this x the goal's floor under that noise
 camera_noise: -1.0       # [gray levels] the camera's noise if known; -1: measured on the idle frames before a start
                          # (the camera must be still then; the smallest of the last 8 frame pairs)
 min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault

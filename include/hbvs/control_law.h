@@ -189,17 +189,22 @@ struct ConvergenceParams
   /// A camera with noise keeps commanding a twist at the goal: the law's response to the noise
   /// (0.5 gray levels at the default study's 200x150 px and gain 10: up to 5 mm/s and 0.09 rad/s
   /// for hs), never under settled_linear / settled_angular. Where the window's step says the goal but
-  /// the motion has not settled, the loop (confirmAtGoal with the law) measures the camera's noise
-  /// frame to frame; from noise_min gray levels on the run is noise-limited: settled then also means
-  /// a window mean twist within noise_settle x the twist the law commands at the goal under that
-  /// noise (a probe: the desired image with the measured noise), and a residual that cannot fall to
-  /// max_relative_residual of the start is judged by the goal's floor under that noise (floor_factor)
-  /// instead. 0 disables it (the settled velocity alone). Range [0, 1e3].
+  /// the motion has not settled, the loop (confirmAtGoal with the law) takes the camera's noise
+  /// measured on still frames (camera_noise); from noise_min gray levels on the run is noise-limited:
+  /// settled then also means a window mean twist within noise_settle x the twist the law commands at
+  /// the goal under that noise (a probe: the desired image with that noise; the window mean of a
+  /// twist driven by noise alone is ~0.2x its single frames' at gain 10, 30 Hz), and a residual that cannot fall to
+  /// max_relative_residual of the start is judged by the goal's floor under that noise instead
+  /// (noise_floor_factor). 0 disables it (the settled velocity alone). Range [0, 1e3].
   double noise_settle = 0.25;
   /// ... the camera noise [gray levels, before the light's gain] from which it applies: below it the
   /// rounding of a noiseless camera's images, which is no temporal noise (temporalNoise reads 0
   /// there), decides as before. Range (0, 255].
   double noise_min = 0.2;
+  /// ... and such a residual is the goal's when within noise_floor_factor x that floor: the probe is
+  /// the goal under the camera's own noise, so there the ratio is ~1 (0.5-1.8 in the default study
+  /// with 0.5 gray levels), while photometric's far minima under that noise read 6x. Range [0, 1e6].
+  double noise_floor_factor = 3.0;
   /// The camera's noise [gray levels], when known; -1 (default): measured on frames of the still
   /// camera (the node's idle frames before a start, the in-process loop's first pose; see
   /// GoalFloorScratch::still_noise). Range -1 or [0, 255].
@@ -228,6 +233,10 @@ Vector6 gaussNewtonStep(const Matrix6& H, const Vector6& g, const DofMask& mask)
 /// gradient g vanishes while e does not, and u -> 1. 0 for a zero residual; 1 when H is singular
 /// on the servoed DoF.
 double unexplainedFraction(const FeatureResult& r, const DofMask& mask);
+
+/// The part of the goal's tolerance that the camera's noise alone may move the rule's step by for a
+/// run to be noise-limited (ConvergenceMonitor::setNoiseTwist).
+constexpr double kNoiseStepFraction = 2.0 / 3.0;
 
 class ConvergenceMonitor
 {
@@ -277,10 +286,16 @@ public:
   /// (noise_settle): the window is full, its step says the goal, the motion has not settled, and the
   /// last measurement is at least a window old.
   bool wantsNoise() const { return noise_candidate_; }
-  /// The twist [m/s, rad/s] the law commands at the goal under the camera's noise, as measured by
-  /// the loop (confirmAtGoal); `noise` [gray levels] at or above noise_min makes the run
-  /// noise-limited from the next update on (see noise_settle), below it the run is not.
-  void setNoiseTwist(double noise, double linear, double angular);
+  /// The twist [m/s, rad/s] the law commands at the goal under the camera's noise, and the undamped
+  /// Gauss-Newton step [m, rad] that noise alone gives there, as measured by the loop (confirmAtGoal):
+  /// `noise` [gray levels] at or above noise_min with that step within kNoiseStepFraction x
+  /// goal_linear / goal_angular makes the run noise-limited from the next update on (see
+  /// noise_settle). The noise moves the servo about the goal by 0.3-0.4x its own step (std, gain 5-10
+  /// at 30 Hz), so a verdict at a random frame can be 1x away: with the whole tolerance allowed, runs
+  /// called converged under 2 gray levels at the default study's 200x150 px ended 0.1-0.33 deg away,
+  /// and the noisy camera's rostest (320x240, 0.8 m) 1.14 mm away. Beyond it the run is not
+  /// noise-limited: the rule cannot tell the goal at that precision.
+  void setNoiseTwist(double noise, double linear, double angular, double step_linear, double step_angular);
   /// Whether the run is noise-limited (setNoiseTwist), and the camera noise last measured.
   bool noiseLimited() const { return noise_limited_; }
   double cameraNoise() const { return camera_noise_; }
@@ -302,6 +317,7 @@ private:
   bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
   bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
   int noise_age_ = 64;                                    // updates since the last setNoiseTwist
+  int limited_frames_ = 0;                                // consecutive updates noise-limited
   double noise_linear_ = 0.0, noise_angular_ = 0.0, camera_noise_ = 0.0;
   char reason_[256] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,

@@ -280,7 +280,7 @@ struct GoalFloorScratch
   FeatureResult result;
   cv::Mat sampled, previous;  ///< every 4th row of this frame and of the previous one (confirmAtGoal)
   std::vector<float> values;  ///< temporalNoise's scratch
-  double camera_noise = 0.0;  ///< the camera noise of confirmAtGoal's last verdict [gray levels before the light's gain]
+  double camera_noise = 0.0;  ///< the camera noise of confirmAtGoal's last verdict, as probeNoise [gray levels before the light's gain]
   /// The camera's noise [gray levels] measured on frames of a still camera (temporalNoise of two
   /// frames before the servo moves it: the in-process loop's first pose, the node's idle frames),
   /// -1 when unknown. Known, the rule uses it (noise_settle, the floor); unknown, the floor measures
@@ -314,6 +314,12 @@ double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& scrat
 /// (its last result is then a probe's).
 double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
                          GoalFloorScratch& scratch);
+
+/// The probe's noise [gray levels, before the light's gain] for a camera noise of `noise` gray levels
+/// under the light gain `gain`: the current image's noise (noise / gain before the gain) and the
+/// desired image's, a frame of the same camera at its own light (noise), in quadrature: the probe
+/// is the desired image itself with this added, and the two frames' noises are independent.
+double probeNoise(double noise, double gain);
 
 /// goalFloorResidual with the rule's noise: floor_noise and the camera's own noise (scratch's
 /// still_noise, or when unknown temporalNoise of its `sampled` rows against its `previous` ones; left

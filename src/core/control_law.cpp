@@ -238,6 +238,7 @@ void ConvergenceParams::validate() const
   requireRange("start_floor_factor", start_floor_factor, 0.0, 1e6, "(0: the relative residual alone)");
   requireRange("noise_settle", noise_settle, 0.0, 1e3, "(0: the settled velocity alone)");
   requireAbove("noise_min", noise_min, 0.0, 255.0, "gray levels");
+  requireRange("noise_floor_factor", noise_floor_factor, 0.0, 1e6);
   if (camera_noise != -1.0)
     requireRange("camera_noise", camera_noise, 0.0, 255.0, "gray levels (-1: measured on still frames)");
 }
@@ -287,6 +288,7 @@ void ConvergenceMonitor::reset()
   floor_decides_ = noise_candidate_ = noise_limited_ = false;
   noise_age_ = 64;  // at least a window: measure at the first chance
   noise_linear_ = noise_angular_ = camera_noise_ = 0.0;
+  limited_frames_ = 0;
   reason_[0] = '\0';
   unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = mean_residual_ = floor_ratio_ = 0.0;
   relative_ = 1.0;
@@ -355,8 +357,11 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   const Twist mean = v_sum_ / count_;
   const bool falling = r.residual < (1.0 - params_.settled_decrease) * oldest;
   // noise_settle: a noise-limited run is settled within the twist its camera's noise commands
-  const double still_linear = std::max(params_.settled_linear, noise_linear_);
-  const double still_angular = std::max(params_.settled_angular, noise_angular_);
+  // ... once it has been so for a whole window: a run passing by the goal is not settled there
+  limited_frames_ = noise_limited_ ? limited_frames_ + 1 : 0;
+  const bool dwelt = limited_frames_ > w;
+  const double still_linear = std::max(params_.settled_linear, dwelt ? noise_linear_ : 0.0);
+  const double still_angular = std::max(params_.settled_angular, dwelt ? noise_angular_ : 0.0);
   const bool still =
       count_ >= w && mean.head<3>().norm() <= still_linear && mean.tail<3>().norm() <= still_angular;
   const bool step_at_goal = goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular;
@@ -399,13 +404,15 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   return outcome_ = ServoOutcome::Stalled;
 }
 
-void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angular)
+void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angular, double step_linear,
+                                       double step_angular)
 {
   noise_age_ = 0;
   noise_candidate_ = false;
   camera_noise_ = std::isfinite(noise) ? noise : 0.0;
   noise_limited_ = params_.noise_settle > 0.0 && noise >= params_.noise_min && std::isfinite(linear) &&
-                   std::isfinite(angular);
+                   std::isfinite(angular) && step_linear <= kNoiseStepFraction * params_.goal_linear &&
+                   step_angular <= kNoiseStepFraction * params_.goal_angular;
   noise_linear_ = noise_limited_ ? params_.noise_settle * linear : 0.0;
   noise_angular_ = noise_limited_ ? params_.noise_settle * angular : 0.0;
 }
@@ -422,7 +429,8 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double star
     // at the goal's floor is converged
     floor_decides_ = false;
     const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * start_floor;
-    if ((start_at_goal || noise_limited_) && floor_ratio_ <= params_.floor_factor)
+    if ((start_at_goal && floor_ratio_ <= params_.floor_factor) ||
+        (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor))
     {
       reason_[0] = '\0';
       outcome_ = ServoOutcome::Converged;

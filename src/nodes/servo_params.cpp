@@ -86,6 +86,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.start_floor_factor = required<double>(pnh, "start_floor_factor");
   m.noise_settle = required<double>(pnh, "noise_settle");
   m.noise_min = required<double>(pnh, "noise_min");
+  m.noise_floor_factor = required<double>(pnh, "noise_floor_factor");
   m.camera_noise = required<double>(pnh, "camera_noise");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
   m.validate();

@@ -24,7 +24,13 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   ControlParams law = control;
   Renderer renderer;
   cv::Mat img, desired_img;
-  renderer.render(scene, cam, desired, type, desired_img);
+  {
+    // the desired image is a frame of the same camera: its noise, not the current light or occluder
+    ImageEffects camera;
+    camera.noise_sigma = params.effects.noise_sigma;
+    std::mt19937 desired_rng(params.seed ^ 0x27d4eb2fu);
+    renderer.render(scene, cam, desired, type, desired_img, camera, 0.0, desired_rng);
+  }
   feature.setDesired(desired_img);
   // FeatureParams::stall_regrid: after a stall, once, the same loop with a finer grid
   std::unique_ptr<Feature> regridded;
@@ -112,7 +118,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   }
   res.final_error = poseError(desired, camera.pose());
   res.reason = monitor.reason();
-  res.camera_noise = monitor.cameraNoise();
+  res.camera_noise = floor.still_noise;
   if (!img.empty() && res.outcome != ServoOutcome::Fault && !res.diverged)
   {
     // reported for every run (the rule forms it only for a Converged verdict); the camera's noise

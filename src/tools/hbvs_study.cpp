@@ -69,6 +69,7 @@ struct Options
   double noise_settle = ConvergenceParams().noise_settle;   // ConvergenceParams::noise_settle
   double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
+  double noise_floor_factor = ConvergenceParams().noise_floor_factor;
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -162,10 +163,11 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        floor_noise; config/servo.yaml; F 0: off) (10, 0.29)
   --start-floor-factor F  a start within F x the goal's floor is at the goal: there the floor, not the
                        residual's fall, decides (ConvergenceParams::start_floor_factor; 0: off) (100)
-  --noise-settle F --noise-min N  with a camera noise of at least N gray levels (measured frame to frame
-                       where the step says the goal), settled also means a window mean twist within F x the
-                       twist that noise commands at the goal, and the goal's floor judges the residual
+  --noise-settle F --noise-min N  with a camera noise of at least N gray levels (measured on the still
+                       frames of the start), settled also means a window mean twist within F x the twist
+                       that noise commands at the goal, and the goal's floor under it judges the residual
                        (ConvergenceParams::noise_settle, noise_min; F 0: off) (0.25, 0.2)
+  --noise-floor-factor F  ... within F x that floor (ConvergenceParams::noise_floor_factor) (3)
   --camera-noise N     the camera's noise as known [gray levels] (ConvergenceParams::camera_noise; -1: measured
                        on two frames of the still camera at the start, the run's own draws unchanged) (-1)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
@@ -417,6 +419,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.convergence.noise_settle = o.noise_settle;
   pp.convergence.noise_min = o.noise_min;
   pp.convergence.camera_noise = o.camera_noise;
+  pp.convergence.noise_floor_factor = o.noise_floor_factor;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
@@ -653,6 +656,8 @@ int main(int argc, char** argv)
         o.noise_min = num(next(), "--noise-min");
       else if (a == "--camera-noise")
         o.camera_noise = num(next(), "--camera-noise");
+      else if (a == "--noise-floor-factor")
+        o.noise_floor_factor = num(next(), "--noise-floor-factor");
       else if (a == "--near-linear")
         o.near_linear = num(next(), "--near-linear");
       else if (a == "--near-angular")
@@ -720,6 +725,7 @@ int main(int argc, char** argv)
       rule.noise_settle = o.noise_settle;
       rule.noise_min = o.noise_min;
       rule.camera_noise = o.camera_noise;
+      rule.noise_floor_factor = o.noise_floor_factor;
       rule.validate();
       ControlParams law;
       law.near_linear = o.near_linear;

@@ -371,6 +371,54 @@ TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
 INSTANTIATE_TEST_SUITE_P(PerBinFeatures, NearStart, ::testing::Values("hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
+// A camera with 0.5 gray levels of noise, the desired image one of its frames (the default study's
+// view and law, a start of 3 mm / 2 deg). The law's response to the noise keeps the twist at the goal
+// above the settled velocity: intensity is called converged only when a quiet stretch of noise lets
+// the window's mean twist under it (182 iterations); noise-limited (the default) the rule measures
+// the camera's noise on the two still frames of the start and calls it converged once the mean twist
+// is within a quarter of what that noise commands at the goal. hs is not at the goal here: the
+// desired frame's own noise moves its minimum 0.35 deg away, and the noise's own step is beyond the
+// tolerance the rule can tell (kNoiseStepFraction): it must not be called converged either way.
+TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
+{
+  const StudyView v;
+  const Pose start = v.desired * poseFromXyzRpy(0.003, -0.002, 0.002, 1 * kDeg, -1 * kDeg, 2 * kDeg);
+  for (const std::string t : {"intensity", "hs"})
+  {
+    PositioningResult r[2];
+    for (int on = 0; on < 2; ++on)
+    {
+      auto f = Feature::create(studyFeature(t), v.cam);
+      PositioningParams pp = studyRun();
+      pp.effects.noise_sigma = 0.5;
+      if (!on)
+        pp.convergence.noise_settle = 0.0;
+      r[on] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+      std::printf("[ %-11s ] noise 0.5, %s: %s after %d iterations, %.4f mm %.4f deg (camera noise %.3f)\n",
+                  t.c_str(), on ? "default" : "noise_settle 0", toString(r[on].outcome), r[on].iterations,
+                  1e3 * r[on].final_error.translation, r[on].final_error.rotation / kDeg, r[on].camera_noise);
+      const bool at_goal = r[on].final_error.translation <= 1e-3 && r[on].final_error.rotation <= 0.1 * kDeg;
+      EXPECT_TRUE(r[on].outcome != ServoOutcome::Converged || at_goal) << t << ": a false success";
+    }
+    // the renderer's gray image is the weighted sum of three noisy channels: 0.67 x their noise
+    const double noise = needsColour(t) ? 0.5 : 0.5 * std::sqrt(0.299 * 0.299 + 0.587 * 0.587 + 0.114 * 0.114);
+    EXPECT_NEAR(r[1].camera_noise, noise, 0.1) << t << ": measured on the start's still frames";
+    if (t == "intensity")
+    {
+      ASSERT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+      EXPECT_LE(r[1].iterations, 60);
+      EXPECT_GT(r[0].iterations, 2 * r[1].iterations) << "the settled velocity alone waits for a quiet stretch";
+      EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+      EXPECT_LE(r[1].final_error.rotation, 0.05 * kDeg);
+    }
+    else
+    {
+      EXPECT_GT(r[1].final_error.rotation, 0.1 * kDeg) << "hs is away from the goal here";
+      EXPECT_NE(r[1].outcome, ServoOutcome::Converged);
+    }
+  }
+}
+
 TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
 {
   // The closed-loop rostest's start (config/scenes/plane.yaml, coffee.png, 320x240, 20 mm / 2-4 deg

@@ -372,6 +372,74 @@ TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
   EXPECT_FALSE(m.wantsFloor());
 }
 
+TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
+{
+  // ConvergenceParams::noise_settle: at the goal, a twist jittering at 2 mm/s (what a camera's noise
+  // commands there) never settles by the settled velocity, and the residual, the noise's, cannot
+  // fall to max_relative_residual of its start. Once the loop has measured the camera's noise
+  // (setNoiseTwist, >= noise_min) the window mean twist within noise_settle x the noise's twist is
+  // settled, and the goal's floor under that noise decides: converged within floor_factor x it,
+  // stalled above. Below noise_min, or with noise_settle 0, nothing changes.
+  const Eigen::MatrixXd L = randomL(4);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  auto jitter = [](int k) {
+    Twist v = Twist::Zero();
+    v[0] = 5e-4 + (k % 2 ? 1.0 : -1.0) * 2e-3;  // a window mean of 5e-4 m/s: 10x the settled velocity
+    v[4] = 5e-3 + (k % 2 ? -1.0 : 1.0) * 2e-2;
+    return v;
+  };
+  for (const double noise : {0.0, 0.1, 0.5})
+    for (const double settle : {0.0, 0.25})
+    {
+      ConvergenceParams p;
+      p.noise_settle = settle;
+      ConvergenceMonitor m(p);
+      const int w = m.params().window;
+      ServoOutcome o = ServoOutcome::Running;
+      bool asked = false;
+      for (int k = 0; k < 4 * w && o == ServoOutcome::Running; ++k)
+      {
+        o = m.update(r, jitter(k), kAll6);
+        if (m.wantsNoise())
+        {
+          asked = true;
+          // the twist the noise commands at the goal: 4 mm/s and 0.04 rad/s (0.25 x that > 5e-4, 5e-3)
+          m.setNoiseTwist(noise, 4e-3, 4e-2, 1e-4, 1e-4);
+        }
+      }
+      const bool limited = settle > 0.0 && noise >= p.noise_min;
+      EXPECT_EQ(asked, settle > 0.0) << "noise " << noise << " settle " << settle;
+      EXPECT_EQ(m.noiseLimited(), limited);
+      if (!limited)
+      {
+        EXPECT_EQ(o, ServoOutcome::Running) << "noise " << noise << " settle " << settle;
+        continue;
+      }
+      ASSERT_EQ(o, ServoOutcome::Stalled) << "the relative residual alone cannot say the goal";
+      ASSERT_TRUE(m.wantsFloor());
+      ConvergenceMonitor at_floor = m;
+      EXPECT_EQ(at_floor.confirmFloor(r.residual), ServoOutcome::Converged) << "at the floor under this noise";
+      EXPECT_EQ(m.confirmFloor(1e-3 * r.residual), ServoOutcome::Stalled) << "1000x the floor: a local minimum";
+    }
+  // the window mean twist above the noise's bound: still on its way
+  ConvergenceMonitor m;
+  ServoOutcome o = ServoOutcome::Running;
+  Twist creep = Twist::Zero();
+  creep[0] = 2e-3;
+  for (int k = 0; k < 4 * m.params().window; ++k)
+  {
+    o = m.update(r, creep, kAll6);
+    if (m.wantsNoise())
+      m.setNoiseTwist(0.5, 4e-3, 4e-2, 1e-4, 1e-4);  // bound 1e-3 m/s
+  }
+  EXPECT_EQ(o, ServoOutcome::Running);
+  EXPECT_TRUE(m.noiseLimited());
+  m.setNoiseTwist(2.0, 4e-3, 4e-2, 1e-4, 0.08 * M_PI / 180.0);  // the noise alone moves the step 0.08 deg
+  EXPECT_FALSE(m.noiseLimited()) << "a noise beyond the goal's tolerance: the rule cannot tell the goal";
+}
+
 TEST(Convergence, BadParametersAreRefused)
 {
   ConvergenceParams p;
@@ -388,6 +456,17 @@ TEST(Convergence, BadParametersAreRefused)
   EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
   p = ConvergenceParams();
   p.start_floor_factor = -1.0;
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p = ConvergenceParams();
+  p.noise_settle = -1.0;
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p = ConvergenceParams();
+  p.noise_min = 0.0;
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p = ConvergenceParams();
+  p.camera_noise = -0.5;
+  EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
+  p.camera_noise = std::nan("");
   EXPECT_THROW(ConvergenceMonitor{p}, std::invalid_argument);
 }
 

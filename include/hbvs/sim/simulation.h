@@ -19,7 +19,9 @@ struct PositioningParams
   int max_iterations = 400;
   double dt = 1.0 / 30.0;  ///< control period [s]
   int image_type = -1;     ///< render type; -1: CV_8UC3 for colour features, CV_8UC1 otherwise
-  ImageEffects effects;    ///< applied to the current images only (the desired image is clean)
+  /// Applied to the current images; the desired image, a frame of the same camera, has its noise
+  /// (noise_sigma, its own draws) but not the light's change or the occluder.
+  ImageEffects effects;
   unsigned seed = 1;       ///< noise seed
   /// The convergence rule (the node's, ConvergenceMonitor); it decides `outcome` at every iteration.
   ConvergenceParams convergence;
@@ -48,7 +50,7 @@ struct PositioningResult
   /// fault or a divergence): the convergence rule's floor_factor clause, formed for every run.
   double floor_ratio = 0.0;
   double floor_offset_linear = 0.0, floor_offset_angular = 0.0;  ///< GoalFloorScratch::offset_* at the end [m], [rad]
-  double camera_noise = 0.0;  ///< the camera noise the rule last measured (ConvergenceMonitor::cameraNoise) [gray levels]
+  double camera_noise = -1.0;  ///< the camera noise measured on the still frames (GoalFloorScratch::still_noise; -1 unknown) [gray levels]
   double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
   double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)

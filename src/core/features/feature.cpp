@@ -353,27 +353,35 @@ double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat
   return floorAtGain(feature, desired, current, lightGain(desired, current), noise, s);
 }
 
+double probeNoise(double noise, double gain)
+{
+  return std::hypot(noise / std::max(gain, 1e-3), noise);
+}
+
 double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
                  GoalFloorScratch& s)
 {
   feature.checkImage(desired, "desired");
   feature.checkImage(current, "current");
   // The probe's noise before the light's gain: the rounding (floor_noise) and the camera's own
-  // noise, measured against the previous frame's rows (if any), in quadrature.
+  // noise (still_noise, or measured against the previous frame's rows), in quadrature.
   const double gain = lightGain(desired, current);
   const double measured = s.still_noise >= 0.0 ? s.still_noise : temporalNoise(s.sampled, s.previous, s);
-  s.camera_noise = measured / std::max(gain, 1e-3);
+  s.camera_noise = probeNoise(measured, gain);
   return floorAtGain(feature, desired, current, gain, std::hypot(rule.floor_noise, s.camera_noise), s);
 }
 
 namespace
 {
-/// The goal's floor under the desired image's own light (gain 1: its rounding and noise alone), with
-/// the noise goalFloor last used; the verdict's probes' offset stays reported.
+/// The goal's floor under the desired image's own light (gain 1) with the rounding's noise alone
+/// (floor_noise): a camera's noise raises the floor (2 gray levels: 40x), and a start 20 mm from the
+/// goal at 0.8 m was then within 100x of it, a "start at the goal" (the noisy camera's rostest). Under
+/// noise a start at the goal is the noise-limited clause's (noise_settle). The verdict's probes'
+/// offset stays reported.
 double startFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
                   GoalFloorScratch& s)
 {
-  return floorAtGain(feature, desired, current, 1.0, std::hypot(rule.floor_noise, s.camera_noise), s, false);
+  return floorAtGain(feature, desired, current, 1.0, rule.floor_noise, s, false);
 }
 }  // namespace
 
@@ -386,23 +394,27 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
   {
     // noise_settle: the camera's noise (measured on still frames only: frames of a moving camera
     // differ by the motion too), and the twist the law commands at the goal under it
-    double noise = 0.0, linear = 0.0, angular = 0.0;
+    double noise = 0.0, linear = 0.0, angular = 0.0, step_linear = 0.0, step_angular = 0.0;
     if (s.still_noise >= 0.0)
     {
       feature.checkImage(desired, "desired");
       feature.checkImage(current, "current");
       const double gain = lightGain(desired, current);
-      noise = s.still_noise / std::max(gain, 1e-3);  // before the light's gain, as the probe adds it
+      noise = s.still_noise;
       if (noise >= monitor.params().noise_min)
       {
-        noiseProbe(feature, desired, current, gain, noise, s);
+        noiseProbe(feature, desired, current, gain, probeNoise(noise, gain), s);
         const FeatureResult& r = s.result;
         const Twist v = computeVelocity(r.has_near ? r.H_near : r.H, r.has_near ? r.g_near : r.g, *law);
         linear = v.head<3>().norm();
         angular = v.tail<3>().norm();
+        const DofMask all{{true, true, true, true, true, true}};
+        const Vector6 step = r.has_near ? gaussNewtonStep(r.H_near, r.g_near, all) : gaussNewtonStep(r, all);
+        step_linear = step.head<3>().norm();  // infinite for a probe with nothing to say: not limited
+        step_angular = step.tail<3>().norm();
       }
     }
-    monitor.setNoiseTwist(noise, linear, angular);
+    monitor.setNoiseTwist(noise, linear, angular, step_linear, step_angular);
   }
   if (monitor.wantsFloor())
   {
