@@ -91,6 +91,8 @@ camera_noise: -1.0       # [gray levels] the camera's noise if known; -1: measur
 min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)
+desired_frames: 8        # a desired image taken from the camera (~set_desired_image with an empty image) is the
+                         # mean of this many frames of the still camera: its noise / sqrt(N), which moves the goal
 # Path mode (key-frame navigation, robot: pioneer): ~keyframes or the ~load_keyframes service
 keyframes: ""            # keyframes.yaml written by scripts/hbvs_keyframes.py ("" : no path mode at start)
 keyframe_switch_ratio: 0.9   # move on to key-frame k+1 when cost(k+1) < this x cost(k) ...

@@ -13,6 +13,12 @@ void toGrayFloat(const cv::Mat& in, cv::Mat& out);
 /// Converts CV_8UC3/CV_32FC3 (BGR, 0..255) to CV_32FC3. Throws std::invalid_argument otherwise.
 void toBgrFloat(const cv::Mat& in, cv::Mat& out);
 
+/// The mean of n frames, one call per frame: adds `frame`, the k-th (0-based), to `sum` (CV_32F,
+/// restarted at k == 0); at k == n - 1 writes their mean, rounded to the frame's type, into `mean`
+/// (a desired image taken from a camera: its noise / sqrt(n)). Throws std::invalid_argument for
+/// frames that differ in size or type, or k outside [0, n).
+void meanOfFrames(const cv::Mat& frame, int k, cv::Mat& sum, cv::Mat& mean, int n);
+
 /// Separable Gaussian blur of a CV_32FC1 or CV_32FC3 image with standard deviation sigma [px]
 /// (kernel radius ceil(3 sigma)), border replicated; sigma == 0 copies. `tmp` and `kernel` are
 /// scratch buffers kept by the caller, so that a warm call does not allocate.

@@ -20,6 +20,21 @@ std::string describe(const cv::Mat& m)
 }
 }  // namespace
 
+void meanOfFrames(const cv::Mat& frame, int k, cv::Mat& sum, cv::Mat& mean, int n)
+{
+  if (frame.empty() || n < 1 || k < 0 || k >= n)
+    throw std::invalid_argument("meanOfFrames: an empty frame, or frame " + std::to_string(k) + " of " +
+                                std::to_string(n));
+  if (k == 0)
+    frame.convertTo(sum, CV_MAKETYPE(CV_32F, frame.channels()));
+  else if (sum.size() != frame.size() || sum.channels() != frame.channels())
+    throw std::invalid_argument("meanOfFrames: frames differ in size or type");
+  else
+    cv::add(sum, frame, sum, cv::noArray(), sum.type());
+  if (k == n - 1)
+    sum.convertTo(mean, frame.type(), 1.0 / n);
+}
+
 void toGrayFloat(const cv::Mat& in, cv::Mat& out)
 {
   if (in.empty())

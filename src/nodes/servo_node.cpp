@@ -1,6 +1,7 @@
 #include "servo_node.h"
 #include "ros_utils.h"
 
+#include "hbvs/image_ops.h"
 #include "hbvs/se3.h"
 
 #include <algorithm>
@@ -289,8 +290,12 @@ bool ServoNode::onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Respo
   if (req.image.width == 0 || req.image.height == 0)
   {
     take_next_frame_ = true;
+    desired_count_ = 0;
     res.success = true;
-    res.message = "the next camera frame becomes the desired image";
+    res.message = params_.desired_frames > 1
+                      ? "the mean of the next " + std::to_string(params_.desired_frames) +
+                            " camera frames becomes the desired image (the camera must be still)"
+                      : "the next camera frame becomes the desired image";
     return true;
   }
   try
@@ -484,16 +489,24 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
                                   std::to_string(intrinsics_.height));
     if (take_next_frame_)
     {
-      setDesired(img);
+      // the mean of desired_frames frames: the desired image's noise moves the goal itself
+      const int k = desired_count_++;
+      hbvs::meanOfFrames(img, k, desired_sum_, desired_mean_, params_.desired_frames);
+    }
+    if (take_next_frame_ && desired_count_ >= params_.desired_frames)
+    {
+      desired_count_ = 0;
+      setDesired(desired_mean_.clone());
       take_next_frame_ = false;
-      ROS_INFO("hbvs_servo: desired image taken from the camera (frame %s, stamp %.3f)", msg->header.frame_id.c_str(),
-               msg->header.stamp.toSec());
+      ROS_INFO("hbvs_servo: desired image taken from the camera (the mean of %d frames; frame %s, stamp %.3f)",
+               params_.desired_frames, msg->header.frame_id.c_str(), msg->header.stamp.toSec());
     }
     if (!path_mode_ && (feature_dirty_ || !feature_))
       rebuildFeature();  // path mode has its own features, in follower_
   }
   catch (const std::exception& e)
   {
+    desired_count_ = 0;  // a desired image's mean under way starts over
     return fault(e.what(), msg->header);
   }
   if (desired_.empty() || !servo_requested_)

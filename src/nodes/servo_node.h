@@ -141,6 +141,8 @@ private:
 
   cv::Mat desired_;  // as the feature takes it
   bool take_next_frame_ = false;
+  int desired_count_ = 0;           // frames of the desired image's mean so far (desired_frames)
+  cv::Mat desired_sum_, desired_mean_;
 
   State state_ = IDLE;
   std::string state_message_;  // why STALLED (shown on ~status until the next start or goal)

@@ -97,6 +97,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   requireRange("image_timeout", p.image_timeout, 0.01, 3600.0);
   p.autostart = required<bool>(pnh, "autostart");
   p.desired_image = required<std::string>(pnh, "desired_image");
+  p.desired_frames = required<int>(pnh, "desired_frames");
+  requireRange("desired_frames", p.desired_frames, 1, 100);
   p.keyframes = required<std::string>(pnh, "keyframes");
 
   hbvs::PathParams& k = p.path;

@@ -24,6 +24,7 @@ struct ServoParams
   double image_timeout = 0;   ///< [s]
   bool autostart = false;
   std::string desired_image;  ///< file loaded at start ("" : none)
+  int desired_frames = 8;     ///< a desired image from the camera is the mean of this many frames
   std::string keyframes;      ///< path mode key-frame index ("" : none)
 };
 

@@ -1,4 +1,5 @@
 #include "hbvs/sim/simulation.h"
+#include "hbvs/image_ops.h"
 
 #include <Eigen/Eigenvalues>
 #include <opencv2/core.hpp>
@@ -29,7 +30,17 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     ImageEffects camera;
     camera.noise_sigma = params.effects.noise_sigma;
     std::mt19937 desired_rng(params.seed ^ 0x27d4eb2fu);
-    renderer.render(scene, cam, desired, type, desired_img, camera, 0.0, desired_rng);
+    if (params.desired_frames < 1)
+      throw std::invalid_argument("desired_frames must be >= 1");
+    cv::Mat sum, frame;
+    for (int k = 0; k < params.desired_frames; ++k)
+    {
+      renderer.render(scene, cam, desired, type, frame, camera, 0.0, desired_rng);
+      if (params.desired_frames == 1)
+        desired_img = frame;
+      else
+        meanOfFrames(frame, k, sum, desired_img, params.desired_frames);
+    }
   }
   feature.setDesired(desired_img);
   // FeatureParams::stall_regrid: after a stall, once, the same loop with a finer grid

@@ -70,6 +70,7 @@ struct Options
   double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
   double noise_floor_factor = ConvergenceParams().noise_floor_factor;
+  int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
   double hfov = 60.0;                                       // [deg]
@@ -105,7 +106,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --illumination       also lower the current image's illumination linearly from 100 % at the first
                        step to --illumination-last at the last (Fig. 5b)
   --illumination-last F (0.1)
-  --image-noise S      additive Gaussian camera noise on every current image [gray levels] (0)
+  --image-noise S      additive Gaussian camera noise on every image, the desired one included (its own
+                       draws) [gray levels] (0)
   --texture FILE       plane texture (data/textures/chelsea.png)
   --plane-width M      [m] (0.4; height from the texture's aspect ratio)
   --scene FILE         a scene YAML (config/scenes/*.yaml, textures from --data-dir) instead of the plane;
@@ -168,6 +170,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        that noise commands at the goal, and the goal's floor under it judges the residual
                        (ConvergenceParams::noise_settle, noise_min; F 0: off) (0.25, 0.2)
   --noise-floor-factor F  ... within F x that floor (ConvergenceParams::noise_floor_factor) (3)
+  --desired-frames N   the desired image is the mean of N frames of the still camera at the goal (its
+                       noise / sqrt(N); PositioningParams::desired_frames, the node's desired_frames) (8)
   --camera-noise N     the camera's noise as known [gray levels] (ConvergenceParams::camera_noise; -1: measured
                        on two frames of the still camera at the start, the run's own draws unchanged) (-1)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
@@ -420,6 +424,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.convergence.noise_min = o.noise_min;
   pp.convergence.camera_noise = o.camera_noise;
   pp.convergence.noise_floor_factor = o.noise_floor_factor;
+  pp.desired_frames = o.desired_frames;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
@@ -658,6 +663,8 @@ int main(int argc, char** argv)
         o.camera_noise = num(next(), "--camera-noise");
       else if (a == "--noise-floor-factor")
         o.noise_floor_factor = num(next(), "--noise-floor-factor");
+      else if (a == "--desired-frames")
+        o.desired_frames = static_cast<int>(num(next(), "--desired-frames"));
       else if (a == "--near-linear")
         o.near_linear = num(next(), "--near-linear");
       else if (a == "--near-angular")
@@ -715,6 +722,8 @@ int main(int argc, char** argv)
       throw std::invalid_argument("--depth and --plane-width must be > 0, images at least 32x32");
     if (!(o.image_noise >= 0.0 && o.image_noise <= 100.0))
       throw std::invalid_argument("--image-noise must be in [0, 100] gray levels");
+    if (o.desired_frames < 1 || o.desired_frames > 100)
+      throw std::invalid_argument("--desired-frames must be in [1, 100]");
     {
       ConvergenceParams rule;  // the rule's options, refused here rather than in a worker thread
       rule.settled_linear = o.settled_linear;

@@ -391,6 +391,7 @@ TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
       auto f = Feature::create(studyFeature(t), v.cam);
       PositioningParams pp = studyRun();
       pp.effects.noise_sigma = 0.5;
+      pp.desired_frames = 1;  // one noisy frame: hs's minimum 0.35 deg away
       if (!on)
         pp.convergence.noise_settle = 0.0;
       r[on] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);

@@ -3,6 +3,7 @@
 // little; and the in-process loop reports the same.
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
+#include "hbvs/image_ops.h"
 #include "hbvs/sim/simulation.h"
 #include "test_helpers.h"
 
@@ -322,6 +323,41 @@ TEST(GoalFloor, TemporalNoiseMeasuresTheCameraNoise)
     EXPECT_NEAR(measured, sigma, 0.15 * sigma + 0.05);  // its rounding dithered by the noise
   }
   EXPECT_EQ(temporalNoise(a, cv::Mat(), scratch), 0.0);
+}
+
+TEST(GoalFloor, TheMeanOfFramesDividesTheirNoise)
+{
+  // meanOfFrames (the node's desired_frames, PositioningParams::desired_frames): the mean of 8 frames
+  // of a still camera with 2 gray levels of noise has 2 / sqrt(8) = 0.71 of it; one frame is itself.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  const Pose desired = hbvs_test::desiredPose();
+  Renderer ren;
+  ImageEffects fx;
+  fx.noise_sigma = 2.0;
+  std::mt19937 rng(3);
+  GoalFloorScratch scratch;
+  cv::Mat clean, frame, sum, mean[2];
+  ren.render(s, cam, desired, CV_8UC3, clean);
+  for (int m = 0; m < 2; ++m)
+    for (int k = 0; k < 8; ++k)
+    {
+      ren.render(s, cam, desired, CV_8UC3, frame, fx, 0.0, rng);
+      meanOfFrames(frame, k, sum, mean[m], 8);
+    }
+  ASSERT_EQ(mean[0].type(), CV_8UC3);
+  // the two means' difference: sqrt(2) x their noise
+  const double measured = temporalNoise(mean[0], mean[1], scratch);
+  std::printf("[ mean       ] 8 frames of 2 gray levels: %.3f\n", measured);
+  EXPECT_NEAR(measured, 2.0 / std::sqrt(8.0), 0.1);
+  meanOfFrames(clean, 0, sum, frame, 1);
+  EXPECT_EQ(cv::norm(frame, clean, cv::NORM_INF), 0.0);
+  EXPECT_THROW(meanOfFrames(clean, 1, sum, frame, 1), std::invalid_argument);
+  EXPECT_THROW(meanOfFrames(cv::Mat(), 0, sum, frame, 2), std::invalid_argument);
+  meanOfFrames(clean, 0, sum, frame, 2);
+  cv::Mat gray;
+  cv::cvtColor(clean, gray, cv::COLOR_BGR2GRAY);
+  EXPECT_THROW(meanOfFrames(gray, 1, sum, frame, 2), std::invalid_argument);
 }
 
 TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)

@@ -33,6 +33,9 @@ struct PositioningParams
   /// the node does on its idle frames; ConvergenceParams::camera_noise >= 0 replaces it. false:
   /// unknown (the rule is never noise-limited).
   bool still_noise = true;
+  /// The desired image is the mean of this many frames of the still camera at the goal (the node's
+  /// `desired_frames`): a camera's noise in the desired image moves the cost's minimum itself. >= 1.
+  int desired_frames = 8;
 };
 
 struct PositioningResult
