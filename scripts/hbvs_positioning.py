@@ -118,8 +118,12 @@ class PositioningRun:
             r = self.set_desired(image=self.desired_image)
         if not r.success:
             raise RuntimeError('set_desired_image failed: ' + r.message)
+        t_set = rospy.get_time()
         self.wait_frames(3)
-        self.wait_status(lambda s: 'no desired image' not in s.message)
+        # the node takes the mean of desired_frames frames: the camera stays here until it has them
+        # (a status of a frame after the call: the status topic can lag the images)
+        self.wait_status(lambda s: s.header.stamp.to_sec() > t_set + 1e-6 and 'no desired image' not in s.message
+                         and 'taking the desired image' not in s.message)
 
     def servo(self, start, time_limit=60.0, wall_limit=600.0):
         """Servo from `start` until converged or `time_limit` [s of ROS time]. Returns a dict."""

@@ -509,6 +509,15 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     desired_count_ = 0;  // a desired image's mean under way starts over
     return fault(e.what(), msg->header);
   }
+  if (take_next_frame_)
+  {
+    // the desired image's mean under way: no servoing on a goal that is being taken
+    noteStillFrame(img);
+    state_ = IDLE;
+    publishZero();
+    return publishStatus(msg->header, "taking the desired image: " + std::to_string(desired_count_) + " of " +
+                                          std::to_string(params_.desired_frames) + " frames (hold the camera still)");
+  }
   if (desired_.empty() || !servo_requested_)
   {
     noteStillFrame(img);
