@@ -296,9 +296,8 @@ public:
   /// and the noisy camera's rostest (320x240, 0.8 m) 1.14 mm away. Beyond it the run is not
   /// noise-limited: the rule cannot tell the goal at that precision.
   void setNoiseTwist(double noise, double linear, double angular, double step_linear, double step_angular);
-  /// Whether the run is noise-limited (setNoiseTwist), and the camera noise last measured.
+  /// Whether the run is noise-limited (setNoiseTwist).
   bool noiseLimited() const { return noise_limited_; }
-  double cameraNoise() const { return camera_noise_; }
   /// The window's mean residual over the goal's floor at the last confirmFloor (0 before one).
   double floorRatio() const { return floor_ratio_; }
   const ConvergenceParams& params() const { return params_; }
@@ -318,7 +317,7 @@ private:
   bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
   int noise_age_ = 64;                                    // updates since the last setNoiseTwist
   int limited_frames_ = 0;                                // consecutive updates noise-limited
-  double noise_linear_ = 0.0, noise_angular_ = 0.0, camera_noise_ = 0.0;
+  double noise_linear_ = 0.0, noise_angular_ = 0.0;
   char reason_[256] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
          goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0;

@@ -287,7 +287,7 @@ void ConvergenceMonitor::reset()
   outcome_ = ServoOutcome::Running;
   floor_decides_ = noise_candidate_ = noise_limited_ = false;
   noise_age_ = 64;  // at least a window: measure at the first chance
-  noise_linear_ = noise_angular_ = camera_noise_ = 0.0;
+  noise_linear_ = noise_angular_ = 0.0;
   limited_frames_ = 0;
   reason_[0] = '\0';
   unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = mean_residual_ = floor_ratio_ = 0.0;
@@ -409,7 +409,6 @@ void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angul
 {
   noise_age_ = 0;
   noise_candidate_ = false;
-  camera_noise_ = std::isfinite(noise) ? noise : 0.0;
   noise_limited_ = params_.noise_settle > 0.0 && noise >= params_.noise_min && std::isfinite(linear) &&
                    std::isfinite(angular) && step_linear <= kNoiseStepFraction * params_.goal_linear &&
                    step_angular <= kNoiseStepFraction * params_.goal_angular;

@@ -279,12 +279,18 @@ void sampleRows(const cv::Mat& image, cv::Mat& out)
     image.row(r * kNoiseRowStep).copyTo(out.row(r));
 }
 
-/// The step to the goal that a probe's result says (the rule's: per-bin where the feature has it),
-/// kept in s.offset_* when it is the larger.
-void probeOffset(const FeatureResult& r, GoalFloorScratch& s)
+/// The step to the goal that a probe's result says: the rule's (per-bin where the feature has it),
+/// over all six DoF.
+Vector6 probeStep(const FeatureResult& r)
 {
   const DofMask all{{true, true, true, true, true, true}};
-  Vector6 step = r.has_near ? gaussNewtonStep(r.H_near, r.g_near, all) : gaussNewtonStep(r, all);
+  return r.has_near ? gaussNewtonStep(r.H_near, r.g_near, all) : gaussNewtonStep(r, all);
+}
+
+/// probeStep, kept in s.offset_* when it is the larger.
+void probeOffset(const FeatureResult& r, GoalFloorScratch& s)
+{
+  const Vector6 step = probeStep(r);
   if (!step.allFinite())
     return;  // a probe with nothing to say (no gradient): the residual speaks
   s.offset_linear = std::max(s.offset_linear, step.head<3>().norm());
@@ -408,8 +414,7 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
         const Twist v = computeVelocity(r.has_near ? r.H_near : r.H, r.has_near ? r.g_near : r.g, *law);
         linear = v.head<3>().norm();
         angular = v.tail<3>().norm();
-        const DofMask all{{true, true, true, true, true, true}};
-        const Vector6 step = r.has_near ? gaussNewtonStep(r.H_near, r.g_near, all) : gaussNewtonStep(r, all);
+        const Vector6 step = probeStep(r);
         step_linear = step.head<3>().norm();  // infinite for a probe with nothing to say: not limited
         step_angular = step.tail<3>().norm();
       }
@@ -419,8 +424,10 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
   if (monitor.wantsFloor())
   {
     const double floor = goalFloor(monitor.params(), feature, desired, current, s);
-    // a stall that only the relative residual made: is the start the goal's? (start_floor_factor)
-    const double start = out == ServoOutcome::Stalled ? startFloor(monitor.params(), feature, desired, current, s) : 0.0;
+    // a stall that only the relative residual made: is the start the goal's? (start_floor_factor;
+    // a noise-limited run's stall needs the current floor alone)
+    const bool ask_start = out == ServoOutcome::Stalled && monitor.params().start_floor_factor > 0.0;
+    const double start = ask_start ? startFloor(monitor.params(), feature, desired, current, s) : 0.0;
     out = monitor.confirmFloor(floor, start);
   }
   cv::swap(s.sampled, s.previous);  // this frame's rows are the next verdict's previous frame
