@@ -88,6 +88,9 @@ noise_min: 0.2           # [gray levels] the camera noise from which that applie
 noise_floor_factor: 3.0  # ... and such a residual is the goal's within this x the goal's floor under that noise
 camera_noise: -1.0       # [gray levels] the camera's noise if known; -1: measured on the idle frames before a start
                          # (the camera must be still then; the smallest of the last 8 frame pairs)
+goal_gain: 1.0           # the law's gain x this while the window's step says the goal (0, 1]; 1: off (a lower gain
+                         # settles hs_synth sooner but is called converged where the step cannot tell the goal:
+                         # docs/results.md "a lower gain at the goal")
 min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)

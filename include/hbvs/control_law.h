@@ -209,6 +209,14 @@ struct ConvergenceParams
   /// camera (the node's idle frames before a start, the in-process loop's first pose; see
   /// GoalFloorScratch::still_noise). Range -1 or [0, 255].
   double camera_noise = -1.0;
+  /// While the window's step says the goal (goal_linear / goal_angular), the law's gain is this x its
+  /// own (ConvergenceMonitor::gainFactor; the in-process loop and the node apply it): an adaptive
+  /// gain that lets a jittering servo settle. 1 (default): off. Measured and not taken (docs/results.md,
+  /// "a lower gain at the goal"): 0.25 settles hs_synth at the default study's view in a median of 56
+  /// iterations instead of 214 and lets hog say converged under camera noise, but a quieter servo is
+  /// also called converged where the rule's step cannot tell the goal: hs at the 20 deg view 15 of
+  /// 24 runs 1.1-1.8 mm away (0 at 1), hs_synth under falling light 2 of 80 at 0.12-0.13 deg. Range (0, 1].
+  double goal_gain = 1.0;
   /// Fewer valid cells than this fraction of the grid is a fault (a colour feature on a
   /// colourless view, a textureless view), never a small cost. Range [0, 1].
   double min_valid_fraction = 0.5;
@@ -298,6 +306,9 @@ public:
   void setNoiseTwist(double noise, double linear, double angular, double step_linear, double step_angular);
   /// Whether the run is noise-limited (setNoiseTwist).
   bool noiseLimited() const { return noise_limited_; }
+  /// The factor of the law's gain for the next iteration: goal_gain while the window's step says the
+  /// goal, else 1.
+  double gainFactor() const { return step_at_goal_ ? params_.goal_gain : 1.0; }
   /// The window's mean residual over the goal's floor at the last confirmFloor (0 before one).
   double floorRatio() const { return floor_ratio_; }
   const ConvergenceParams& params() const { return params_; }
@@ -315,6 +326,7 @@ private:
   ServoOutcome outcome_ = ServoOutcome::Running;
   bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
   bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
+  bool step_at_goal_ = false;                             // the last update's window step says the goal (goal_gain)
   int noise_age_ = 64;                                    // updates since the last setNoiseTwist
   int limited_frames_ = 0;                                // consecutive updates noise-limited
   double noise_linear_ = 0.0, noise_angular_ = 0.0;

@@ -336,8 +336,8 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
 /// and the in-process loops call it. Allocation-free once warm.
 /// With `law` (the control law of this frame, its damping included) it also measures, when the
 /// monitor asks (ConvergenceMonitor::wantsNoise, ConvergenceParams::noise_settle), the camera's noise
-/// and the twist the law commands at the goal under it (one feature computation on a probe, at most
-/// once a window) and hands both to the monitor.
+/// and the twist the law commands at the goal under it, at ConvergenceParams::goal_gain x its gain
+/// (one feature computation on a probe, at most once a window) and hands both to the monitor.
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
                            const cv::Mat& current, GoalFloorScratch& scratch, const ControlParams* law = nullptr);
 

@@ -241,6 +241,7 @@ void ConvergenceParams::validate() const
   requireRange("noise_floor_factor", noise_floor_factor, 0.0, 1e6);
   if (camera_noise != -1.0)
     requireRange("camera_noise", camera_noise, 0.0, 255.0, "gray levels (-1: measured on still frames)");
+  requireAbove("goal_gain", goal_gain, 0.0, 1.0, "(1: the law's gain throughout)");
 }
 
 Vector6 gaussNewtonStep(const FeatureResult& r, const DofMask& mask)
@@ -285,7 +286,7 @@ void ConvergenceMonitor::reset()
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
-  floor_decides_ = noise_candidate_ = noise_limited_ = false;
+  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = false;
   noise_age_ = 64;  // at least a window: measure at the first chance
   noise_linear_ = noise_angular_ = 0.0;
   limited_frames_ = 0;
@@ -365,6 +366,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   const bool still =
       count_ >= w && mean.head<3>().norm() <= still_linear && mean.tail<3>().norm() <= still_angular;
   const bool step_at_goal = goal_linear_ <= params_.goal_linear && goal_angular_ <= params_.goal_angular;
+  step_at_goal_ = count_ >= w && step_at_goal;
   ++noise_age_;
   noise_candidate_ = params_.noise_settle > 0.0 && count_ >= w && !still && step_at_goal &&
                      noise_age_ >= w;

@@ -26,7 +26,9 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     hbvs::ControlParams law = cparams_;
     law.mu = damping_.update(result_.residual);
     const bool near = near_.update(result_);
-    v = hbvs::computeVelocity(near ? result_.H_near : result_.H, near ? result_.g_near : result_.g, law, &solved);
+    // ConvergenceParams::goal_gain: the gain's factor while the window's step says the goal
+    v = monitor_.gainFactor() *
+        hbvs::computeVelocity(near ? result_.H_near : result_.H, near ? result_.g_near : result_.g, law, &solved);
     monitor_.update(result_, v, cparams_.dof_mask);
     const hbvs::ServoOutcome outcome = hbvs::confirmAtGoal(monitor_, *feature_, desired_, img, floor_, &law);
     if (outcome == hbvs::ServoOutcome::Fault)

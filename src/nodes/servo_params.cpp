@@ -88,6 +88,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.noise_min = required<double>(pnh, "noise_min");
   m.noise_floor_factor = required<double>(pnh, "noise_floor_factor");
   m.camera_noise = required<double>(pnh, "camera_noise");
+  m.goal_gain = required<double>(pnh, "goal_gain");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
   m.validate();
 

@@ -70,7 +70,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     bool ok = false;
     law.mu = damping.update(fr.residual);
     const bool n = near.update(fr);
-    const Twist v = computeVelocity(n ? fr.H_near : fr.H, n ? fr.g_near : fr.g, law, &ok);
+    // ConvergenceParams::goal_gain: the gain's factor while the window's step says the goal
+    const Twist v = monitor.gainFactor() * computeVelocity(n ? fr.H_near : fr.H, n ? fr.g_near : fr.g, law, &ok);
     if (!v.allFinite() || (!ok && fr.g.squaredNorm() > 0.0))
     {
       res.diverged = true;

@@ -70,6 +70,7 @@ struct Options
   double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
   double noise_floor_factor = ConvergenceParams().noise_floor_factor;
+  double goal_gain = ConvergenceParams().goal_gain;    // ConvergenceParams::goal_gain
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
@@ -170,6 +171,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        that noise commands at the goal, and the goal's floor under it judges the residual
                        (ConvergenceParams::noise_settle, noise_min; F 0: off) (0.25, 0.2)
   --noise-floor-factor F  ... within F x that floor (ConvergenceParams::noise_floor_factor) (3)
+  --goal-gain F        the law's gain x F while the window's step says the goal
+                       (ConvergenceParams::goal_gain; 1: off) (1)
   --desired-frames N   the desired image is the mean of N frames of the still camera at the goal (its
                        noise / sqrt(N); PositioningParams::desired_frames, the node's desired_frames) (8)
   --camera-noise N     the camera's noise as known [gray levels] (ConvergenceParams::camera_noise; -1: measured
@@ -424,6 +427,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.convergence.noise_min = o.noise_min;
   pp.convergence.camera_noise = o.camera_noise;
   pp.convergence.noise_floor_factor = o.noise_floor_factor;
+  pp.convergence.goal_gain = o.goal_gain;
   pp.desired_frames = o.desired_frames;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
@@ -663,6 +667,8 @@ int main(int argc, char** argv)
         o.camera_noise = num(next(), "--camera-noise");
       else if (a == "--noise-floor-factor")
         o.noise_floor_factor = num(next(), "--noise-floor-factor");
+      else if (a == "--goal-gain")
+        o.goal_gain = num(next(), "--goal-gain");
       else if (a == "--desired-frames")
         o.desired_frames = static_cast<int>(num(next(), "--desired-frames"));
       else if (a == "--near-linear")
@@ -735,6 +741,7 @@ int main(int argc, char** argv)
       rule.noise_min = o.noise_min;
       rule.camera_noise = o.camera_noise;
       rule.noise_floor_factor = o.noise_floor_factor;
+      rule.goal_gain = o.goal_gain;
       rule.validate();
       ControlParams law;
       law.near_linear = o.near_linear;

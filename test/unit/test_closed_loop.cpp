@@ -420,6 +420,30 @@ TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
   }
 }
 
+// ConvergenceParams::goal_gain (off by default): the loop lowers the law's gain while the window's
+// step says the goal. hs_synth at the default study's view from 2 mm / 2 deg jitters about the goal
+// at the whole gain and settles sooner at a quarter of it (82 -> 52 iterations), both at the goal.
+TEST(GoalGain, TheLoopLowersTheGainAtTheGoal)
+{
+  const StudyView v;
+  const Pose start = v.desired * poseFromXyzRpy(0.002, -0.001, 0.002, 1 * kDeg, -1 * kDeg, 2 * kDeg);
+  PositioningResult r[2];
+  for (int low = 0; low < 2; ++low)
+  {
+    auto f = Feature::create(studyFeature("hs_synth"), v.cam);
+    PositioningParams pp = studyRun();
+    pp.convergence.goal_gain = low ? 0.25 : 1.0;
+    r[low] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+    std::printf("[ hs_synth    ] goal_gain %.2f: %s after %d iterations, %.4f mm %.4f deg\n", pp.convergence.goal_gain,
+                toString(r[low].outcome), r[low].iterations, 1e3 * r[low].final_error.translation,
+                r[low].final_error.rotation / kDeg);
+    EXPECT_EQ(r[low].outcome, ServoOutcome::Converged) << r[low].reason;
+    EXPECT_LE(r[low].final_error.translation, 0.1e-3);
+    EXPECT_LE(r[low].final_error.rotation, 0.05 * kDeg);
+  }
+  EXPECT_LT(r[1].iterations, r[0].iterations - 10);
+}
+
 TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
 {
   // The closed-loop rostest's start (config/scenes/plane.yaml, coffee.png, 320x240, 20 mm / 2-4 deg

@@ -476,6 +476,46 @@ TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
   EXPECT_FALSE(m.noiseLimited()) << "a noise beyond the goal's tolerance: the rule cannot tell the goal";
 }
 
+TEST(Convergence, TheGoalGainAppliesWhereTheStepSaysTheGoal)
+{
+  // ConvergenceParams::goal_gain: the law's gain x goal_gain while the window's step says the goal;
+  // 1 otherwise: before the window is full, away from the goal, after a reset, or with goal_gain 1.
+  const Eigen::MatrixXd L = randomL(5);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult at_goal = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  const FeatureResult away = synthetic(L, 500.0 * dr, Eigen::VectorXd::Zero(36));  // 5 mm: beyond the tolerance
+  Twist v = Twist::Zero();
+  v[0] = 2e-3;  // moving: never settled
+  for (const double gain : {1.0, 0.25})
+  {
+    ConvergenceParams p;
+    p.goal_gain = gain;
+    ConvergenceMonitor m(p);
+    const int w = m.params().window;
+    for (int k = 0; k + 1 < w; ++k)
+    {
+      m.update(at_goal, v, kAll6);
+      EXPECT_EQ(m.gainFactor(), 1.0) << "the window is not full yet";
+    }
+    m.update(at_goal, v, kAll6);
+    EXPECT_EQ(m.gainFactor(), gain);
+    for (int k = 0; k < w; ++k)
+      m.update(away, v, kAll6);
+    EXPECT_EQ(m.gainFactor(), 1.0) << "the window's step away from the goal: the whole gain";
+    for (int k = 0; k < w; ++k)
+      m.update(at_goal, v, kAll6);
+    EXPECT_EQ(m.gainFactor(), gain) << "back at the goal";
+    m.reset();
+    EXPECT_EQ(m.gainFactor(), 1.0);
+  }
+  ConvergenceParams bad;
+  bad.goal_gain = 0.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+  bad.goal_gain = 1.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(Convergence, BadParametersAreRefused)
 {
   ConvergenceParams p;

@@ -411,7 +411,9 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
       {
         noiseProbe(feature, desired, current, gain, probeNoise(noise, gain), s);
         const FeatureResult& r = s.result;
-        const Twist v = computeVelocity(r.has_near ? r.H_near : r.H, r.has_near ? r.g_near : r.g, *law);
+        // at the gain in force wherever that twist bounds the motion (goal_gain x the law's)
+        const Twist v = monitor.params().goal_gain *
+                        computeVelocity(r.has_near ? r.H_near : r.H, r.has_near ? r.g_near : r.g, *law);
         linear = v.head<3>().norm();
         angular = v.tail<3>().norm();
         const Vector6 step = probeStep(r);
