@@ -112,5 +112,6 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--image-noise -1").find("--image-noise"), std::string::npos);
   EXPECT_NE(run("--floor-factor -1").find("floor_factor"), std::string::npos);
   EXPECT_NE(run("--start-floor-factor -1").find("start_floor_factor"), std::string::npos);
+  EXPECT_NE(run("--goal-gain 0").find("goal_gain"), std::string::npos);
   EXPECT_NE(run("--near-linear -1").find("near_linear"), std::string::npos);
 }
