@@ -302,18 +302,21 @@ void summary(const std::vector<Result>& results, std::ostream& os)
     os << "\n";
   }
   // Per method over all steps: speed and precision of the converged runs, and the monitor's
-  // honesty: a false success is a run it called converged more than 1 mm / 0.1 deg from the goal.
-  os << "method       converged  median_iterations  median_final_mm  median_final_deg  stalled  false_successes\n";
+  // verdicts and honesty: `called` runs it called converged, a false success one of them more than
+  // 1 mm / 0.1 deg from the goal.
+  os << "method       converged  median_iterations  median_final_mm  median_final_deg  stalled  called  "
+        "false_successes\n";
   for (const auto& m : table)
   {
     std::vector<double> it, ft, fr;
-    int ok = 0, n = 0, stalled = 0, false_ok = 0;
+    int ok = 0, n = 0, stalled = 0, called = 0, false_ok = 0;
     for (const Result& r : results)
     {
       if (r.method != m.first)
         continue;
       ++n;
       stalled += r.outcome == "stalled";
+      called += r.outcome == "converged";
       false_ok += r.outcome == "converged" && (r.final_t > 1.0 || r.final_r > 0.1);
       if (!r.converged)
         continue;
@@ -329,8 +332,8 @@ void summary(const std::vector<Result>& results, std::ostream& os)
       return v[v.size() / 2];
     };
     char line[200];
-    std::snprintf(line, sizeof(line), "%-12s %5.1f %%  %17.0f  %15.4f  %16.4f  %7d  %15d\n", m.first.c_str(),
-                  100.0 * ok / std::max(n, 1), median(it), median(ft), median(fr), stalled, false_ok);
+    std::snprintf(line, sizeof(line), "%-12s %5.1f %%  %17.0f  %15.4f  %16.4f  %7d  %6d  %15d\n", m.first.c_str(),
+                  100.0 * ok / std::max(n, 1), median(it), median(ft), median(fr), stalled, called, false_ok);
     os << line;
   }
 }
