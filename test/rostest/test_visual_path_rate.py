@@ -64,17 +64,23 @@ class TestVisualPathRate(unittest.TestCase):
             self.assertEqual(play.returncode, 0, play.stderr)
             time.sleep(0.5)
             servoing = [s for s in statuses if s.state == ServoStatus.SERVOING]
-            self.assertGreater(len(servoing), 0.25 * rec['frames'], name)
             kf = [s.keyframe_index for s in servoing]
-            self.assertTrue(all(b - a in (0, 1) for a, b in zip(kf, kf[1:])), (name, kf))
-            self.assertGreaterEqual(max(kf), n - 2, name)
             # the recording's own key-frame at each image's stamp
             lag = [s.keyframe_index - (bisect.bisect_right(stamps, s.header.stamp.to_sec()) - 1) for s in servoing]
             turn = [s.command.angular.z for s in servoing if 2.3 < SPEED * (s.header.stamp.to_sec() - stamps[0]) < 3.3]
-            mean_turn = sum(turn) / len(turn)
-            print('[%g Hz, %s] %d servoing frames, last key-frame %d of %d, index - recorded index in [%d, %d], '
-                  'mean yaw rate in the turn %.3f rad/s (recorded 0.300)' % (
-                      rate, name, len(servoing), max(kf), n, min(lag), max(lag), mean_turn))
+            mean_turn = sum(turn) / len(turn) if turn else float('nan')
+            # printed before the checks, so that a failing run says what it saw
+            print('[%g Hz, %s] %d servoing frames of %d statuses (states %s), key-frames %d..%d of %d, index - '
+                  'recorded index in [%d, %d], stamps %.2f..%.2f s, mean yaw rate in the turn %.3f rad/s '
+                  '(recorded 0.300)' % (
+                      rate, name, len(servoing), len(statuses), sorted(set(s.state for s in statuses)),
+                      min(kf) if kf else -1, max(kf) if kf else -1, n, min(lag) if lag else 0, max(lag) if lag else 0,
+                      servoing[0].header.stamp.to_sec() - stamps[0] if servoing else 0,
+                      servoing[-1].header.stamp.to_sec() - stamps[0] if servoing else 0, mean_turn))
+            sys.stdout.flush()
+            self.assertGreater(len(servoing), 0.25 * rec['frames'], name)
+            self.assertTrue(all(b - a in (0, 1) for a, b in zip(kf, kf[1:])), (name, kf))
+            self.assertGreaterEqual(max(kf), n - 2, name)
             self.assertLessEqual(max(abs(x) for x in lag), 2, (name, lag))
             self.assertGreater(mean_turn, 0.21, name)
             self.assertLess(mean_turn, 0.39, name)
