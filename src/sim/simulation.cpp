@@ -36,10 +36,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     for (int k = 0; k < params.desired_frames; ++k)
     {
       renderer.render(scene, cam, desired, type, frame, camera, 0.0, desired_rng);
-      if (params.desired_frames == 1)
-        desired_img = frame;
-      else
-        meanOfFrames(frame, k, sum, desired_img, params.desired_frames);
+      meanOfFrames(frame, k, sum, desired_img, params.desired_frames);  // one frame: that frame
     }
   }
   feature.setDesired(desired_img);

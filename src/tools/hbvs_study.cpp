@@ -387,6 +387,24 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
     usePaperLaw(fp, cp);
 }
 
+/// The convergence rule of the options (ConvergenceParams; the rest its defaults, the node's).
+ConvergenceParams ruleParams(const Options& o)
+{
+  ConvergenceParams rule;
+  rule.settled_linear = o.settled_linear;
+  rule.settled_angular = o.settled_angular;
+  rule.converge_falling = o.converge_falling;
+  rule.floor_factor = o.floor_factor;
+  rule.floor_noise = o.floor_noise;
+  rule.start_floor_factor = o.start_floor_factor;
+  rule.noise_settle = o.noise_settle;
+  rule.noise_min = o.noise_min;
+  rule.camera_noise = o.camera_noise;
+  rule.noise_floor_factor = o.noise_floor_factor;
+  rule.goal_gain = o.goal_gain;
+  return rule;
+}
+
 Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam, const Job& j)
 {
   const auto t0 = std::chrono::steady_clock::now();
@@ -420,17 +438,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   PositioningParams pp;
   pp.max_iterations = o.max_iterations;
   pp.stop_when_settled = true;
-  pp.convergence.settled_linear = o.settled_linear;
-  pp.convergence.settled_angular = o.settled_angular;
-  pp.convergence.converge_falling = o.converge_falling;
-  pp.convergence.floor_factor = o.floor_factor;
-  pp.convergence.floor_noise = o.floor_noise;
-  pp.convergence.start_floor_factor = o.start_floor_factor;
-  pp.convergence.noise_settle = o.noise_settle;
-  pp.convergence.noise_min = o.noise_min;
-  pp.convergence.camera_noise = o.camera_noise;
-  pp.convergence.noise_floor_factor = o.noise_floor_factor;
-  pp.convergence.goal_gain = o.goal_gain;
+  pp.convergence = ruleParams(o);
   pp.desired_frames = o.desired_frames;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
@@ -734,18 +742,7 @@ int main(int argc, char** argv)
     if (o.desired_frames < 1 || o.desired_frames > 100)
       throw std::invalid_argument("--desired-frames must be in [1, 100]");
     {
-      ConvergenceParams rule;  // the rule's options, refused here rather than in a worker thread
-      rule.settled_linear = o.settled_linear;
-      rule.settled_angular = o.settled_angular;
-      rule.floor_factor = o.floor_factor;
-      rule.floor_noise = o.floor_noise;
-      rule.start_floor_factor = o.start_floor_factor;
-      rule.noise_settle = o.noise_settle;
-      rule.noise_min = o.noise_min;
-      rule.camera_noise = o.camera_noise;
-      rule.noise_floor_factor = o.noise_floor_factor;
-      rule.goal_gain = o.goal_gain;
-      rule.validate();
+      ruleParams(o).validate();  // the rule's options, refused here rather than in a worker thread
       ControlParams law;
       law.near_linear = o.near_linear;
       law.near_angular = o.near_angular_deg * M_PI / 180.0;
