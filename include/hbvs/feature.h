@@ -169,6 +169,18 @@ struct FeatureParams
   /// illumination change does not change which pixels count. [gray levels / px], [-]
   double hog_min_gradient = 0.05;
   double hog_relative_gradient = 0.1;
+  /// Histogram features: robust weights of the cells (an M-estimator; the paper's future work), so
+  /// that cells which see something the desired image does not (an occluder, a specular patch, the
+  /// scene's border) stop pulling. Each frame, every valid cell k gets a weight w_k from its Hellinger
+  /// distance d_k = sqrt(rho_k) against the others' (robustCellWeights: one-sided, only cells far
+  /// above the median distance lose weight), and the law and the rule work with the weighted terms:
+  /// H = L' W L, g = L' W e, the residual e' W e, and the per-bin near terms weighted by cell.
+  /// "none" (default: the paper's), "tukey" (Tukey's biweight: a cell beyond the cut-off has weight 0),
+  /// "huber" (weight c s / (d - median) beyond c s: never 0).
+  std::string robust = "none";
+  /// The M-estimator's constant c, in units of the distances' robust scale (robustCellWeights).
+  /// 4.685 is Tukey's usual (95 % efficiency for Gaussian residuals), 1.345 Huber's. Range (0, 100].
+  double robust_c = 4.685;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
@@ -183,6 +195,22 @@ struct FeatureParams
   /// applies.
   double effectiveBlur() const;
 };
+
+/// The robust scale's floor, as a fraction of the median distance (robustCellWeights): when the
+/// cells agree closely (a median absolute deviation near 0) a cell only a little above the median
+/// is not an outlier.
+constexpr double kRobustScaleFloor = 0.25;
+
+/// FeatureParams::robust's weights of n cells from their distances d (>= 0; valid[k] == 0: not a
+/// cell, weight 0): m is the median and s = max(1.4826 x the median absolute deviation,
+/// kRobustScaleFloor x m) the scale of the valid cells' distances, u = (d - m) / (c s); a cell with
+/// u <= 0 has weight 1, above it "tukey" gives (1 - u^2)^2 for u < 1 and 0 beyond, "huber" 1 / u
+/// for u > 1. One-sided because the distances are not signed: a cell closer to its desired histogram than
+/// the median is never an outlier. Fewer than 3 valid cells: weight 1 each. `scratch` holds n
+/// values (no allocation). type 0 none (all 1), 1 tukey, 2 huber (robustType).
+void robustCellWeights(int type, double c, const double* d, const char* valid, int n, double* w, double* scratch);
+/// 0 for "none", 1 for "tukey", 2 for "huber"; throws std::invalid_argument naming the valid names.
+int robustType(const std::string& name);
 
 /// The parameters a loop goes on with after a stall (FeatureParams::stall_regrid): one more row and
 /// column of cells, and no further regrid.
@@ -202,13 +230,16 @@ struct FeatureResult
   Vector6 g = Vector6::Zero();  ///< L^T e: gradient term of eq. (15) (or of eq. (5))
   double residual = 0.0;        ///< e^T e of the residual that H and g are made of (H = L^T L, g = L^T e)
   bool error_is_residual = true;  ///< `error` is that residual (false: photometric, whose error is per-cell MSE)
-  double cost = 0.0;            ///< sum of the cells' Matusita distances (histograms) or mean squared difference (photometric)
+  double cost = 0.0;            ///< sum of the cells' Matusita distances (histograms; weighted by `weights` with FeatureParams::robust) or mean squared difference (photometric)
   int valid_cells = 0;          ///< cells with a defined histogram in both images and texture in the desired one (kMinCellTexture)
   /// FeatureParams::near_bins: the per-bin residual's Gauss-Newton terms with the desired image's
   /// matrix (as desired_bins computes them) over the valid cells; has_near false otherwise.
   Matrix6 H_near = Matrix6::Zero();
   Vector6 g_near = Vector6::Zero();
   bool has_near = false;
+  /// FeatureParams::robust: every cell's weight in [0, 1] (0 for an invalid cell) that H, g, the
+  /// residual and the near terms were weighted with; empty without robust weights.
+  Eigen::VectorXd weights;
 };
 
 /// A visual feature: set the desired image once, then compute the error and interaction

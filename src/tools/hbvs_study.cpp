@@ -10,6 +10,7 @@
 #include "hbvs/sim/simulation.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -55,6 +56,11 @@ struct Options
   bool paper_law = false;                                  // --law paper: usePaperLaw
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
+  std::string robust = FeatureParams().robust;              // FeatureParams::robust (histogram features)
+  double robust_c = -1.0;                                   // FeatureParams::robust_c (-1: the estimator's usual)
+  double occlusion = 0.0;                                   // occluder's share of the image area (0: none)
+  std::string occluder_texture;                             // its texture (data/textures/astronaut.png)
+  cv::Mat occluder;                                         // ... loaded, CV_32FC3
   double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
   double hue_fade = FeatureParams().hs_synth_hue_fade;      // FeatureParams::hs_synth_hue_fade
   int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
@@ -127,6 +133,11 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        hue, e = rho, the current image's matrix, mu fixed, no near switch: usePaperLaw) (hbvs)
   --hue-origin DEG     hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;
                        -1: the desired image's least populated hue; 0: the paper's) (0)
+  --robust none|tukey|huber  robust weights of the cells (FeatureParams::robust; histogram features) (none)
+  --robust-c C         the M-estimator's constant (FeatureParams::robust_c; -1: 4.685 for tukey, 1.345 for huber) (-1)
+  --occlusion F        a static textured box over F of every current image's area, where each run's draw puts
+                       it (not in the desired image) (0: none)
+  --occluder-texture FILE  its texture (data/textures/astronaut.png)
   --hs-dark F          hs: pixel weights fade out below F x the image's mean value
                        (FeatureParams::hs_dark; 0: the paper's) (0)
   --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
@@ -362,6 +373,11 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.cell_overlap = o.overlap;
   fp.hs_synth_hue_origin = o.hue_origin;
   fp.hs_dark = o.hs_dark;
+  if (featureInfo(method).histogram)
+  {
+    fp.robust = o.robust;
+    fp.robust_c = o.robust_c > 0.0 ? o.robust_c : (o.robust == "huber" ? 1.345 : 4.685);
+  }
   fp.hs_synth_dark = o.hs_synth_dark;
   fp.hs_synth_hue_fade = o.hue_fade;
   fp.stall_regrid = o.stall_regrid;
@@ -446,6 +462,18 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
       o.illumination ? 1.0 - (1.0 - o.illumination_last) * (o.steps > 1 ? double(j.step) / (o.steps - 1) : 1.0) : 1.0;
   pp.effects.illumination = r.illumination;
   pp.effects.noise_sigma = o.image_noise;
+  if (o.occlusion > 0.0)
+  {
+    // a textured box of the current images, o.occlusion of the image area, where the run's draw puts it
+    std::seed_seq seq{o.seed, static_cast<unsigned>(j.step), static_cast<unsigned>(j.run), 99u};
+    std::mt19937 rng(seq);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const double side = std::sqrt(o.occlusion);
+    pp.effects.occluder = true;
+    pp.effects.occluder_speed = 0.0;
+    pp.effects.occluder_texture = o.occluder;
+    pp.effects.occluder_rect = cv::Rect2d((1.0 - side) * u(rng), (1.0 - side) * u(rng), side, side);
+  }
   const bool trace = !o.trace.empty() && j.method == 0 && j.step == o.steps - 1 && j.run == 0;
   pp.record = trace;
   const PositioningResult res = runPositioning(scene, cam, *feature, cp, desired, start, pp);
@@ -642,6 +670,14 @@ int main(int argc, char** argv)
       }
       else if (a == "--hue-origin")
         o.hue_origin = num(next(), "--hue-origin");
+      else if (a == "--robust")
+        o.robust = next();
+      else if (a == "--robust-c")
+        o.robust_c = num(next(), "--robust-c");
+      else if (a == "--occlusion")
+        o.occlusion = num(next(), "--occlusion");
+      else if (a == "--occluder-texture")
+        o.occluder_texture = next();
       else if (a == "--hs-dark")
         o.hs_dark = num(next(), "--hs-dark");
       else if (a == "--hs-synth-dark")
@@ -762,6 +798,17 @@ int main(int argc, char** argv)
       o.data_dir = HBVS_DATA_DIR;
     if (o.texture.empty())
       o.texture = o.data_dir + "/textures/chelsea.png";
+    if (!(o.occlusion >= 0.0 && o.occlusion < 1.0))
+      throw std::invalid_argument("--occlusion " + std::to_string(o.occlusion) + ": valid [0, 1) (a share of the image area)");
+    if (o.occlusion > 0.0)
+    {
+      if (o.occluder_texture.empty())
+        o.occluder_texture = o.data_dir + "/textures/astronaut.png";
+      cv::Mat img = cv::imread(o.occluder_texture, cv::IMREAD_COLOR);
+      if (img.empty())
+        throw std::invalid_argument("--occluder-texture " + o.occluder_texture + ": cannot read it");
+      img.convertTo(o.occluder, CV_32FC3);
+    }
 
     Scene scene;
     if (!o.scene_file.empty())

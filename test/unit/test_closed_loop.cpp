@@ -4,6 +4,7 @@
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
 
@@ -539,5 +540,43 @@ TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
       EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << c.feature;
       EXPECT_GT(r[1].final_error.translation, 1e-3) << c.feature;
     }
+  }
+}
+
+// FeatureParams::robust under occlusion: the default study's view with a static patch of another
+// texture over a tenth of every current image (not in the desired one; `hbvs_study --occlusion 0.1`),
+// from a start of 5 mm / 5 deg. Without weights the patch's cells hold the camera away from the goal;
+// with Tukey's weights they stop pulling and the loop converges at the goal and says so (within
+// 0.2 mm / 0.1 deg: intensity 0.005 mm, hs 0.02, hog 0.11 / 0.06 deg: the cells the patch takes
+// are information lost).
+TEST(Robust, TheLoopServoesPastAnOccluder)
+{
+  const StudyView v;
+  const Pose start = v.desired * poseFromXyzRpy(0.002, -0.004, 0.003, 2 * kDeg, -3 * kDeg, 4 * kDeg);
+  cv::Mat patch = cv::imread(hbvs_test::dataDir() + "/textures/astronaut.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(patch.empty());
+  PositioningParams pp = studyRun();
+  pp.effects.occluder = true;
+  pp.effects.occluder_speed = 0.0;
+  patch.convertTo(pp.effects.occluder_texture, CV_32FC3);
+  pp.effects.occluder_rect = cv::Rect2d(0.6, 0.1, 0.316, 0.316);
+  for (const char* t : {"intensity", "hs", "hog"})
+  {
+    PositioningResult r[2];
+    for (int robust = 0; robust < 2; ++robust)
+    {
+      FeatureParams fp = studyFeature(t);
+      fp.robust = robust ? "tukey" : "none";
+      auto f = Feature::create(fp, v.cam);
+      r[robust] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+      std::printf("[ %-11s ] robust %s: %s after %d iterations, %.4f mm %.4f deg\n", t, fp.robust.c_str(),
+                  toString(r[robust].outcome), r[robust].iterations, 1e3 * r[robust].final_error.translation,
+                  r[robust].final_error.rotation / kDeg);
+    }
+    EXPECT_NE(r[0].outcome, ServoOutcome::Converged) << t;
+    EXPECT_GT(r[0].final_error.translation, 1e-3) << t;
+    EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << t << ": " << r[1].reason;
+    EXPECT_LE(r[1].final_error.translation, 0.2e-3) << t;  // hog 0.11 mm, intensity 0.005
+    EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg) << t;
   }
 }

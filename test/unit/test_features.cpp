@@ -5,6 +5,7 @@
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -730,6 +731,131 @@ TEST(Colour, DarkPixelWeightIsIlluminationInvariantAndKeepsTheInteractionMatrix)
       FeatureParams p = paramsFor(t);
       (t == "hs" ? p.hs_dark : p.hs_synth_dark) = bad;
       EXPECT_THROW(Feature::create(p, cam), std::invalid_argument) << t << " " << bad;
+    }
+  }
+}
+
+// FeatureParams::robust: one-sided weights of the cells' distances (robustCellWeights).
+TEST(Robust, WeightsAreOneSidedAndZeroBeyondTukeysCut)
+{
+  const double d[7] = {1.0, 1.1, 0.9, 1.05, 0.2, 10.0, 3.0};
+  const char valid[7] = {1, 1, 1, 1, 1, 1, 0};
+  double w[7], scratch[7];
+  robustCellWeights(robustType("tukey"), 4.685, d, valid, 7, w, scratch);
+  // median 1.0; every cell at or below it keeps its whole weight, the far one none, the invalid none
+  for (int k : {0, 2, 4})
+    EXPECT_EQ(w[k], 1.0) << k;
+  EXPECT_GT(w[1], 0.9);
+  EXPECT_LT(w[1], 1.0);
+  EXPECT_EQ(w[5], 0.0);
+  EXPECT_EQ(w[6], 0.0);
+  robustCellWeights(robustType("huber"), 1.345, d, valid, 7, w, scratch);
+  EXPECT_GT(w[5], 0.0);  // Huber's weight never reaches 0 ...
+  EXPECT_LT(w[5], 0.1);  // ... but the far cell pulls ~c s / (d - m) of its share
+  EXPECT_EQ(w[0], 1.0);
+  robustCellWeights(robustType("none"), 4.685, d, valid, 7, w, scratch);
+  for (int k = 0; k < 6; ++k)
+    EXPECT_EQ(w[k], 1.0);
+  // fewer than 3 valid cells: nothing to compare with, weight 1
+  const char two[3] = {1, 1, 0};
+  robustCellWeights(robustType("tukey"), 4.685, d + 4, two, 3, w, scratch);
+  EXPECT_EQ(w[0], 1.0);
+  EXPECT_EQ(w[1], 1.0);
+  EXPECT_EQ(w[2], 0.0);
+  // cells that agree to the last digit (a median absolute deviation of 0): the scale's floor keeps
+  // a cell 10 % above them
+  const double same[5] = {1.0, 1.0, 1.0, 1.0, 1.1};
+  const char all[5] = {1, 1, 1, 1, 1};
+  robustCellWeights(robustType("tukey"), 4.685, same, all, 5, w, scratch);
+  EXPECT_GT(w[4], 0.9);
+}
+
+TEST(Robust, BadNamesAndConstantsAreRefused)
+{
+  FeatureParams p = paramsFor("hs");
+  p.robust = "cauchy";
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p.robust = "tukey";
+  EXPECT_NO_THROW(p.validate());
+  p.robust_c = 0.0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  FeatureParams q = paramsFor("photometric");
+  q.robust = "tukey";
+  try
+  {
+    q.validate();
+    ADD_FAILURE() << "photometric with robust weights was accepted";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("robust"), std::string::npos) << e.what();
+  }
+}
+
+// An occluder (a patch of another texture) in the current image at the goal: without weights the
+// patch's cells command a twist; with Tukey's weights every cell the patch reaches has weight 0, so
+// the twist is what the unoccluded view gives: 0 for intensity and hs, whose other cells do not
+// change at all (and keep weight 1); hog and hs_synth normalise by the whole image (the mean
+// gradient, the mean value), so the patch moves every cell a little, their weights spread and a
+// twist of at most 2e-3 of the unweighted one is left (hog 3e-4, hs_synth 1.2e-3).
+TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat desired;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
+  cv::Mat patch = cv::imread(hbvs_test::dataDir() + "/textures/astronaut.png", cv::IMREAD_COLOR);
+  ASSERT_FALSE(patch.empty());
+  cv::Mat current = desired.clone();
+  const cv::Rect box(cam.width * 3 / 4, cam.height * 3 / 4, cam.width / 6, cam.height / 6);
+  cv::resize(patch, current(box), box.size());
+  ControlParams cp;
+  for (const std::string& t : kHistograms)
+  {
+    Twist v[2];
+    FeatureResult res[2];
+    std::vector<cv::Rect> cells;
+    for (int robust = 0; robust < 2; ++robust)
+    {
+      FeatureParams p = paramsFor(t);
+      p.cell_overlap = -1.0;
+      p.pyramid_level = 0;
+      p.robust = robust ? "tukey" : "none";
+      auto f = Feature::create(p, cam);
+      f->setDesired(desired);
+      f->compute(current, res[robust]);
+      v[robust] = computeVelocity(res[robust].H, res[robust].g, cp);
+      cells = f->cells();
+    }
+    ASSERT_EQ(res[1].weights.size(), res[1].error.size()) << t;
+    // the cells the patch reaches, the blur's reach (3 sigma) included, and those well away from it
+    const int reach = static_cast<int>(std::ceil(3.0 * FeatureParams().blur_sigma * 4.0 / 3.0)) + 2;
+    const cv::Rect near(box.x - reach, box.y - reach, box.width + 2 * reach, box.height + 2 * reach);
+    int touched = 0;
+    for (size_t k = 0; k < cells.size(); ++k)
+    {
+      const double w = res[1].weights[static_cast<int>(k)];
+      if ((cells[k] & box).area() > 0)
+      {
+        EXPECT_EQ(w, 0.0) << t << " cell " << k;
+        ++touched;
+      }
+      else if ((cells[k] & near).area() == 0 && (t == "intensity" || t == "hs"))
+      {
+        EXPECT_EQ(w, 1.0) << t << " cell " << k;
+      }
+    }
+    std::printf("[ %-11s ] patch in %d of %zu cells: |v| %.4g m/s %.4g rad/s without weights, %.3g %.3g with\n",
+                t.c_str(), touched, cells.size(), v[0].head<3>().norm(), v[0].tail<3>().norm(), v[1].head<3>().norm(),
+                v[1].tail<3>().norm());
+    EXPECT_GT(touched, 0) << t;
+    EXPECT_GT(v[0].norm(), 0.1) << t;
+    EXPECT_LT(v[1].norm(), 2e-3 * v[0].norm()) << t;
+    if (t == "intensity" || t == "hs")
+    {
+      EXPECT_EQ(v[1].norm(), 0.0) << t;
+      EXPECT_EQ(res[1].residual, 0.0) << t;
     }
   }
 }

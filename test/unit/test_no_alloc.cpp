@@ -46,7 +46,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
   r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
   for (const std::string& t : featureNames())
-    for (int level : {0, 1, 2, 3, 4, 5})  // 2: level 0 with esm; 3: level 2 (two pyramid steps); 4: desired_bins; 5: near_bins
+    for (int level : {0, 1, 2, 3, 4, 5, 6})  // 2: level 0 with esm; 3: level 2 (two pyramid steps); 4: desired_bins; 5: near_bins; 6: robust
   {
     FeatureParams p;
     p.type = t;
@@ -55,6 +55,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     p.esm = level == 2;
     p.desired_bins = level == 4 && t != "photometric";
     p.near_bins = level == 5 && t != "photometric";
+    p.robust = level == 6 && t != "photometric" ? "tukey" : "none";
     auto f = Feature::create(p, cam);
     f->setDesired(desired);
     FeatureResult res;
@@ -78,7 +79,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     {
       ASSERT_EQ(f->pyramidLevel(), 2);
     }
-    EXPECT_EQ(g_allocs.load() - before, 0) << t << (level == 2 ? " with esm" : level == 4 ? " with desired_bins" : level == 5 ? " with near_bins" : " at pyramid level " + std::to_string(f->pyramidLevel()))
+    EXPECT_EQ(g_allocs.load() - before, 0) << t << (level == 2 ? " with esm" : level == 4 ? " with desired_bins" : level == 5 ? " with near_bins" : level == 6 ? " with robust weights" : " at pyramid level " + std::to_string(f->pyramidLevel()))
                                            << ": heap allocations in a warm iteration";
     EXPECT_GT(res.cost, 0.0);
   }

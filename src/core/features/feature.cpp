@@ -52,6 +52,10 @@ void FeatureParams::validate() const
   requireRange("hog_min_gradient", hog_min_gradient, 0.0, 255.0, "gray levels/px");
   requireRange("hog_relative_gradient", hog_relative_gradient, 0.0, 10.0);
   requireRange("pyramid_level", pyramid_level, -1, 4);
+  robustType(robust);  // throws naming the valid names
+  require(robust == "none" || info.histogram,
+          "robust = " + robust + ": the robust weights are the cells' (histogram features); photometric has no cells: set robust: none");
+  requireAbove("robust_c", robust_c, 0.0, 100.0);
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
   if (pyramid_level >= 0)
@@ -107,6 +111,63 @@ CameraIntrinsics pyramidIntrinsics(const CameraIntrinsics& camera, int level)
     c.height = (c.height + 1) / 2;
   }
   return c;
+}
+
+int robustType(const std::string& name)
+{
+  if (name == "none")
+    return 0;
+  if (name == "tukey")
+    return 1;
+  if (name == "huber")
+    return 2;
+  throw std::invalid_argument("robust = " + name + ": valid none, tukey, huber");
+}
+
+void robustCellWeights(int type, double c, const double* d, const char* valid, int n, double* w, double* scratch)
+{
+  int m = 0;
+  for (int k = 0; k < n; ++k)
+    if (valid[k])
+      scratch[m++] = d[k];
+  if (type == 0 || m < 3)
+  {
+    for (int k = 0; k < n; ++k)
+      w[k] = valid[k] ? 1.0 : 0.0;
+    return;
+  }
+  const auto median = [&](int count) {
+    double* mid = scratch + count / 2;
+    std::nth_element(scratch, mid, scratch + count);
+    double v = *mid;
+    if (count % 2 == 0)
+      v = 0.5 * (v + *std::max_element(scratch, mid));
+    return v;
+  };
+  const double med = median(m);
+  m = 0;
+  for (int k = 0; k < n; ++k)
+    if (valid[k])
+      scratch[m++] = std::abs(d[k] - med);
+  const double scale = std::max(1.4826 * median(m), kRobustScaleFloor * med);
+  const double cut = c * scale;
+  for (int k = 0; k < n; ++k)
+  {
+    if (!valid[k])
+    {
+      w[k] = 0.0;
+      continue;
+    }
+    // a scale of 0 (every other cell at exactly the median distance, e.g. 0 at the goal): any cell
+    // above it is infinitely far out
+    const double u = cut > 0.0 ? (d[k] - med) / cut : (d[k] > med ? HUGE_VAL : 0.0);
+    if (u <= 0.0)
+      w[k] = 1.0;
+    else if (type == 1)
+      w[k] = u < 1.0 ? (1.0 - u * u) * (1.0 - u * u) : 0.0;
+    else
+      w[k] = u > 1.0 ? 1.0 / u : 1.0;  // 0 for an infinite u
+  }
 }
 
 int FeatureParams::effectiveBins() const

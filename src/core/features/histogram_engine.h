@@ -220,14 +220,18 @@ public:
     pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
+    robust_ = robustType(params_.robust);
+    dist_.assign(n, 0.0);
+    sens_.assign(n, 0.0);
+    sorted_.assign(n, 0.0);
     if (params_.effectiveOverlap() > 0.0)
       makeBlocks();
-    if (params_.esm || params_.desired_bins || near_bins_)
+    if (params_.esm || params_.desired_bins || near_bins_ || robust_)
     {
       dstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
       rows_.assign(static_cast<size_t>(nbins_), RowSums());
     }
-    if (params_.desired_bins || near_bins_)
+    if (params_.desired_bins || near_bins_ || robust_)
     {
       lstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
       Hc_.assign(n, Matrix6::Zero());
@@ -255,9 +259,9 @@ public:
     {
       wstar_[k] = cellHistogram(static_cast<int>(k), &pstar_[k * nbins_], &pad_[k * npad_]);
       textured_[k] = texture(cells_[k]) >= kMinCellTexture;
-      if (params_.esm || params_.desired_bins || near_bins_)
+      if (params_.esm || params_.desired_bins || near_bins_ || robust_)
         binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
-      if (params_.desired_bins || near_bins_)
+      if (params_.desired_bins || near_bins_ || robust_)
       {
         // L* = d sqrt(p*)/dr = dp*/dr / (2 sqrt p*) (0 on empty bins), and the cell's H = L*' L*
         const double* D = &dstar_[k * nbins_ * 6];
@@ -272,6 +276,8 @@ public:
           H.noalias() += row * row.transpose();
         }
         Hc_[k] = H;
+        if (robust_)
+          sens_[k] = std::sqrt(H.trace());
       }
     }
     has_desired_ = true;
@@ -307,7 +313,7 @@ public:
                           &gcoef_[k * nbins_], &pad_[k * npad_], row, valid);
         rho_[k] = rho;
         valid_[k] = static_cast<char>(valid);
-        if (near_bins_)
+        if (near_bins_ || robust_)
           nearTerms(k, valid != 0);
         if (params_.hellinger)
         {
@@ -322,12 +328,34 @@ public:
       }
     };
     runCells(cells, out);
-    out.H.noalias() = out.L.transpose() * out.L;
-    out.g.noalias() = out.L.transpose() * out.error;
-    out.residual = out.error.squaredNorm();
+    if (robust_)
+    {
+      // FeatureParams::robust: H = L' W L, g = L' W e, the residual e' W e
+      weigh(out);
+      out.H.setZero();
+      out.g.setZero();
+      out.residual = 0.0;
+      for (int k = 0; k < n; ++k)
+      {
+        const double w = out.weights[k];
+        if (w <= 0.0)
+          continue;
+        const auto row = out.L.row(k);
+        out.H.noalias() += w * row.transpose() * row;
+        out.g.noalias() += (w * out.error[k]) * row.transpose();
+        out.residual += w * out.error[k] * out.error[k];
+      }
+    }
+    else
+    {
+      out.weights.resize(0);
+      out.H.noalias() = out.L.transpose() * out.L;
+      out.g.noalias() = out.L.transpose() * out.error;
+      out.residual = out.error.squaredNorm();
+    }
     out.has_near = near_bins_;
     if (out.has_near)
-      sumNearTerms(out.H_near, out.g_near);
+      sumNearTerms(out.H_near, out.g_near, robust_ ? out.weights.data() : nullptr);
   }
 
   Eigen::MatrixXd desiredJacobian(int cell) const override
@@ -386,8 +414,20 @@ private:
       }
     };
     runCells(cells, out);
-    sumNearTerms(out.H, out.g);
-    out.residual = out.cost;  // the squared norm of the per-bin residual
+    if (robust_)
+    {
+      weigh(out);
+      sumNearTerms(out.H, out.g, out.weights.data());
+      out.residual = 0.0;
+      for (int k = 0; k < size(); ++k)
+        out.residual += out.weights[k] * rho_[k];
+    }
+    else
+    {
+      out.weights.resize(0);
+      sumNearTerms(out.H, out.g, nullptr);
+      out.residual = out.cost;  // the squared norm of the per-bin residual
+    }
     // these are the near-goal terms themselves (NearGoalSwitch, the convergence rule's step)
     out.H_near = out.H;
     out.g_near = out.g;
@@ -414,17 +454,60 @@ private:
     return rho;
   }
 
-  /// H = sum L*' L*, g = sum L*' e over the valid cells (valid_), in cell order.
-  void sumNearTerms(Matrix6& H, Vector6& g) const
+  /// H = sum L*' L*, g = sum L*' e over the valid cells (valid_), in cell order; each cell's terms
+  /// times weights[k] when given (FeatureParams::robust).
+  void sumNearTerms(Matrix6& H, Vector6& g, const double* weights) const
   {
     H.setZero();
     g.setZero();
     for (size_t k = 0; k < cells_.size(); ++k)
       if (valid_[k])
       {
-        H += Hc_[k];
-        g += gc_[k];
+        const double w = weights ? weights[k] : 1.0;
+        H += w * Hc_[k];
+        g += w * gc_[k];
       }
+  }
+
+  /// FeatureParams::robust: out.weights, in two rounds. (1) From each cell's Hellinger distance
+  /// sqrt(rho) over its sensitivity at the desired image (the norm of its per-bin rows L*: the
+  /// motion the distance would mean, comparable from cell to cell). (2) Twice, from what of each
+  /// cell's per-bin residual e the others' motion does not explain: with the weighted per-bin
+  /// Gauss-Newton estimate d = (sum w L*'L*)^-1 sum w L*'e, |e - L* d|^2 = rho - 2 d'g + d'H d
+  /// from the cell's own terms (no pass over the bins). A cell that sees something the desired
+  /// image does not (an occluder) is not explained by any motion; a cell with more texture is.
+  void weigh(FeatureResult& out)
+  {
+    const int n = size();
+    out.weights.resize(n);
+    double* w = out.weights.data();
+    for (int k = 0; k < n; ++k)
+      dist_[k] = sens_[k] > 1e-12 ? std::sqrt(std::max(0.0, rho_[k])) / sens_[k] : 0.0;
+    robustCellWeights(robust_, params_.robust_c, dist_.data(), valid_.data(), n, w, sorted_.data());
+    for (int round = 0; round < 2; ++round)
+    {
+      Matrix6 H = Matrix6::Zero();
+      Vector6 g = Vector6::Zero();
+      for (int k = 0; k < n; ++k)
+        if (valid_[k] && w[k] > 0.0)
+        {
+          H += w[k] * Hc_[k];
+          g += w[k] * gc_[k];
+        }
+      const Eigen::LDLT<Matrix6> ldlt(H);
+      if (ldlt.info() != Eigen::Success || !(H.trace() > 0.0))
+        break;
+      const Vector6 d = ldlt.solve(g);
+      if (!d.allFinite())
+        break;
+      for (int k = 0; k < n; ++k)
+        dist_[k] = valid_[k] ? std::sqrt(std::max(0.0, rho_[k] - 2.0 * d.dot(gc_[k]) + d.dot(Hc_[k] * d))) : 0.0;
+      robustCellWeights(robust_, params_.robust_c, dist_.data(), valid_.data(), n, w, sorted_.data());
+    }
+    // the cost the weighted law descends (NearGoalSwitch compares it with the first frame's)
+    out.cost = 0.0;
+    for (int k = 0; k < n; ++k)
+      out.cost += out.weights[k] * rho_[k];
   }
 
   /// Bin coordinates and weights of every pixel of the grid, computed once per image (the two
@@ -792,6 +875,8 @@ private:
   std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
   bool near_bins_ = false;      // FeatureParams::effectiveNearBins
+  int robust_ = 0;              // robustType(FeatureParams::robust)
+  std::vector<double> dist_, sorted_, sens_;  // robust: the cells' distances, and robustCellWeights' scratch
   std::vector<double> lstar_;   // desired_bins, near_bins: per cell, d sqrt(p*)/dr (bins x 6, row-major)
   std::vector<Matrix6> Hc_;     // desired_bins: per cell, L*' L* of its bins
   std::vector<Vector6> gc_;     // desired_bins: per cell, L*' e this frame
