@@ -33,9 +33,12 @@ hs_synth_dark: 0.2       # hs_synth: hue and saturation fade out below this x th
                          # 0: the paper's (H + S) / 2 (0.2: settles near the goal instead of wandering: docs/results.md)
 hs_synth_hue_fade: 30.0  # hs_synth: the hue term fades to 0 over this many degrees before the cut, so (H + S) / 2 does
                          # not jump there [deg]; 0: the paper's jump
-robust: none             # robust weights of the cells (an M-estimator, histogram features): none (the paper's), tukey
-                         # (cells far above the median distance get weight 0: an occluder), huber (softer); docs/method.md
+robust: auto             # robust weights of the cells (an M-estimator, histogram features): none (the paper's), tukey
+                         # (cells far above what the others' motion explains get weight 0: an occluder), huber (softer),
+                         # auto: the feature's (tukey near the goal for hs_synth, none for the others); docs/method.md
 robust_c: 4.685          # the M-estimator's constant in robust scales (4.685 Tukey's usual, 1.345 Huber's)
+robust_engage: -1       # the weights apply once the weighted cost is below this x the first frame's (1: from the start,
+                         # as an occluder needs; -1: the feature's, 1e-3 for hs_synth)
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
 hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 law: hbvs                # hbvs: the parameters as set here; paper: the paper's literal law for reproductions

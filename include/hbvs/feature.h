@@ -37,6 +37,10 @@ struct FeatureInfo
   /// (measured: 4/3 for hog, whose gradients of an 8-bit image need more smoothing than a
   /// histogram of the image itself; 1 for the others)
   double blur_scale;
+  /// FeatureParams::robust when it is "auto", and robust_engage when it is -1 (measured: Tukey's
+  /// weights near the goal settle hs_synth, whose cells' law jitters there; none for the others)
+  const char* robust;
+  double robust_engage;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -171,16 +175,26 @@ struct FeatureParams
   double hog_relative_gradient = 0.1;
   /// Histogram features: robust weights of the cells (an M-estimator; the paper's future work), so
   /// that cells which see something the desired image does not (an occluder, a specular patch, the
-  /// scene's border) stop pulling. Each frame, every valid cell k gets a weight w_k from its Hellinger
-  /// distance d_k = sqrt(rho_k) against the others' (robustCellWeights: one-sided, only cells far
-  /// above the median distance lose weight), and the law and the rule work with the weighted terms:
-  /// H = L' W L, g = L' W e, the residual e' W e, and the per-bin near terms weighted by cell.
-  /// "none" (default: the paper's), "tukey" (Tukey's biweight: a cell beyond the cut-off has weight 0),
-  /// "huber" (weight c s / (d - median) beyond c s: never 0).
-  std::string robust = "none";
+  /// scene's border) stop pulling. Each frame, every valid cell k gets a weight w_k from how far its
+  /// distance is from what the others' motion explains (robustCellWeights: one-sided, only cells far
+  /// above the median lose weight), and the law and the rule work with the weighted terms: H = L' W L,
+  /// g = L' W e, the residual e' W e, the cost, and the per-bin near terms weighted by cell.
+  /// "none" (the paper's), "tukey" (Tukey's biweight: a cell beyond the cut-off has weight 0),
+  /// "huber" (weight c s / (d - median) beyond c s: never 0), "auto" (default): the registry's
+  /// robust for the feature (tukey for hs_synth from 0.1 % of its first cost on, whose cells' law
+  /// jitters at the goal: a median of 213 -> 48 iterations on the study's chelsea; none for the others:
+  /// under falling light hs and hog are then called converged 0.25-0.3 mm / 0.13-0.16 deg from the
+  /// goal, and intensity stalls from the paper's start: docs/results.md).
+  std::string robust = "auto";
   /// The M-estimator's constant c, in units of the distances' robust scale (robustCellWeights).
   /// 4.685 is Tukey's usual (95 % efficiency for Gaussian residuals), 1.345 Huber's. Range (0, 100].
   double robust_c = 4.685;
+  /// The weights apply once the weighted cost has fallen to this fraction of the first frame's
+  /// since setDesired (and from then on): far from the goal every cell is far, and weighing them
+  /// there changes the basin (hs_synth from the paper's start: 288 iterations unweighted, 310 weighted
+  /// throughout, 298 from 0.1 %). An occluder needs them from the start (1). -1 (default): the registry's
+  /// robust_engage for the feature (1e-3 for hs_synth, 1 for the others). Range -1 or (0, 1].
+  double robust_engage = -1.0;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
@@ -194,6 +208,10 @@ struct FeatureParams
   /// blur_sigma x blur_scale (the registry's blur_scale when it is -1) [px]: the blur the feature
   /// applies.
   double effectiveBlur() const;
+  /// robust, or the registry's robust for the feature when it is "auto" ("none" for photometric).
+  std::string effectiveRobust() const;
+  /// robust_engage, or the registry's robust_engage for the feature when it is -1.
+  double effectiveRobustEngage() const;
 };
 
 /// The robust scale's floor, as a fraction of the median distance (robustCellWeights): when the
@@ -209,7 +227,8 @@ constexpr double kRobustScaleFloor = 0.25;
 /// the median is never an outlier. Fewer than 3 valid cells: weight 1 each. `scratch` holds n
 /// values (no allocation). type 0 none (all 1), 1 tukey, 2 huber (robustType).
 void robustCellWeights(int type, double c, const double* d, const char* valid, int n, double* w, double* scratch);
-/// 0 for "none", 1 for "tukey", 2 for "huber"; throws std::invalid_argument naming the valid names.
+/// 0 for "none", 1 for "tukey", 2 for "huber"; throws std::invalid_argument naming the valid names
+/// (and "auto", which FeatureParams::effectiveRobust resolves first).
 int robustType(const std::string& name);
 
 /// The parameters a loop goes on with after a stall (FeatureParams::stall_regrid): one more row and

@@ -32,6 +32,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hs_synth_hue_fade = required<double>(pnh, "hs_synth_hue_fade");
   f.robust = required<std::string>(pnh, "robust");
   f.robust_c = required<double>(pnh, "robust_c");
+  f.robust_engage = required<double>(pnh, "robust_engage");
   f.stall_regrid = required<int>(pnh, "stall_regrid");
   f.blur_scale = required<double>(pnh, "blur_scale");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");

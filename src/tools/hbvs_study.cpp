@@ -58,6 +58,7 @@ struct Options
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
   std::string robust = FeatureParams().robust;              // FeatureParams::robust (histogram features)
   double robust_c = -1.0;                                   // FeatureParams::robust_c (-1: the estimator's usual)
+  double robust_engage = FeatureParams().robust_engage;     // FeatureParams::robust_engage
   double occlusion = 0.0;                                   // occluder's share of the image area (0: none)
   std::string occluder_texture;                             // its texture (data/textures/astronaut.png)
   cv::Mat occluder;                                         // ... loaded, CV_32FC3
@@ -133,8 +134,11 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        hue, e = rho, the current image's matrix, mu fixed, no near switch: usePaperLaw) (hbvs)
   --hue-origin DEG     hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;
                        -1: the desired image's least populated hue; 0: the paper's) (0)
-  --robust none|tukey|huber  robust weights of the cells (FeatureParams::robust; histogram features) (none)
+  --robust none|tukey|huber|auto  robust weights of the cells (FeatureParams::robust; histogram features;
+                       auto: the feature's, tukey for hs_synth) (auto)
   --robust-c C         the M-estimator's constant (FeatureParams::robust_c; -1: 4.685 for tukey, 1.345 for huber) (-1)
+  --robust-engage F    the weights apply once the weighted cost is below F x the first frame's
+                       (FeatureParams::robust_engage; 1: from the start; -1: the feature's, 1e-3 for hs_synth) (-1)
   --occlusion F        a static textured box over F of every current image's area, where each run's draw puts
                        it (not in the desired image) (0: none)
   --occluder-texture FILE  its texture (data/textures/astronaut.png)
@@ -376,7 +380,8 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   if (featureInfo(method).histogram)
   {
     fp.robust = o.robust;
-    fp.robust_c = o.robust_c > 0.0 ? o.robust_c : (o.robust == "huber" ? 1.345 : 4.685);
+    fp.robust_c = o.robust_c > 0.0 ? o.robust_c : (fp.effectiveRobust() == "huber" ? 1.345 : 4.685);
+    fp.robust_engage = o.robust_engage;
   }
   fp.hs_synth_dark = o.hs_synth_dark;
   fp.hs_synth_hue_fade = o.hue_fade;
@@ -674,6 +679,8 @@ int main(int argc, char** argv)
         o.robust = next();
       else if (a == "--robust-c")
         o.robust_c = num(next(), "--robust-c");
+      else if (a == "--robust-engage")
+        o.robust_engage = num(next(), "--robust-engage");
       else if (a == "--occlusion")
         o.occlusion = num(next(), "--occlusion");
       else if (a == "--occluder-texture")

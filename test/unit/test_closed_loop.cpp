@@ -422,8 +422,9 @@ TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
 }
 
 // ConvergenceParams::goal_gain (off by default): the loop lowers the law's gain while the window's
-// step says the goal. hs_synth at the default study's view from 2 mm / 2 deg jitters about the goal
-// at the whole gain and settles sooner at a quarter of it (82 -> 52 iterations), both at the goal.
+// step says the goal. hs_synth at the default study's view from 2 mm / 2 deg without its robust
+// weights jitters about the goal at the whole gain and settles sooner at a quarter of it (82 -> 52
+// iterations), both at the goal.
 TEST(GoalGain, TheLoopLowersTheGainAtTheGoal)
 {
   const StudyView v;
@@ -431,7 +432,9 @@ TEST(GoalGain, TheLoopLowersTheGainAtTheGoal)
   PositioningResult r[2];
   for (int low = 0; low < 2; ++low)
   {
-    auto f = Feature::create(studyFeature("hs_synth"), v.cam);
+    FeatureParams fp = studyFeature("hs_synth");
+    fp.robust = "none";  // the jitter at the goal that the default weights settle (47 iterations)
+    auto f = Feature::create(fp, v.cam);
     PositioningParams pp = studyRun();
     pp.convergence.goal_gain = low ? 0.25 : 1.0;
     r[low] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
@@ -448,21 +451,23 @@ TEST(GoalGain, TheLoopLowersTheGainAtTheGoal)
 TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
 {
   // The closed-loop rostest's start (config/scenes/plane.yaml, coffee.png, 320x240, 20 mm / 2-4 deg
-  // at 0.8 m, config/servo.yaml's law): hs_synth's 6x6 cost with a quarter overlap holds the camera
-  // 5.8 mm / 0.43 deg from the goal; the 7x7 cost that the regrid goes on with does not.
+  // at 0.8 m, config/servo.yaml's law): hs_synth's unweighted 6x6 cost with a quarter overlap holds
+  // the camera 5.8 mm / 0.43 deg from the goal; the 7x7 cost that the regrid goes on with does not;
+  // with its default robust weights (run 2) the 6x6 cost does not hold it either.
   const Scene s = loadScene(HBVS_SOURCE_DIR "/config/scenes/plane.yaml", hbvs_test::dataDir());
   const CameraIntrinsics cam = CameraIntrinsics::fromFov(320, 240, 60.0);
   const Pose desired = hbvs_test::desiredPose(0.8);
   const Pose start = desired * poseFromXyzRpy(0.02, -0.015, 0.02, 2 * kDeg, -2 * kDeg, 4 * kDeg);
-  PositioningResult r[2];
-  for (int regrid = 0; regrid < 2; ++regrid)
+  PositioningResult r[3];
+  for (int regrid = 0; regrid < 3; ++regrid)
   {
     FeatureParams fp;
     fp.type = "hs_synth";
     fp.depth = 0.8;
     fp.blur_sigma = 2.0;
     fp.cell_overlap = -1.0;
-    fp.stall_regrid = regrid ? -1 : 0;  // -1: the registry's (on for hs_synth)
+    fp.robust = regrid < 2 ? "none" : "auto";
+    fp.stall_regrid = regrid == 0 ? 0 : -1;  // -1: the registry's (on for hs_synth)
     auto f = Feature::create(fp, cam);
     const ControlParams cp = servoYamlLaw();
     PositioningParams pp;
@@ -474,6 +479,7 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
   EXPECT_GT(r[0].final_error.translation, 1e-3);
   expectConvergedAtTheGoal(r[1], 1);
+  expectConvergedAtTheGoal(r[2], 0);
 }
 
 // ConvergenceParams::floor_factor: local minima near the goal that the rest of the rule took for it
@@ -482,7 +488,8 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
 // converged 3.4 mm / 0.23 deg from the goal and hs_synth on coffee 2.6 mm / 0.17 deg away, their
 // residual 150-370x what the goal itself gives; with it hog's verdict is a stall, which its regrid
 // carries to the goal, and hs_synth ends stalled (its 7x7 grid stops there too): never converged
-// away from the goal.
+// away from the goal. Those are the unweighted costs' minima (robust none); with its default robust
+// weights hs_synth converges at the goal from that start (0.014 mm in 46 iterations).
 TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
 {
   struct Case
@@ -505,14 +512,16 @@ TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
                                  640 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
     const Pose start = desired * poseFromXyzRpy(c.start[0], c.start[1], c.start[2], c.start[3] * kDeg,
                                                 c.start[4] * kDeg, c.start[5] * kDeg);
-    PositioningResult r[2];
-    for (int clause = 0; clause < 2; ++clause)
+    PositioningResult r[3];
+    for (int clause = 0; clause < 3; ++clause)
     {
       FeatureParams fp;
       fp.type = c.feature;
       fp.depth = depth;
       fp.blur_sigma = 1.5;
       fp.cell_overlap = -1.0;  // the registry's
+      // the minima this clause exists for are the unweighted costs'; run 2 has the default weights
+      fp.robust = clause < 2 ? "none" : "auto";
       auto f = Feature::create(fp, cam);
       PositioningParams pp = studyRun();
       pp.convergence.floor_factor = clause ? ConvergenceParams().floor_factor : 0.0;
@@ -539,6 +548,15 @@ TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
     {
       EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << c.feature;
       EXPECT_GT(r[1].final_error.translation, 1e-3) << c.feature;
+    }
+    // with the feature's robust weights (Tukey's near the goal for hs_synth, none for hog) hs_synth
+    // does not stop at that minimum: converged at the goal without a regrid
+    if (std::string(c.feature) == "hs_synth")
+    {
+      EXPECT_EQ(r[2].regrids, 0);
+      EXPECT_EQ(r[2].outcome, ServoOutcome::Converged) << r[2].reason;
+      EXPECT_LE(r[2].final_error.translation, 0.2e-3);
+      EXPECT_LE(r[2].final_error.rotation, 0.02 * kDeg);
     }
   }
 }
@@ -567,6 +585,7 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
     {
       FeatureParams fp = studyFeature(t);
       fp.robust = robust ? "tukey" : "none";
+      fp.robust_engage = 1.0;  // an occluder pulls from the first frame
       auto f = Feature::create(fp, v.cam);
       r[robust] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
       std::printf("[ %-11s ] robust %s: %s after %d iterations, %.4f mm %.4f deg\n", t, fp.robust.c_str(),

@@ -547,9 +547,10 @@ TEST_P(DesiredJacobian, MatchesFiniteDifferences)
     EXPECT_GT(ratio, 0.85) << t << " " << names[j];
     EXPECT_LT(ratio, 1.15) << t << " " << names[j];
   }
-  // and without esm or the near-goal terms nothing is computed
+  // and without esm, the near-goal terms or the robust weights nothing is computed
   FeatureParams plain = paramsFor(t);
   plain.near_bins = false;
+  plain.robust = "none";
   EXPECT_EQ(Feature::create(plain, cam)->desiredJacobian(0).size(), 0);
 }
 
@@ -822,6 +823,7 @@ TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
       p.cell_overlap = -1.0;
       p.pyramid_level = 0;
       p.robust = robust ? "tukey" : "none";
+      p.robust_engage = 1.0;  // from the first frame (hs_synth's own: from 0.1 % of its first cost)
       auto f = Feature::create(p, cam);
       f->setDesired(desired);
       f->compute(current, res[robust]);

@@ -55,7 +55,11 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     p.esm = level == 2;
     p.desired_bins = level == 4 && t != "photometric";
     p.near_bins = level == 5 && t != "photometric";
-    p.robust = level == 6 && t != "photometric" ? "tukey" : "none";
+    if (level == 6 && t != "photometric")
+    {
+      p.robust = "tukey";
+      p.robust_engage = 1.0;  // weighted from the first frame (hs_synth's own engage: at its default, every level)
+    }
     auto f = Feature::create(p, cam);
     f->setDesired(desired);
     FeatureResult res;

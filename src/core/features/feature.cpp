@@ -52,10 +52,13 @@ void FeatureParams::validate() const
   requireRange("hog_min_gradient", hog_min_gradient, 0.0, 255.0, "gray levels/px");
   requireRange("hog_relative_gradient", hog_relative_gradient, 0.0, 10.0);
   requireRange("pyramid_level", pyramid_level, -1, 4);
-  robustType(robust);  // throws naming the valid names
-  require(robust == "none" || info.histogram,
-          "robust = " + robust + ": the robust weights are the cells' (histogram features); photometric has no cells: set robust: none");
+  if (robust != "auto")
+    robustType(robust);  // throws naming the valid names
+  require(robust == "none" || robust == "auto" || info.histogram,
+          "robust = " + robust + ": the robust weights are the cells' (histogram features); photometric has no cells: set robust: none or auto");
   requireAbove("robust_c", robust_c, 0.0, 100.0);
+  if (robust_engage != -1.0)
+    requireAbove("robust_engage", robust_engage, 0.0, 1.0);
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
   if (pyramid_level >= 0)
@@ -121,7 +124,7 @@ int robustType(const std::string& name)
     return 1;
   if (name == "huber")
     return 2;
-  throw std::invalid_argument("robust = " + name + ": valid none, tukey, huber");
+  throw std::invalid_argument("robust = " + name + ": valid none, tukey, huber, auto (the feature's)");
 }
 
 void robustCellWeights(int type, double c, const double* d, const char* valid, int n, double* w, double* scratch)
@@ -192,6 +195,16 @@ FeatureParams stallRegrid(const FeatureParams& params)
 bool FeatureParams::effectiveNearBins() const
 {
   return near_bins < 0 ? featureInfo(type).near_terms : near_bins != 0;
+}
+
+std::string FeatureParams::effectiveRobust() const
+{
+  return robust == "auto" ? featureInfo(type).robust : robust;
+}
+
+double FeatureParams::effectiveRobustEngage() const
+{
+  return robust_engage < 0.0 ? featureInfo(type).robust_engage : robust_engage;
 }
 
 double FeatureParams::effectiveBlur() const

@@ -220,9 +220,11 @@ public:
     pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
     rho_.assign(n, 0.0);
     valid_.assign(n, 0);
-    robust_ = robustType(params_.robust);
+    robust_ = robustType(params_.effectiveRobust());
+    robust_engage_ = params_.effectiveRobustEngage();
     dist_.assign(n, 0.0);
     sens_.assign(n, 0.0);
+    w_.assign(n, 0.0);
     sorted_.assign(n, 0.0);
     if (params_.effectiveOverlap() > 0.0)
       makeBlocks();
@@ -281,6 +283,8 @@ public:
       }
     }
     has_desired_ = true;
+    first_cost_ = -1.0;  // FeatureParams::robust_engage starts over
+    engaged_ = false;
   }
 
   void compute(const cv::Mat& image, FeatureResult& out) override
@@ -328,10 +332,9 @@ public:
       }
     };
     runCells(cells, out);
-    if (robust_)
+    if (robust_ && weigh(out))
     {
       // FeatureParams::robust: H = L' W L, g = L' W e, the residual e' W e
-      weigh(out);
       out.H.setZero();
       out.g.setZero();
       out.residual = 0.0;
@@ -348,14 +351,14 @@ public:
     }
     else
     {
-      out.weights.resize(0);
+      out.weights.resize(0);  // (also when robust is not engaged yet)
       out.H.noalias() = out.L.transpose() * out.L;
       out.g.noalias() = out.L.transpose() * out.error;
       out.residual = out.error.squaredNorm();
     }
     out.has_near = near_bins_;
     if (out.has_near)
-      sumNearTerms(out.H_near, out.g_near, robust_ ? out.weights.data() : nullptr);
+      sumNearTerms(out.H_near, out.g_near, out.weights.size() ? out.weights.data() : nullptr);
   }
 
   Eigen::MatrixXd desiredJacobian(int cell) const override
@@ -414,9 +417,8 @@ private:
       }
     };
     runCells(cells, out);
-    if (robust_)
+    if (robust_ && weigh(out))
     {
-      weigh(out);
       sumNearTerms(out.H, out.g, out.weights.data());
       out.residual = 0.0;
       for (int k = 0; k < size(); ++k)
@@ -476,11 +478,13 @@ private:
   /// Gauss-Newton estimate d = (sum w L*'L*)^-1 sum w L*'e, |e - L* d|^2 = rho - 2 d'g + d'H d
   /// from the cell's own terms (no pass over the bins). A cell that sees something the desired
   /// image does not (an occluder) is not explained by any motion; a cell with more texture is.
-  void weigh(FeatureResult& out)
+  /// Returns whether the weights apply (FeatureParams::robust_engage): the weighted cost has fallen
+  /// to robust_engage x the first frame's since setDesired (and then stays engaged); otherwise out
+  /// is left unweighted (out.weights empty).
+  bool weigh(FeatureResult& out)
   {
     const int n = size();
-    out.weights.resize(n);
-    double* w = out.weights.data();
+    double* w = w_.data();
     for (int k = 0; k < n; ++k)
       dist_[k] = sens_[k] > 1e-12 ? std::sqrt(std::max(0.0, rho_[k])) / sens_[k] : 0.0;
     robustCellWeights(robust_, params_.robust_c, dist_.data(), valid_.data(), n, w, sorted_.data());
@@ -505,9 +509,21 @@ private:
       robustCellWeights(robust_, params_.robust_c, dist_.data(), valid_.data(), n, w, sorted_.data());
     }
     // the cost the weighted law descends (NearGoalSwitch compares it with the first frame's)
-    out.cost = 0.0;
+    double cost = 0.0;
     for (int k = 0; k < n; ++k)
-      out.cost += out.weights[k] * rho_[k];
+      cost += w[k] * rho_[k];
+    if (first_cost_ < 0.0)
+      first_cost_ = cost;
+    if (!engaged_ && (robust_engage_ >= 1.0 || cost <= robust_engage_ * first_cost_))
+      engaged_ = true;
+    if (!engaged_)
+    {
+      out.weights.resize(0);
+      return false;
+    }
+    out.weights = Eigen::Map<const Eigen::VectorXd>(w, n);  // allocates once, the first time
+    out.cost = cost;
+    return true;
   }
 
   /// Bin coordinates and weights of every pixel of the grid, computed once per image (the two
@@ -875,8 +891,11 @@ private:
   std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
   bool near_bins_ = false;      // FeatureParams::effectiveNearBins
-  int robust_ = 0;              // robustType(FeatureParams::robust)
-  std::vector<double> dist_, sorted_, sens_;  // robust: the cells' distances, and robustCellWeights' scratch
+  int robust_ = 0;              // robustType(FeatureParams::effectiveRobust)
+  double robust_engage_ = 1.0;  // FeatureParams::effectiveRobustEngage
+  double first_cost_ = -1.0;    // robust: the weighted cost of the first frame since setDesired
+  bool engaged_ = false;        // robust: the weights apply (FeatureParams::robust_engage)
+  std::vector<double> dist_, sorted_, sens_, w_;  // robust: the cells' distances, and robustCellWeights' scratch
   std::vector<double> lstar_;   // desired_bins, near_bins: per cell, d sqrt(p*)/dr (bins x 6, row-major)
   std::vector<Matrix6> Hc_;     // desired_bins: per cell, L*' L* of its bins
   std::vector<Vector6> gc_;     // desired_bins: per cell, L*' e this frame
