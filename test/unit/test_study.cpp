@@ -114,4 +114,8 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--start-floor-factor -1").find("start_floor_factor"), std::string::npos);
   EXPECT_NE(run("--goal-gain 0").find("goal_gain"), std::string::npos);
   EXPECT_NE(run("--near-linear -1").find("near_linear"), std::string::npos);
+  EXPECT_NE(run("--robust cauchy").find("robust = cauchy"), std::string::npos);
+  EXPECT_NE(run("--robust-engage 2").find("robust_engage"), std::string::npos);
+  EXPECT_NE(run("--occlusion 1.5").find("--occlusion"), std::string::npos);
+  EXPECT_NE(run("--occlusion 0.1 --occluder-texture /nonexistent.png").find("cannot read"), std::string::npos);
 }
