@@ -278,6 +278,10 @@ public:
   /// Computes error and interaction matrix of `image` with respect to the desired image.
   /// Throws std::invalid_argument on an unsuitable image or when no desired image is set.
   virtual void compute(const cv::Mat& image, FeatureResult& out) = 0;
+  /// Starts a new run towards the same desired image: what a feature keeps from frame to frame of a
+  /// run (FeatureParams::robust_engage's first cost and engagement) starts over, as after setDesired.
+  /// A loop calls it when it starts again from wherever the camera is (the node's ~start).
+  virtual void restart() {}
   /// Number of rows of the error vector.
   virtual int size() const = 0;
   /// Normalised histogram of cell `cell` of the desired image (empty for photometric), for

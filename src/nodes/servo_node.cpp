@@ -379,6 +379,8 @@ void ServoNode::restart()
   monitor_.reset();
   damping_.reset(cparams_.mu);
   near_.reset();
+  if (feature_)
+    feature_->restart();  // the robust weights' engagement starts over (FeatureParams::robust_engage)
   if (regridded_)
   {
     regridded_ = false;  // a new goal or a restart starts from the configured grid

@@ -861,3 +861,38 @@ TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
     }
   }
 }
+
+// FeatureParams::robust_engage: the weights apply once the weighted cost has fallen to that fraction
+// of the run's first, and from then on; restart() (a new run towards the same goal) starts over.
+TEST(Robust, EngageOnceTheCostHasFallenAndStartOverOnRestart)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat desired, far, near;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.02, -0.01, 0.02, 2 * kDeg, -1 * kDeg, 3 * kDeg), CV_8UC3, far);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.0003, 0, 0.0003, 0, 0, 0), CV_8UC3, near);
+  FeatureParams p = paramsFor("hs_synth");
+  p.robust = "auto";  // the registry's: Tukey's from 1e-3 of the first cost
+  auto f = Feature::create(p, cam);
+  f->setDesired(desired);
+  FeatureResult res;
+  f->compute(far, res);
+  EXPECT_EQ(res.weights.size(), 0);  // the first frame: not engaged
+  const double first = res.cost;
+  f->compute(near, res);
+  ASSERT_LT(res.cost, 1e-3 * first);
+  EXPECT_EQ(res.weights.size(), res.error.size());  // engaged ...
+  f->compute(far, res);
+  EXPECT_EQ(res.weights.size(), res.error.size());  // ... and stays engaged within the run
+  f->restart();
+  f->compute(far, res);
+  EXPECT_EQ(res.weights.size(), 0);  // a new run starts unweighted
+  FeatureParams q = p;
+  q.robust = "none";
+  auto g = Feature::create(q, cam);
+  g->setDesired(desired);
+  g->compute(near, res);
+  EXPECT_EQ(res.weights.size(), 0);
+}

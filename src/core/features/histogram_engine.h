@@ -283,6 +283,11 @@ public:
       }
     }
     has_desired_ = true;
+    restart();
+  }
+
+  void restart() override
+  {
     first_cost_ = -1.0;  // FeatureParams::robust_engage starts over
     engaged_ = false;
   }
