@@ -423,18 +423,13 @@ private:
     };
     runCells(cells, out);
     if (robust_ && weigh(out))
-    {
       sumNearTerms(out.H, out.g, out.weights.data());
-      out.residual = 0.0;
-      for (int k = 0; k < size(); ++k)
-        out.residual += out.weights[k] * rho_[k];
-    }
     else
     {
       out.weights.resize(0);
       sumNearTerms(out.H, out.g, nullptr);
-      out.residual = out.cost;  // the squared norm of the per-bin residual
     }
+    out.residual = out.cost;  // the squared norm of the per-bin residual (weighted by cell: weigh's cost)
     // these are the near-goal terms themselves (NearGoalSwitch, the convergence rule's step)
     out.H_near = out.H;
     out.g_near = out.g;
@@ -495,14 +490,9 @@ private:
     robustCellWeights(robust_, params_.robust_c, dist_.data(), valid_.data(), n, w, sorted_.data());
     for (int round = 0; round < 2; ++round)
     {
-      Matrix6 H = Matrix6::Zero();
-      Vector6 g = Vector6::Zero();
-      for (int k = 0; k < n; ++k)
-        if (valid_[k] && w[k] > 0.0)
-        {
-          H += w[k] * Hc_[k];
-          g += w[k] * gc_[k];
-        }
+      Matrix6 H;
+      Vector6 g;
+      sumNearTerms(H, g, w);
       const Eigen::LDLT<Matrix6> ldlt(H);
       if (ldlt.info() != Eigen::Success || !(H.trace() > 0.0))
         break;
