@@ -36,7 +36,7 @@ hs_synth_hue_fade: 30.0  # hs_synth: the hue term fades to 0 over this many degr
 robust: auto             # robust weights of the cells (an M-estimator, histogram features): none (the paper's), tukey
                          # (cells far above what the others' motion explains get weight 0: an occluder), huber (softer),
                          # auto: the feature's (tukey near the goal for hs_synth, none for the others); docs/method.md
-robust_c: 4.685          # the M-estimator's constant in robust scales (4.685 Tukey's usual, 1.345 Huber's)
+robust_c: -1             # the M-estimator's constant in robust scales (-1: the estimator's usual, 4.685 Tukey's, 1.345 Huber's)
 robust_engage: -1       # the weights apply once the weighted cost is below this x the first frame's (1: from the start,
                          # as an occluder needs; -1: the feature's, 1e-3 for hs_synth)
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
@@ -87,6 +87,8 @@ floor_factor: 10.0       # ... and the residual is at most this x what the goal 
 floor_noise: 0.29        # the 8-bit rounding part of that probe's noise [gray levels]; the camera's own noise is measured
 start_floor_factor: 100.0 # a run whose first residual was within this x that floor started at the goal: its residual
                          # cannot fall to max_relative_residual of its start, so the floor decides (0: off)
+start_linear: 0.004      # ... and whose first step to the goal (as goal_linear's) said at most this [m] ...
+start_angular: 0.01745   # ... and this [rad] (1 deg): a far start is never a start at the goal
 noise_settle: 0.25       # a camera with noise (>= noise_min, measured on still frames: camera_noise) is
                          # settled within this x the twist its noise commands at the goal, and the floor judges its
                          # residual (0: off, the converged_linear / converged_angular velocity alone)

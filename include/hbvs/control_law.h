@@ -186,6 +186,13 @@ struct ConvergenceParams
   /// 0.1-7x the floor; the runs of the default study start at >= 1000x (docs/results.md). 0: the
   /// relative residual alone decides. Range [0, 1e6].
   double start_floor_factor = 100.0;
+  /// ... and whose first frame's step to the goal (the rule's: per-bin where the feature has it) said at
+  /// most this translation [m] and rotation [rad]: where the floor is high (hs on astronaut.png, whose
+  /// hues of near-gray pixels jump with the probe's noise) a start 69 mm / 11 deg away was within 100x
+  /// it, and its run called converged 1.05 mm / 0.62 deg from the goal (the step there said 46 mm /
+  /// 27 deg). Twice the near-goal law's start (ControlParams::near_linear, near_angular). Ranges (0, 10].
+  double start_linear = 4e-3;
+  double start_angular = 1.0 * M_PI / 180.0;
   /// A camera with noise keeps commanding a twist at the goal: the law's response to the noise
   /// (0.5 gray levels at the default study's 200x150 px and gain 10: up to 5 mm/s and 0.09 rad/s
   /// for hs), never under settled_linear / settled_angular. Where the window's step says the goal but
@@ -332,6 +339,6 @@ private:
   double noise_linear_ = 0.0, noise_angular_ = 0.0;
   char reason_[256] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
-         goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0;
+         goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0, start_linear_ = 0.0, start_angular_ = 0.0;
 };
 }  // namespace hbvs

@@ -187,8 +187,9 @@ struct FeatureParams
   /// goal, and intensity stalls from the paper's start: docs/results.md).
   std::string robust = "auto";
   /// The M-estimator's constant c, in units of the distances' robust scale (robustCellWeights).
-  /// 4.685 is Tukey's usual (95 % efficiency for Gaussian residuals), 1.345 Huber's. Range (0, 100].
-  double robust_c = 4.685;
+  /// -1 (default): the estimator's usual, 4.685 for Tukey's, 1.345 for Huber's (95 % efficiency for
+  /// Gaussian residuals). Range -1 or (0, 100].
+  double robust_c = -1.0;
   /// The weights apply once the weighted cost has fallen to this fraction of the first frame's
   /// since setDesired (and from then on): far from the goal every cell is far, and weighing them
   /// there changes the basin (hs_synth from the paper's start: 288 iterations unweighted, 310 weighted
@@ -210,6 +211,8 @@ struct FeatureParams
   double effectiveBlur() const;
   /// robust, or the registry's robust for the feature when it is "auto" ("none" for photometric).
   std::string effectiveRobust() const;
+  /// robust_c, or the effective estimator's usual constant when it is -1.
+  double effectiveRobustC() const;
   /// robust_engage, or the registry's robust_engage for the feature when it is -1.
   double effectiveRobustEngage() const;
 };

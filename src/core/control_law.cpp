@@ -235,6 +235,8 @@ void ConvergenceParams::validate() const
   requireAbove("goal_angular", goal_angular, 0.0, 10.0, "rad");
   requireRange("min_valid_fraction", min_valid_fraction, 0.0, 1.0);
   requireRange("floor_factor", floor_factor, 0.0, 1e6);
+  requireAbove("start_linear", start_linear, 0.0, 10.0);
+  requireAbove("start_angular", start_angular, 0.0, 10.0);
   requireRange("floor_noise", floor_noise, 0.0, 255.0);
   requireRange("start_floor_factor", start_floor_factor, 0.0, 1e6, "(0: the relative residual alone)");
   requireRange("noise_settle", noise_settle, 0.0, 1e3, "(0: the settled velocity alone)");
@@ -328,6 +330,11 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
     step = gaussNewtonStep(r.H_near, r.g_near, mask);
   if (!step.allFinite())
     step.setConstant(1e9);  // unobservable: never at the goal, and the window stays finite
+  if (count_ == 0)
+  {
+    start_linear_ = step.head<3>().norm();  // a start at the goal says so itself (start_linear)
+    start_angular_ = step.tail<3>().norm();
+  }
   const int w = params_.window;
   const double oldest = count_ == w ? r_ring_[next_] : (count_ > 0 ? r_ring_[0] : r.residual);
   if (count_ == w)
@@ -430,7 +437,8 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double star
     // floor_decides_: a start at the goal (start_floor_factor), or a noise-limited run (noise_settle),
     // at the goal's floor is converged
     floor_decides_ = false;
-    const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * start_floor;
+    const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * start_floor &&
+                               start_linear_ <= params_.start_linear && start_angular_ <= params_.start_angular;
     if ((start_at_goal && floor_ratio_ <= params_.floor_factor) ||
         (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor))
     {

@@ -87,6 +87,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.floor_factor = required<double>(pnh, "floor_factor");
   m.floor_noise = required<double>(pnh, "floor_noise");
   m.start_floor_factor = required<double>(pnh, "start_floor_factor");
+  m.start_linear = required<double>(pnh, "start_linear");
+  m.start_angular = required<double>(pnh, "start_angular");
   m.noise_settle = required<double>(pnh, "noise_settle");
   m.noise_min = required<double>(pnh, "noise_min");
   m.noise_floor_factor = required<double>(pnh, "noise_floor_factor");

@@ -73,6 +73,8 @@ struct Options
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
+  double start_linear = ConvergenceParams().start_linear;                      // [m]
+  double start_angular = ConvergenceParams().start_angular * 180.0 / M_PI;     // [deg]
   double noise_settle = ConvergenceParams().noise_settle;   // ConvergenceParams::noise_settle
   double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
@@ -181,6 +183,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        floor_noise; config/servo.yaml; F 0: off) (10, 0.29)
   --start-floor-factor F  a start within F x the goal's floor is at the goal: there the floor, not the
                        residual's fall, decides (ConvergenceParams::start_floor_factor; 0: off) (100)
+  --start-linear M --start-angular DEG  ... when its first step to the goal also said at most M [m] and DEG
+                       (ConvergenceParams::start_linear, start_angular) (0.004, 1)
   --noise-settle F --noise-min N  with a camera noise of at least N gray levels (measured on the still
                        frames of the start), settled also means a window mean twist within F x the twist
                        that noise commands at the goal, and the goal's floor under it judges the residual
@@ -380,7 +384,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   if (featureInfo(method).histogram)
   {
     fp.robust = o.robust;
-    fp.robust_c = o.robust_c > 0.0 ? o.robust_c : (fp.effectiveRobust() == "huber" ? 1.345 : 4.685);
+    fp.robust_c = o.robust_c;
     fp.robust_engage = o.robust_engage;
   }
   fp.hs_synth_dark = o.hs_synth_dark;
@@ -418,6 +422,8 @@ ConvergenceParams ruleParams(const Options& o)
   rule.floor_factor = o.floor_factor;
   rule.floor_noise = o.floor_noise;
   rule.start_floor_factor = o.start_floor_factor;
+  rule.start_linear = o.start_linear;
+  rule.start_angular = o.start_angular * M_PI / 180.0;
   rule.noise_settle = o.noise_settle;
   rule.noise_min = o.noise_min;
   rule.camera_noise = o.camera_noise;
@@ -713,6 +719,10 @@ int main(int argc, char** argv)
         o.floor_noise = num(next(), "--floor-noise");
       else if (a == "--start-floor-factor")
         o.start_floor_factor = num(next(), "--start-floor-factor");
+      else if (a == "--start-linear")
+        o.start_linear = num(next(), "--start-linear");
+      else if (a == "--start-angular")
+        o.start_angular = num(next(), "--start-angular");
       else if (a == "--noise-settle")
         o.noise_settle = num(next(), "--noise-settle");
       else if (a == "--noise-min")

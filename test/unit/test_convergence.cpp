@@ -360,6 +360,35 @@ TEST(GoalFloor, TheMeanOfFramesDividesTheirNoise)
   EXPECT_THROW(meanOfFrames(gray, 1, sum, frame, 2), std::invalid_argument);
 }
 
+TEST(Convergence, AFarStartIsNotAStartAtTheGoal)
+{
+  // ConvergenceParams::start_linear / start_angular: a start is at the goal (start_floor_factor) only
+  // when its first step to the goal says so too. A first frame that sees little (a weak feature, a high
+  // floor: its residual within start_floor_factor x the floor) but whose step says 20 mm is far, and
+  // the run that settles at a residual above max_relative_residual of it stays stalled.
+  const Eigen::MatrixXd L = randomL(3);
+  Vector6 dr, far = Vector6::Zero();
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  far[0] = 0.02;
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  const FeatureResult weak_far = synthetic(1e-3 * L, far, Eigen::VectorXd::Zero(36));
+  ASSERT_LT(weak_far.residual, 100.0 * r.residual);
+  for (const bool start_far : {false, true})
+  {
+    ConvergenceMonitor m;
+    ServoOutcome o = m.update(start_far ? weak_far : r, Twist::Zero(), kAll6);
+    for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+      o = m.update(r, Twist::Zero(), kAll6);
+    ASSERT_EQ(o, ServoOutcome::Stalled);
+    ASSERT_GT(m.relativeResidual(), m.params().max_relative_residual);
+    o = m.confirmFloor(r.residual, r.residual);
+    EXPECT_EQ(o, start_far ? ServoOutcome::Stalled : ServoOutcome::Converged) << start_far;
+  }
+  ConvergenceParams bad;
+  bad.start_linear = 0.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
 {
   // ConvergenceParams::start_floor_factor: a run that settles where the step says the goal, but whose

@@ -56,7 +56,8 @@ void FeatureParams::validate() const
     robustType(robust);  // throws naming the valid names
   require(robust == "none" || robust == "auto" || info.histogram,
           "robust = " + robust + ": the robust weights are the cells' (histogram features); photometric has no cells: set robust: none or auto");
-  requireAbove("robust_c", robust_c, 0.0, 100.0);
+  if (robust_c != -1.0)
+    requireAbove("robust_c", robust_c, 0.0, 100.0);
   if (robust_engage != -1.0)
     requireAbove("robust_engage", robust_engage, 0.0, 1.0);
   if (esm && desired_bins)
@@ -200,6 +201,13 @@ bool FeatureParams::effectiveNearBins() const
 std::string FeatureParams::effectiveRobust() const
 {
   return robust == "auto" ? featureInfo(type).robust : robust;
+}
+
+double FeatureParams::effectiveRobustC() const
+{
+  if (robust_c > 0.0)
+    return robust_c;
+  return effectiveRobust() == "huber" ? 1.345 : 4.685;  // the estimators' usual (95 % efficiency)
 }
 
 double FeatureParams::effectiveRobustEngage() const

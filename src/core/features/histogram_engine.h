@@ -222,6 +222,7 @@ public:
     valid_.assign(n, 0);
     robust_ = robustType(params_.effectiveRobust());
     robust_engage_ = params_.effectiveRobustEngage();
+    robust_c_ = params_.effectiveRobustC();
     dist_.assign(n, 0.0);
     sens_.assign(n, 0.0);
     w_.assign(n, 0.0);
@@ -487,7 +488,7 @@ private:
     double* w = w_.data();
     for (int k = 0; k < n; ++k)
       dist_[k] = sens_[k] > 1e-12 ? std::sqrt(std::max(0.0, rho_[k])) / sens_[k] : 0.0;
-    robustCellWeights(robust_, params_.robust_c, dist_.data(), valid_.data(), n, w, sorted_.data());
+    robustCellWeights(robust_, robust_c_, dist_.data(), valid_.data(), n, w, sorted_.data());
     for (int round = 0; round < 2; ++round)
     {
       Matrix6 H;
@@ -501,7 +502,7 @@ private:
         break;
       for (int k = 0; k < n; ++k)
         dist_[k] = valid_[k] ? std::sqrt(std::max(0.0, rho_[k] - 2.0 * d.dot(gc_[k]) + d.dot(Hc_[k] * d))) : 0.0;
-      robustCellWeights(robust_, params_.robust_c, dist_.data(), valid_.data(), n, w, sorted_.data());
+      robustCellWeights(robust_, robust_c_, dist_.data(), valid_.data(), n, w, sorted_.data());
     }
     // the cost the weighted law descends (NearGoalSwitch compares it with the first frame's)
     double cost = 0.0;
@@ -890,6 +891,7 @@ private:
   bool near_bins_ = false;      // FeatureParams::effectiveNearBins
   int robust_ = 0;              // robustType(FeatureParams::effectiveRobust)
   double robust_engage_ = 1.0;  // FeatureParams::effectiveRobustEngage
+  double robust_c_ = 4.685;     // FeatureParams::effectiveRobustC
   double first_cost_ = -1.0;    // robust: the weighted cost of the first frame since setDesired
   bool engaged_ = false;        // robust: the weights apply (FeatureParams::robust_engage)
   std::vector<double> dist_, sorted_, sens_, w_;  // robust: the cells' distances, and robustCellWeights' scratch
