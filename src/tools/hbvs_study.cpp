@@ -67,6 +67,7 @@ struct Options
   int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
   int near_bins = FeatureParams().near_bins;                // FeatureParams::near_bins
   double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale
+  double hog_relative_gradient = FeatureParams().hog_relative_gradient;  // FeatureParams::hog_relative_gradient
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
@@ -150,6 +151,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        1 on, 0 off, -1 the feature's: on for hog and hs_synth) (-1)
   --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
                        1 on, 0 off, -1 the feature's: off for hs_synth) (-1)
+  --hog-relative-gradient F  hog ignores pixels whose |grad I| is below F x the image's mean
+                       (FeatureParams::hog_relative_gradient; config/servo.yaml) (0.1)
   --blur-scale F       the feature smooths with --blur x F (FeatureParams::blur_scale; -1: the feature's,
                        4/3 for hog, 1 for the others) (-1)
   --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value
@@ -392,6 +395,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.stall_regrid = o.stall_regrid;
   fp.near_bins = o.near_bins;
   fp.blur_scale = o.blur_scale;
+  fp.hog_relative_gradient = o.hog_relative_gradient;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
   fp.esm = o.esm;
@@ -699,6 +703,8 @@ int main(int argc, char** argv)
         o.hue_fade = num(next(), "--hue-fade");
       else if (a == "--blur-scale")
         o.blur_scale = num(next(), "--blur-scale");
+      else if (a == "--hog-relative-gradient")
+        o.hog_relative_gradient = num(next(), "--hog-relative-gradient");
       else if (a == "--stall-regrid")
         o.stall_regrid = static_cast<int>(num(next(), "--stall-regrid"));
       else if (a == "--near-bins")
