@@ -74,8 +74,8 @@ struct Options
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
-  double start_linear = ConvergenceParams().start_linear;                      // [m]
-  double start_angular = ConvergenceParams().start_angular * 180.0 / M_PI;     // [deg]
+  double start_linear = ConvergenceParams().start_linear;  // ConvergenceParams::start_linear [m]
+  double start_angular_deg = ConvergenceParams().start_angular * 180.0 / M_PI;  // ConvergenceParams::start_angular [deg]
   double noise_settle = ConvergenceParams().noise_settle;   // ConvergenceParams::noise_settle
   double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
@@ -427,7 +427,7 @@ ConvergenceParams ruleParams(const Options& o)
   rule.floor_noise = o.floor_noise;
   rule.start_floor_factor = o.start_floor_factor;
   rule.start_linear = o.start_linear;
-  rule.start_angular = o.start_angular * M_PI / 180.0;
+  rule.start_angular = o.start_angular_deg * M_PI / 180.0;
   rule.noise_settle = o.noise_settle;
   rule.noise_min = o.noise_min;
   rule.camera_noise = o.camera_noise;
@@ -728,7 +728,7 @@ int main(int argc, char** argv)
       else if (a == "--start-linear")
         o.start_linear = num(next(), "--start-linear");
       else if (a == "--start-angular")
-        o.start_angular = num(next(), "--start-angular");
+        o.start_angular_deg = num(next(), "--start-angular");
       else if (a == "--noise-settle")
         o.noise_settle = num(next(), "--noise-settle");
       else if (a == "--noise-min")
