@@ -35,10 +35,13 @@ hs_synth_hue_fade: 30.0  # hs_synth: the hue term fades to 0 over this many degr
                          # not jump there [deg]; 0: the paper's jump
 robust: auto             # robust weights of the cells (an M-estimator, histogram features): none (the paper's), tukey
                          # (cells far above what the others' motion explains get weight 0: an occluder), huber (softer),
-                         # auto: the feature's (tukey near the goal for hs_synth, none for the others); docs/method.md
+                         # auto: the feature's (tukey near the goal for hs_synth, huber far from it for hog, none for
+                         # intensity and hs); docs/method.md
 robust_c: -1             # the M-estimator's constant in robust scales (-1: the estimator's usual, 4.685 Tukey's, 1.345 Huber's)
 robust_engage: -1       # the weights apply once the weighted cost is below this x the first frame's (1: from the start,
                          # as an occluder needs; -1: the feature's, 1e-3 for hs_synth)
+robust_release: -1       # ... and stop once it is below this x the first frame's, and after a stall's regrid (0: never,
+                         # as an occluder needs; -1: the feature's with robust auto, 0.01 for hog, else 0)
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
 hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 law: hbvs                # hbvs: the parameters as set here; paper: the paper's literal law for reproductions

@@ -38,9 +38,13 @@ struct FeatureInfo
   /// histogram of the image itself; 1 for the others)
   double blur_scale;
   /// FeatureParams::robust when it is "auto", and robust_engage when it is -1 (measured: Tukey's
-  /// weights near the goal settle hs_synth, whose cells' law jitters there; none for the others)
+  /// weights near the goal settle hs_synth, whose cells' law jitters there; Huber's far from the goal
+  /// keep hog's law from turning away from it; none for the others)
   const char* robust;
   double robust_engage;
+  /// FeatureParams::robust_release when it is -1 and robust "auto" (measured: hog's Huber weights
+  /// far from the goal only)
+  double robust_release;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -196,6 +200,15 @@ struct FeatureParams
   /// throughout, 298 from 0.1 %). An occluder needs them from the start (1). -1 (default): the registry's
   /// robust_engage for the feature (1e-3 for hs_synth, 1 for the others). Range -1 or (0, 1].
   double robust_engage = -1.0;
+  /// The weights stop once the weighted cost has fallen to this fraction of the first frame's since
+  /// setDesired (and from then on), and a loop that goes on with a finer grid after a stall
+  /// (stallRegrid) goes on without them: far from the goal a few cells that see other content (at
+  /// 0.6x scale, or tilted away) can turn the law away from the goal, and near it the unweighted
+  /// cost is the one whose minimum is the goal's. 0: never (an occluder needs the weights to the
+  /// end). -1 (default): the registry's robust_release for the feature when robust is "auto" (0.01
+  /// for hog, with Huber's weights from the start: the default study's largest step 70 -> 90 %;
+  /// 0 for the others), 0 when robust is set. Range -1 or [0, 1), below the effective robust_engage.
+  double robust_release = -1.0;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
@@ -215,6 +228,9 @@ struct FeatureParams
   double effectiveRobustC() const;
   /// robust_engage, or the registry's robust_engage for the feature when it is -1.
   double effectiveRobustEngage() const;
+  /// robust_release, or when it is -1 the registry's robust_release for the feature if robust is
+  /// "auto" (0 otherwise).
+  double effectiveRobustRelease() const;
 };
 
 /// The robust scale's floor, as a fraction of the median distance (robustCellWeights): when the

@@ -33,6 +33,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.robust = required<std::string>(pnh, "robust");
   f.robust_c = required<double>(pnh, "robust_c");
   f.robust_engage = required<double>(pnh, "robust_engage");
+  f.robust_release = required<double>(pnh, "robust_release");
   f.stall_regrid = required<int>(pnh, "stall_regrid");
   f.blur_scale = required<double>(pnh, "blur_scale");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");

@@ -59,6 +59,7 @@ struct Options
   std::string robust = FeatureParams().robust;              // FeatureParams::robust (histogram features)
   double robust_c = -1.0;                                   // FeatureParams::robust_c (-1: the estimator's usual)
   double robust_engage = FeatureParams().robust_engage;     // FeatureParams::robust_engage
+  double robust_release = FeatureParams().robust_release;   // FeatureParams::robust_release
   double occlusion = 0.0;                                   // occluder's share of the image area (0: none)
   std::string occluder_texture;                             // its texture (data/textures/astronaut.png)
   cv::Mat occluder;                                         // ... loaded, CV_32FC3
@@ -138,10 +139,12 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --hue-origin DEG     hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;
                        -1: the desired image's least populated hue; 0: the paper's) (0)
   --robust none|tukey|huber|auto  robust weights of the cells (FeatureParams::robust; histogram features;
-                       auto: the feature's, tukey for hs_synth) (auto)
+                       auto: the feature's, tukey for hs_synth, huber for hog) (auto)
   --robust-c C         the M-estimator's constant (FeatureParams::robust_c; -1: 4.685 for tukey, 1.345 for huber) (-1)
   --robust-engage F    the weights apply once the weighted cost is below F x the first frame's
                        (FeatureParams::robust_engage; 1: from the start; -1: the feature's, 1e-3 for hs_synth) (-1)
+  --robust-release F   ... and stop once it is below F x the first frame's, and after a stall's regrid
+                       (FeatureParams::robust_release; 0: never; -1: the feature's with auto, 0.01 for hog) (-1)
   --occlusion F        a static textured box over F of every current image's area, where each run's draw puts
                        it (not in the desired image) (0: none)
   --occluder-texture FILE  its texture (data/textures/astronaut.png)
@@ -389,6 +392,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
     fp.robust = o.robust;
     fp.robust_c = o.robust_c;
     fp.robust_engage = o.robust_engage;
+    fp.robust_release = o.robust_release;
   }
   fp.hs_synth_dark = o.hs_synth_dark;
   fp.hs_synth_hue_fade = o.hue_fade;
@@ -687,6 +691,8 @@ int main(int argc, char** argv)
         o.hue_origin = num(next(), "--hue-origin");
       else if (a == "--robust")
         o.robust = next();
+      else if (a == "--robust-release")
+        o.robust_release = num(next(), "--robust-release");
       else if (a == "--robust-c")
         o.robust_c = num(next(), "--robust-c");
       else if (a == "--robust-engage")

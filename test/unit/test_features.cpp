@@ -780,6 +780,16 @@ TEST(Robust, BadNamesAndConstantsAreRefused)
   EXPECT_NO_THROW(p.validate());
   p.robust_c = 0.0;
   EXPECT_THROW(p.validate(), std::invalid_argument);
+  p.robust_c = -1.0;
+  for (double bad : {1.0, -0.5, 2.0})
+  {
+    p.robust_release = bad;
+    EXPECT_THROW(p.validate(), std::invalid_argument) << bad;
+  }
+  p.robust_release = 0.01;
+  EXPECT_NO_THROW(p.validate());
+  p.robust_engage = 1e-3;  // the weights would stop before they start
+  EXPECT_THROW(p.validate(), std::invalid_argument);
   FeatureParams q = paramsFor("photometric");
   q.robust = "tukey";
   try
@@ -862,17 +872,62 @@ TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
   }
 }
 
+// The robust weights' runs: the desired image, a frame 20 mm / 3 deg from it and one 0.4 mm from it.
+static void renderFarAndNear(const CameraIntrinsics& cam, int type, cv::Mat& desired, cv::Mat& far, cv::Mat& near)
+{
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  r.render(s, cam, hbvs_test::desiredPose(), type, desired);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.02, -0.01, 0.02, 2 * kDeg, -1 * kDeg, 3 * kDeg), type, far);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.0003, 0, 0.0003, 0, 0, 0), type, near);
+}
+
+// FeatureParams::robust_release: hog's default weights (Huber's, from the first frame) stop once the
+// weighted cost has fallen to 1 % of the first frame's, for the rest of the run; restart() starts over,
+// a regrid after a stall goes on without them, and weights set by hand (robust: tukey, an occluder's)
+// do not stop.
+TEST(Robust, HogsWeightsStopOnceTheCostHasFallen)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  cv::Mat desired, far, near;
+  renderFarAndNear(cam, CV_8UC1, desired, far, near);
+  const FeatureParams p = paramsFor("hog");  // robust auto: the registry's
+  ASSERT_EQ(p.effectiveRobust(), "huber");
+  EXPECT_DOUBLE_EQ(p.effectiveRobustEngage(), 1.0);
+  EXPECT_DOUBLE_EQ(p.effectiveRobustRelease(), 0.01);
+  auto f = Feature::create(p, cam);
+  f->setDesired(desired);
+  FeatureResult res;
+  f->compute(far, res);
+  EXPECT_EQ(res.weights.size(), res.error.size());  // weighted from the first frame
+  const double first = res.cost;
+  f->compute(near, res);
+  ASSERT_LT(res.cost, 0.01 * first);
+  EXPECT_EQ(res.weights.size(), 0);  // released ...
+  f->compute(far, res);
+  EXPECT_EQ(res.weights.size(), 0);  // ... for the rest of the run
+  f->restart();
+  f->compute(far, res);
+  EXPECT_EQ(res.weights.size(), res.error.size());  // a new run starts weighted
+  EXPECT_EQ(stallRegrid(p).effectiveRobust(), "none");
+  EXPECT_EQ(stallRegrid(paramsFor("hs_synth")).effectiveRobust(), "tukey");  // no release: kept
+  FeatureParams q = p;
+  q.robust = "tukey";  // set by hand: to the end
+  EXPECT_DOUBLE_EQ(q.effectiveRobustRelease(), 0.0);
+  auto g = Feature::create(q, cam);
+  g->setDesired(desired);
+  g->compute(far, res);
+  g->compute(near, res);
+  EXPECT_EQ(res.weights.size(), res.error.size());
+}
+
 // FeatureParams::robust_engage: the weights apply once the weighted cost has fallen to that fraction
 // of the run's first, and from then on; restart() (a new run towards the same goal) starts over.
 TEST(Robust, EngageOnceTheCostHasFallenAndStartOverOnRestart)
 {
   const CameraIntrinsics cam = hbvs_test::camera();
-  const Scene s = hbvs_test::planeScene();
-  Renderer r;
   cv::Mat desired, far, near;
-  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
-  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.02, -0.01, 0.02, 2 * kDeg, -1 * kDeg, 3 * kDeg), CV_8UC3, far);
-  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.0003, 0, 0.0003, 0, 0, 0), CV_8UC3, near);
+  renderFarAndNear(cam, CV_8UC3, desired, far, near);
   FeatureParams p = paramsFor("hs_synth");
   p.robust = "auto";  // the registry's: Tukey's from 1e-3 of the first cost
   auto f = Feature::create(p, cam);

@@ -60,6 +60,15 @@ void FeatureParams::validate() const
     requireAbove("robust_c", robust_c, 0.0, 100.0);
   if (robust_engage != -1.0)
     requireAbove("robust_engage", robust_engage, 0.0, 1.0);
+  if (robust_release != -1.0)
+  {
+    if (!(robust_release >= 0.0 && robust_release < 1.0))
+      throw std::invalid_argument("robust_release = " + std::to_string(robust_release) +
+                                  ": valid -1 (the feature's) or [0, 1) (0: the weights to the end)");
+    require(robust_release == 0.0 || robust_release < effectiveRobustEngage(),
+            "robust_release = " + std::to_string(robust_release) + " must be below robust_engage (" +
+                std::to_string(effectiveRobustEngage()) + "): the weights would stop before they start");
+  }
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
   if (pyramid_level >= 0)
@@ -190,6 +199,8 @@ FeatureParams stallRegrid(const FeatureParams& params)
   ++p.grid_rows;
   ++p.grid_cols;
   p.stall_regrid = 0;
+  if (params.effectiveRobustRelease() > 0.0)
+    p.robust = "none";  // the run is past the weights' part of it (FeatureParams::robust_release)
   return p;
 }
 
@@ -213,6 +224,13 @@ double FeatureParams::effectiveRobustC() const
 double FeatureParams::effectiveRobustEngage() const
 {
   return robust_engage < 0.0 ? featureInfo(type).robust_engage : robust_engage;
+}
+
+double FeatureParams::effectiveRobustRelease() const
+{
+  if (robust_release >= 0.0)
+    return robust_release;
+  return robust == "auto" ? featureInfo(type).robust_release : 0.0;
 }
 
 double FeatureParams::effectiveBlur() const

@@ -222,6 +222,7 @@ public:
     valid_.assign(n, 0);
     robust_ = robustType(params_.effectiveRobust());
     robust_engage_ = params_.effectiveRobustEngage();
+    robust_release_ = params_.effectiveRobustRelease();
     robust_c_ = params_.effectiveRobustC();
     dist_.assign(n, 0.0);
     sens_.assign(n, 0.0);
@@ -291,6 +292,7 @@ public:
   {
     first_cost_ = -1.0;  // FeatureParams::robust_engage starts over
     engaged_ = false;
+    released_ = false;
   }
 
   void compute(const cv::Mat& image, FeatureResult& out) override
@@ -480,10 +482,16 @@ private:
   /// from the cell's own terms (no pass over the bins). A cell that sees something the desired
   /// image does not (an occluder) is not explained by any motion; a cell with more texture is.
   /// Returns whether the weights apply (FeatureParams::robust_engage): the weighted cost has fallen
-  /// to robust_engage x the first frame's since setDesired (and then stays engaged); otherwise out
+  /// to robust_engage x the first frame's since setDesired (and then stays engaged) and not yet to
+  /// robust_release x it (FeatureParams::robust_release; then they stop for the run); otherwise out
   /// is left unweighted (out.weights empty).
   bool weigh(FeatureResult& out)
   {
+    if (released_)
+    {
+      out.weights.resize(0);
+      return false;
+    }
     const int n = size();
     double* w = w_.data();
     for (int k = 0; k < n; ++k)
@@ -514,7 +522,9 @@ private:
       first_cost_ = cost;
     if (!engaged_ && (robust_engage_ >= 1.0 || cost <= robust_engage_ * first_cost_))
       engaged_ = true;
-    if (!engaged_)
+    if (robust_release_ > 0.0 && cost <= robust_release_ * first_cost_)
+      released_ = true;  // FeatureParams::robust_release: from here on, unweighted
+    if (!engaged_ || released_)
     {
       out.weights.resize(0);
       return false;
@@ -893,6 +903,8 @@ private:
   double robust_engage_ = 1.0;  // FeatureParams::effectiveRobustEngage
   double robust_c_ = 4.685;     // FeatureParams::effectiveRobustC
   double first_cost_ = -1.0;    // robust: the weighted cost of the first frame since setDesired
+  double robust_release_ = 0.0; // FeatureParams::effectiveRobustRelease
+  bool released_ = false;       // robust: the weights have stopped (FeatureParams::robust_release)
   bool engaged_ = false;        // robust: the weights apply (FeatureParams::robust_engage)
   std::vector<double> dist_, sorted_, sens_, w_;  // robust: the cells' distances, and robustCellWeights' scratch
   std::vector<double> lstar_;   // desired_bins, near_bins: per cell, d sqrt(p*)/dr (bins x 6, row-major)
