@@ -116,6 +116,8 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--near-linear -1").find("near_linear"), std::string::npos);
   EXPECT_NE(run("--robust cauchy").find("robust = cauchy"), std::string::npos);
   EXPECT_NE(run("--robust-engage 2").find("robust_engage"), std::string::npos);
+  EXPECT_NE(run("--robust-release 1").find("robust_release"), std::string::npos);
+  EXPECT_NE(run("--robust-release 0.01 --robust-engage 0.001").find("below robust_engage"), std::string::npos);
   EXPECT_NE(run("--occlusion 1.5").find("--occlusion"), std::string::npos);
   EXPECT_NE(run("--occlusion 0.1 --occluder-texture /nonexistent.png").find("cannot read"), std::string::npos);
 }
