@@ -62,12 +62,10 @@ void FeatureParams::validate() const
     requireAbove("robust_engage", robust_engage, 0.0, 1.0);
   if (robust_release != -1.0)
   {
-    if (!(robust_release >= 0.0 && robust_release < 1.0))
-      throw std::invalid_argument("robust_release = " + std::to_string(robust_release) +
-                                  ": valid -1 (the feature's) or [0, 1) (0: the weights to the end)");
-    require(robust_release == 0.0 || robust_release < effectiveRobustEngage(),
-            "robust_release = " + std::to_string(robust_release) + " must be below robust_engage (" +
-                std::to_string(effectiveRobustEngage()) + "): the weights would stop before they start");
+    requireRange("robust_release", robust_release, 0.0, 1.0, "(-1: the feature's; 0: the weights to the end)");
+    if (robust_release > 0.0 && !(robust_release < effectiveRobustEngage()))
+      throw std::invalid_argument("robust_release = " + showNumber(robust_release) + " must be below robust_engage (" +
+                                  showNumber(effectiveRobustEngage()) + "): the weights would stop before they start");
   }
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
