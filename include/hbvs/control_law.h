@@ -212,6 +212,14 @@ struct ConvergenceParams
   /// the goal under the camera's own noise, so there the ratio is ~1 (0.5-1.8 in the default study
   /// with 0.5 gray levels), while photometric's far minima under that noise read 6x. Range [0, 1e6].
   double noise_floor_factor = 3.0;
+  /// ... and a noise-limited run is converged only where that noise lets the cost tell the goal: the
+  /// goal's apparent offset under it (GoalFloorScratch::offset_linear / offset_angular: the step to
+  /// the goal that the goal itself gives under the camera's noise, formed with the floor) within
+  /// noise_offset_factor x goal_linear / goal_angular. Beyond it the verdict is Stalled with that
+  /// reason: the noise moves the cost's minimum farther than the tolerance, so a settled run there is
+  /// anywhere within that offset (hog at the 20 deg view with 0.5 gray levels: offsets 1.02-1.16 mm,
+  /// runs called converged up to 1.63 mm away). 0: off. Range [0, 1e3].
+  double noise_offset_factor = 1.0;
   /// The camera's noise [gray levels], when known; -1 (default): measured on frames of the still
   /// camera (the node's idle frames before a start, the in-process loop's first pose; see
   /// GoalFloorScratch::still_noise). Range -1 or [0, 255].
@@ -289,7 +297,11 @@ public:
   /// (the goal's floor under the desired image's own light: rounding and noise, no light change, so
   /// a start whose residual is a change of light or a far view is never a start at the goal) and the
   /// residual is within floor_factor x `floor_residual`; else the stall stands.
-  ServoOutcome confirmFloor(double floor_residual, double start_floor = 0.0);
+  /// A noise-limited verdict (noise_limited) also needs `offset_linear` [m] and `offset_angular`
+  /// [rad], the goal's apparent offset under the noise (the floor's probes' step), within
+  /// noise_offset_factor x the goal's tolerance; else it is Stalled.
+  ServoOutcome confirmFloor(double floor_residual, double start_floor = 0.0, double offset_linear = 0.0,
+                            double offset_angular = 0.0);
   /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0, or a stall
   /// that only the relative residual made, with the step at the goal (start_floor_factor > 0).
   bool wantsFloor() const
@@ -313,6 +325,10 @@ public:
   void setNoiseTwist(double noise, double linear, double angular, double step_linear, double step_angular);
   /// Whether the run is noise-limited (setNoiseTwist).
   bool noiseLimited() const { return noise_limited_; }
+  /// The last verdict is Stalled because the camera's noise hides the goal (noise_offset_factor):
+  /// not a false minimum of the grid's cost, so a loop does not go on with a finer grid
+  /// (stall_regrid), whose own probe would only say less.
+  bool noiseHidden() const { return noise_hidden_; }
   /// The factor of the law's gain for the next iteration: goal_gain while the window's step says the
   /// goal, else 1.
   double gainFactor() const { return step_at_goal_ ? params_.goal_gain : 1.0; }
@@ -333,6 +349,7 @@ private:
   ServoOutcome outcome_ = ServoOutcome::Running;
   bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
   bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
+  bool noise_hidden_ = false;   // noise_offset_factor's Stalled
   bool step_at_goal_ = false;                             // the last update's window step says the goal (goal_gain)
   int noise_age_ = 64;                                    // updates since the last setNoiseTwist
   int limited_frames_ = 0;                                // consecutive updates noise-limited

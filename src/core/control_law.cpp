@@ -242,6 +242,7 @@ void ConvergenceParams::validate() const
   requireRange("noise_settle", noise_settle, 0.0, 1e3, "(0: the settled velocity alone)");
   requireAbove("noise_min", noise_min, 0.0, 255.0, "gray levels");
   requireRange("noise_floor_factor", noise_floor_factor, 0.0, 1e6);
+  requireRange("noise_offset_factor", noise_offset_factor, 0.0, 1e3, "(0: off)");
   if (camera_noise != -1.0)
     requireRange("camera_noise", camera_noise, 0.0, 255.0, "gray levels (-1: measured on still frames)");
   requireAbove("goal_gain", goal_gain, 0.0, 1.0, "(1: the law's gain throughout)");
@@ -289,7 +290,7 @@ void ConvergenceMonitor::reset()
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
-  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = false;
+  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = noise_hidden_ = false;
   noise_age_ = 64;  // at least a window: measure at the first chance
   noise_linear_ = noise_angular_ = 0.0;
   limited_frames_ = 0;
@@ -301,7 +302,7 @@ void ConvergenceMonitor::reset()
 ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask)
 {
   reason_[0] = '\0';
-  floor_decides_ = false;
+  floor_decides_ = noise_hidden_ = false;
   const int cells = static_cast<int>(r.error.size());
   if (cells == 0 || r.valid_cells < params_.min_valid_fraction * cells)
   {
@@ -426,12 +427,30 @@ void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angul
   noise_angular_ = noise_limited_ ? params_.noise_settle * angular : 0.0;
 }
 
-ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double start_floor)
+ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double start_floor, double offset_linear,
+                                              double offset_angular)
 {
   if (!wantsFloor())
     return outcome_;
   floor_ratio_ = floor_residual > 0.0 ? mean_residual_ / floor_residual
                                       : (mean_residual_ > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
+  // noise_offset_factor: under this noise the cost's minimum is somewhere within the goal's apparent
+  // offset; a settled run cannot be told from the goal any closer than that
+  const double f = params_.noise_offset_factor;
+  const bool blurred = noise_limited_ && f > 0.0 &&
+                       (offset_linear > f * params_.goal_linear || offset_angular > f * params_.goal_angular);
+  if (blurred && (outcome_ == ServoOutcome::Converged || floor_decides_))
+  {
+    floor_decides_ = false;
+    noise_hidden_ = true;
+    std::snprintf(reason_, sizeof(reason_),
+                  "the motion settled where the camera's noise hides the goal: under it the goal itself says "
+                  "%.3g mm and %.3g deg to go (the goal needs <= %.3g mm, %.3g deg), so the servo may be anywhere "
+                  "within that",
+                  1e3 * offset_linear, offset_angular * 180.0 / M_PI, 1e3 * f * params_.goal_linear,
+                  f * params_.goal_angular * 180.0 / M_PI);
+    return outcome_ = ServoOutcome::Stalled;
+  }
   if (outcome_ == ServoOutcome::Stalled)
   {
     // floor_decides_: a start at the goal (start_floor_factor), or a noise-limited run (noise_settle),

@@ -105,7 +105,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     if (res.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here
     camera.step(v, params.dt);
-    if (res.outcome == ServoOutcome::Stalled && !regridded && active->params().effectiveStallRegrid())
+    if (res.outcome == ServoOutcome::Stalled && !monitor.noiseHidden() && !regridded &&
+        active->params().effectiveStallRegrid())
     {
       regridded = Feature::create(stallRegrid(active->params()), cam);
       regridded->setDesired(desired_img);

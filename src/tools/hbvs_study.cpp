@@ -81,6 +81,7 @@ struct Options
   double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
   double noise_floor_factor = ConvergenceParams().noise_floor_factor;
+  double noise_offset_factor = ConvergenceParams().noise_offset_factor;
   double goal_gain = ConvergenceParams().goal_gain;    // ConvergenceParams::goal_gain
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
@@ -196,6 +197,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        that noise commands at the goal, and the goal's floor under it judges the residual
                        (ConvergenceParams::noise_settle, noise_min; F 0: off) (0.25, 0.2)
   --noise-floor-factor F  ... within F x that floor (ConvergenceParams::noise_floor_factor) (3)
+  --noise-offset-factor F  ... and converged only where the goal's apparent offset under that noise is within
+                       F x the tolerance (ConvergenceParams::noise_offset_factor; 0: off) (1)
   --goal-gain F        the law's gain x F while the window's step says the goal
                        (ConvergenceParams::goal_gain; 1: off) (1)
   --desired-frames N   the desired image is the mean of N frames of the still camera at the goal (its
@@ -436,6 +439,7 @@ ConvergenceParams ruleParams(const Options& o)
   rule.noise_min = o.noise_min;
   rule.camera_noise = o.camera_noise;
   rule.noise_floor_factor = o.noise_floor_factor;
+  rule.noise_offset_factor = o.noise_offset_factor;
   rule.goal_gain = o.goal_gain;
   return rule;
 }
@@ -741,6 +745,8 @@ int main(int argc, char** argv)
         o.noise_min = num(next(), "--noise-min");
       else if (a == "--camera-noise")
         o.camera_noise = num(next(), "--camera-noise");
+      else if (a == "--noise-offset-factor")
+        o.noise_offset_factor = num(next(), "--noise-offset-factor");
       else if (a == "--noise-floor-factor")
         o.noise_floor_factor = num(next(), "--noise-floor-factor");
       else if (a == "--goal-gain")

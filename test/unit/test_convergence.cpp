@@ -234,7 +234,7 @@ TEST(Convergence, TheGoalsFloorOverturnsAConvergedVerdictFarAboveIt)
         o = m.update(r, Twist::Zero(), kAll6);
       ASSERT_EQ(o, ServoOutcome::Converged);
       EXPECT_EQ(m.wantsFloor(), factor > 0.0);
-      o = m.confirmFloor(floor);
+      o = m.confirmFloor(floor, 0.0, 5e-3, 0.01);  // a probe's offset judges noise-limited runs only
       const bool overturned = factor > 0.0 && floor < r.residual;  // 10x above it: a local minimum
       EXPECT_EQ(o, overturned ? ServoOutcome::Stalled : ServoOutcome::Converged) << factor << " " << floor;
       EXPECT_EQ(m.outcome(), o);
@@ -485,6 +485,33 @@ TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
       ASSERT_EQ(o, ServoOutcome::Stalled) << "the relative residual alone cannot say the goal";
       ASSERT_TRUE(m.wantsFloor());
       ConvergenceMonitor at_floor = m;
+      // noise_offset_factor: where the goal itself, under that noise, says more than the tolerance to
+      // go, the cost cannot tell the goal: stalled, and why; within it (or with the factor 0) converged
+      for (const double factor : {0.0, 1.0})
+        for (const double fraction : {0.9, 1.2})
+          for (const bool angular : {false, true})
+          {
+            ConvergenceParams q = p;
+            q.noise_offset_factor = factor;
+            ConvergenceMonitor mm(q);
+            for (int k = 0; k < 4 * w && mm.outcome() == ServoOutcome::Running; ++k)
+            {
+              mm.update(r, jitter(k), kAll6);
+              if (mm.wantsNoise())
+                mm.setNoiseTwist(noise, 4e-3, 4e-2, 1e-4, 1e-4);
+            }
+            ASSERT_EQ(mm.outcome(), ServoOutcome::Stalled);
+            const double lin = angular ? 0.0 : fraction * q.goal_linear;
+            const double ang = angular ? fraction * q.goal_angular : 0.0;
+            const bool hidden = factor > 0.0 && fraction > 1.0;
+            EXPECT_EQ(mm.confirmFloor(r.residual, 0.0, lin, ang), hidden ? ServoOutcome::Stalled : ServoOutcome::Converged)
+                << "factor " << factor << " offset " << lin << " m " << ang << " rad";
+            if (hidden)
+            {
+              EXPECT_NE(std::string(mm.reason()).find("noise hides the goal"), std::string::npos) << mm.reason();
+            }
+            EXPECT_EQ(mm.noiseHidden(), hidden) << "not a false minimum: no regrid";
+          }
       EXPECT_EQ(at_floor.confirmFloor(r.residual), ServoOutcome::Converged) << "at the floor under this noise";
       EXPECT_EQ(m.confirmFloor(1e-3 * r.residual), ServoOutcome::Stalled) << "1000x the floor: a local minimum";
     }
