@@ -92,6 +92,8 @@ start_floor_factor: 100.0 # a run whose first residual was within this x that fl
                          # cannot fall to max_relative_residual of its start, so the floor decides (0: off)
 start_linear: 0.004      # ... and whose first step to the goal (as goal_linear's) said at most this [m] ...
 start_angular: 0.01745   # ... and this [rad] (1 deg): a far start is never a start at the goal
+at_floor_factor: 2.0     # a settled run whose step says the goal and whose residual fell >= 1000x to within this x the
+                         # goal's own floor, under the desired image's light with a quiet camera, is converged (0: off)
 noise_settle: 0.25       # a camera with noise (>= noise_min, measured on still frames: camera_noise) is
                          # settled within this x the twist its noise commands at the goal, and the floor judges its
                          # residual (0: off, the converged_linear / converged_angular velocity alone)

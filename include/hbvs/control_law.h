@@ -193,6 +193,18 @@ struct ConvergenceParams
   /// 27 deg). Twice the near-goal law's start (ControlParams::near_linear, near_angular). Ranges (0, 10].
   double start_linear = 4e-3;
   double start_angular = 1.0 * M_PI / 180.0;
+  /// A settled run whose step says the goal and whose residual fell by at least kAtFloorFall of its
+  /// start but not to max_relative_residual (a start a few millimetres away: its residual cannot
+  /// fall 1e4x, the goal's floor is ~1e-4 of it) is converged when that residual is within
+  /// at_floor_factor x the goal's floor, the light is the desired image's (a light gain within
+  /// kSameLight of 1: under another light the 8-bit rounding moves the cost's minimum itself within
+  /// the floor), the camera is quiet (noise measured below noise_min) and the goal's apparent offset
+  /// (the floor's probes' step, GoalFloorScratch::offset_*) is within goal_linear / goal_angular. At
+  /// the goal the ratio is 1.0-1.6 (hs's stalls at the goal in the default study, offsets 0.12 mm /
+  /// 0.065 deg); a minimum of intensity on coffee.png 1.2 mm / 0.42 deg away is at 0.32x the floor,
+  /// but its floor's offset says 2.0 mm / 1.08 deg: where the cost is that flat the floor cannot tell
+  /// the goal. 0: off (such a run is stalled). Range [0, 1e3].
+  double at_floor_factor = 2.0;
   /// A camera with noise keeps commanding a twist at the goal: the law's response to the noise
   /// (0.5 gray levels at the default study's 200x150 px and gain 10: up to 5 mm/s and 0.09 rad/s
   /// for hs), never under settled_linear / settled_angular. Where the window's step says the goal but
@@ -260,6 +272,11 @@ double unexplainedFraction(const FeatureResult& r, const DofMask& mask);
 /// The part of the goal's tolerance that the camera's noise alone may move the rule's step by for a
 /// run to be noise-limited (ConvergenceMonitor::setNoiseTwist).
 constexpr double kNoiseStepFraction = 2.0 / 3.0;
+/// ConvergenceParams::at_floor_factor: the fall of the residual (of its start) that a run at the
+/// goal's floor needs (from a start a few millimetres away it falls 3000-10000x to that floor).
+constexpr double kAtFloorFall = 1e-3;
+/// ... and how close to 1 the light gain must be: the desired image's own light.
+constexpr double kSameLight = 0.02;
 
 class ConvergenceMonitor
 {
@@ -300,14 +317,17 @@ public:
   /// A noise-limited verdict (noise_limited) also needs `offset_linear` [m] and `offset_angular`
   /// [rad], the goal's apparent offset under the noise (the floor's probes' step), within
   /// noise_offset_factor x the goal's tolerance; else it is Stalled.
+  /// `light_gain` (lightGain of the images) and `camera_noise` (measured on still frames, -1 unknown)
+  /// let a run at the goal's floor be converged (at_floor_factor): 0 / -1 say nothing of them.
   ServoOutcome confirmFloor(double floor_residual, double start_floor = 0.0, double offset_linear = 0.0,
-                            double offset_angular = 0.0);
+                            double offset_angular = 0.0, double light_gain = 0.0, double camera_noise = -1.0);
   /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0, or a stall
   /// that only the relative residual made, with the step at the goal (start_floor_factor > 0).
   bool wantsFloor() const
   {
     return params_.floor_factor > 0.0 &&
-           (outcome_ == ServoOutcome::Converged || (floor_decides_ && (params_.start_floor_factor > 0.0 || noise_limited_)));
+           (outcome_ == ServoOutcome::Converged || (floor_decides_ && (params_.start_floor_factor > 0.0 || noise_limited_ ||
+                                                                params_.at_floor_factor > 0.0)));
   }
   /// Whether the loop should measure the twist the camera's noise commands at the goal
   /// (noise_settle): the window is full, its step says the goal, the motion has not settled, and the

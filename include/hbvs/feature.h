@@ -366,6 +366,7 @@ struct GoalFloorScratch
   /// the cost's minimum, to first order (the perturbation's step), for one draw: at full light near
   /// where runs end, under falling light up to 12x more (docs/results.md). Reported, not judged.
   double offset_linear = 0.0, offset_angular = 0.0;
+  double gain = 1.0;  ///< the light gain (lightGain) of goalFloor's last floor
 };
 
 /// The global illumination gain of `current` against `desired`: the ratio of their mean values.

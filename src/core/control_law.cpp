@@ -243,6 +243,7 @@ void ConvergenceParams::validate() const
   requireAbove("noise_min", noise_min, 0.0, 255.0, "gray levels");
   requireRange("noise_floor_factor", noise_floor_factor, 0.0, 1e6);
   requireRange("noise_offset_factor", noise_offset_factor, 0.0, 1e3, "(0: off)");
+  requireRange("at_floor_factor", at_floor_factor, 0.0, 1e3, "(0: off)");
   if (camera_noise != -1.0)
     requireRange("camera_noise", camera_noise, 0.0, 255.0, "gray levels (-1: measured on still frames)");
   requireAbove("goal_gain", goal_gain, 0.0, 1.0, "(1: the law's gain throughout)");
@@ -428,7 +429,7 @@ void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angul
 }
 
 ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double start_floor, double offset_linear,
-                                              double offset_angular)
+                                              double offset_angular, double light_gain, double camera_noise)
 {
   if (!wantsFloor())
     return outcome_;
@@ -458,8 +459,14 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double star
     floor_decides_ = false;
     const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * start_floor &&
                                start_linear_ <= params_.start_linear && start_angular_ <= params_.start_angular;
+    // at_floor_factor: the residual fell to the goal's own floor, under the desired image's light,
+    // with a quiet camera: where the cost can tell, that is the goal
+    const bool at_floor = params_.at_floor_factor > 0.0 && !noise_limited_ && relative_ <= kAtFloorFall &&
+                          std::abs(light_gain - 1.0) <= kSameLight && camera_noise >= 0.0 &&
+                          camera_noise < params_.noise_min && floor_ratio_ <= params_.at_floor_factor &&
+                          offset_linear <= params_.goal_linear && offset_angular <= params_.goal_angular;
     if ((start_at_goal && floor_ratio_ <= params_.floor_factor) ||
-        (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor))
+        (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor) || at_floor)
     {
       reason_[0] = '\0';
       outcome_ = ServoOutcome::Converged;

@@ -82,6 +82,7 @@ struct Options
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
   double noise_floor_factor = ConvergenceParams().noise_floor_factor;
   double noise_offset_factor = ConvergenceParams().noise_offset_factor;
+  double at_floor_factor = ConvergenceParams().at_floor_factor;
   double goal_gain = ConvergenceParams().goal_gain;    // ConvergenceParams::goal_gain
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
@@ -192,6 +193,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        residual's fall, decides (ConvergenceParams::start_floor_factor; 0: off) (100)
   --start-linear M --start-angular DEG  ... when its first step to the goal also said at most M [m] and DEG
                        (ConvergenceParams::start_linear, start_angular) (0.004, 1)
+  --at-floor-factor F  a settled run at the goal's step whose residual fell >= 1000x is converged within F x the
+                       goal's floor, under the desired image's light and a quiet camera
+                       (ConvergenceParams::at_floor_factor; 0: off) (2)
   --noise-settle F --noise-min N  with a camera noise of at least N gray levels (measured on the still
                        frames of the start), settled also means a window mean twist within F x the twist
                        that noise commands at the goal, and the goal's floor under it judges the residual
@@ -440,6 +444,7 @@ ConvergenceParams ruleParams(const Options& o)
   rule.camera_noise = o.camera_noise;
   rule.noise_floor_factor = o.noise_floor_factor;
   rule.noise_offset_factor = o.noise_offset_factor;
+  rule.at_floor_factor = o.at_floor_factor;
   rule.goal_gain = o.goal_gain;
   return rule;
 }
@@ -745,6 +750,8 @@ int main(int argc, char** argv)
         o.noise_min = num(next(), "--noise-min");
       else if (a == "--camera-noise")
         o.camera_noise = num(next(), "--camera-noise");
+      else if (a == "--at-floor-factor")
+        o.at_floor_factor = num(next(), "--at-floor-factor");
       else if (a == "--noise-offset-factor")
         o.noise_offset_factor = num(next(), "--noise-offset-factor");
       else if (a == "--noise-floor-factor")

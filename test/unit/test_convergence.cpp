@@ -69,6 +69,17 @@ ServoOutcome feedNoise(ConvergenceMonitor& m, const Eigen::MatrixXd& L, bool err
   }
   return o;
 }
+/// A moving first frame at `start`, then still frames at `r` until a verdict (two windows at most).
+ServoOutcome settleAt(ConvergenceMonitor& m, const FeatureResult& start, const FeatureResult& r)
+{
+  Twist v0 = Twist::Zero();
+  v0[2] = 0.01;
+  m.update(start, v0, kAll6);
+  ServoOutcome o = ServoOutcome::Running;
+  for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+    o = m.update(r, Twist::Zero(), kAll6);
+  return o;
+}
 }  // namespace
 
 TEST(Convergence, ResidualFallenFarBelowItsStartConverges)
@@ -226,12 +237,7 @@ TEST(Convergence, TheGoalsFloorOverturnsAConvergedVerdictFarAboveIt)
       ConvergenceParams p;
       p.floor_factor = factor;
       ConvergenceMonitor m(p);
-      Twist v0 = Twist::Zero();
-      v0[2] = 0.01;
-      m.update(start, v0, kAll6);
-      ServoOutcome o = ServoOutcome::Running;
-      for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
-        o = m.update(r, Twist::Zero(), kAll6);
+      ServoOutcome o = settleAt(m, start, r);
       ASSERT_EQ(o, ServoOutcome::Converged);
       EXPECT_EQ(m.wantsFloor(), factor > 0.0);
       o = m.confirmFloor(floor, 0.0, 5e-3, 0.01);  // a probe's offset judges noise-limited runs only
@@ -405,6 +411,7 @@ TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
     {
       ConvergenceParams p;
       p.start_floor_factor = start_factor;
+      p.at_floor_factor = 0.0;  // a run at the floor after a fall: its own test below
       ConvergenceMonitor m(p);
       ServoOutcome o = ServoOutcome::Running;
       for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
@@ -435,6 +442,53 @@ TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
     o = m.update(far, Twist::Zero(), kAll6);
   EXPECT_EQ(o, ServoOutcome::Stalled);
   EXPECT_FALSE(m.wantsFloor());
+}
+
+TEST(Convergence, ARunThatFellToTheGoalsFloorUnderItsLightIsConverged)
+{
+  // ConvergenceParams::at_floor_factor: a run whose residual fell 3600x (not the 1e4x of
+  // max_relative_residual: from a start a few millimetres away the goal's floor is above that) and
+  // settled where the step says the goal is stalled by the relative residual; the floor then decides:
+  // converged within at_floor_factor x it, under the desired image's light (gain within kSameLight
+  // of 1), with a quiet camera (noise measured, below noise_min) and the goal's own offset (the
+  // floor's step) within the tolerance. Otherwise the stall stands, and a residual that fell less
+  // than kAtFloorFall is never put to it.
+  const Eigen::MatrixXd L = randomL(8);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  struct Case
+  {
+    double start_scale, factor, ratio, gain, noise, offset;  // offset: the floor's step, x the tolerance
+    bool converged;
+  };
+  const Case cases[] = {
+      {60.0, 2.0, 1.5, 1.0, 0.0, 0.1, true},     // fell 3600x to 1.5x the floor: the goal
+      {60.0, 2.0, 1.5, 1.01, 0.1, 0.9, true},    // a light within 2 %, a camera noise below noise_min
+      {60.0, 0.0, 1.5, 1.0, 0.0, 0.1, false},    // off
+      {60.0, 2.0, 3.0, 1.0, 0.0, 0.1, false},    // 3x the floor
+      {60.0, 2.0, 1.5, 0.9, 0.0, 0.1, false},    // another light: its rounding moves the minimum within the floor
+      {60.0, 2.0, 1.5, 0.0, 0.0, 0.1, false},    // light unknown
+      {60.0, 2.0, 1.5, 1.0, -1.0, 0.1, false},   // camera noise unknown
+      {60.0, 2.0, 1.5, 1.0, 0.5, 0.1, false},    // a noisy camera: the noise-limited clause's
+      {60.0, 2.0, 1.5, 1.0, 0.0, 1.2, false},    // the goal's own offset beyond the tolerance: too flat to tell
+      {20.0, 2.0, 1.5, 1.0, 0.0, 0.1, false},    // fell only 400x
+  };
+  for (const Case& c : cases)
+  {
+    ConvergenceParams p;
+    p.at_floor_factor = c.factor;
+    ConvergenceMonitor m(p);
+    ServoOutcome o = settleAt(m, synthetic(L, c.start_scale * dr, Eigen::VectorXd::Zero(36)), r);
+    ASSERT_EQ(o, ServoOutcome::Stalled) << c.start_scale;
+    EXPECT_GT(m.relativeResidual(), m.params().max_relative_residual);
+    o = m.confirmFloor(r.residual / c.ratio, 0.0, c.offset * p.goal_linear, c.offset * p.goal_angular, c.gain,
+                       c.noise);  // not a start at the goal
+    EXPECT_EQ(o, c.converged ? ServoOutcome::Converged : ServoOutcome::Stalled)
+        << "fall " << c.start_scale * c.start_scale << " factor " << c.factor << " ratio " << c.ratio << " gain "
+        << c.gain << " noise " << c.noise << " offset " << c.offset;
+    EXPECT_EQ(std::string(m.reason()).empty(), c.converged) << m.reason();
+  }
 }
 
 TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)

@@ -470,6 +470,7 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
   // The probe's noise before the light's gain: the rounding (floor_noise) and the camera's own
   // noise (still_noise, or measured against the previous frame's rows), in quadrature.
   const double gain = lightGain(desired, current);
+  s.gain = gain;
   const double measured = s.still_noise >= 0.0 ? s.still_noise : temporalNoise(s.sampled, s.previous, s);
   s.camera_noise = probeNoise(measured, gain);
   return floorAtGain(feature, desired, current, gain, std::hypot(rule.floor_noise, s.camera_noise), s);
@@ -528,7 +529,7 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
     // a noise-limited run's stall needs the current floor alone)
     const bool ask_start = out == ServoOutcome::Stalled && monitor.params().start_floor_factor > 0.0;
     const double start = ask_start ? startFloor(monitor.params(), feature, desired, current, s) : 0.0;
-    out = monitor.confirmFloor(floor, start, s.offset_linear, s.offset_angular);
+    out = monitor.confirmFloor(floor, start, s.offset_linear, s.offset_angular, s.gain, s.still_noise);
   }
   cv::swap(s.sampled, s.previous);  // this frame's rows are the next verdict's previous frame
   return out;
