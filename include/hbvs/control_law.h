@@ -322,7 +322,8 @@ public:
   ServoOutcome confirmFloor(double floor_residual, double start_floor = 0.0, double offset_linear = 0.0,
                             double offset_angular = 0.0, double light_gain = 0.0, double camera_noise = -1.0);
   /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0, or a stall
-  /// that only the relative residual made, with the step at the goal (start_floor_factor > 0).
+  /// that only the relative residual made, with the step at the goal (start_floor_factor > 0, a
+  /// noise-limited run, or at_floor_factor > 0).
   bool wantsFloor() const
   {
     return params_.floor_factor > 0.0 &&

@@ -364,7 +364,9 @@ struct GoalFloorScratch
   /// the two probes' Gauss-Newton steps (the rule's step: per-bin where the feature has it). The
   /// probes are the goal itself, so this is how far from the goal the rounding and the noise move
   /// the cost's minimum, to first order (the perturbation's step), for one draw: at full light near
-  /// where runs end, under falling light up to 12x more (docs/results.md). Reported, not judged.
+  /// where runs end, under falling light up to 12x more (docs/results.md). The rule judges by it only
+  /// to refuse a verdict: a noise-limited one (ConvergenceParams::noise_offset_factor) and one at the
+  /// goal's floor (at_floor_factor).
   double offset_linear = 0.0, offset_angular = 0.0;
   double gain = 1.0;  ///< the light gain (lightGain) of goalFloor's last floor
 };
