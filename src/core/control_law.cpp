@@ -437,9 +437,11 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double star
                                       : (mean_residual_ > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   // noise_offset_factor: under this noise the cost's minimum is somewhere within the goal's apparent
   // offset; a settled run cannot be told from the goal any closer than that
+  const auto offset_within = [&](double factor) {
+    return offset_linear <= factor * params_.goal_linear && offset_angular <= factor * params_.goal_angular;
+  };
   const double f = params_.noise_offset_factor;
-  const bool blurred = noise_limited_ && f > 0.0 &&
-                       (offset_linear > f * params_.goal_linear || offset_angular > f * params_.goal_angular);
+  const bool blurred = noise_limited_ && f > 0.0 && !offset_within(f);
   if (blurred && (outcome_ == ServoOutcome::Converged || floor_decides_))
   {
     floor_decides_ = false;
@@ -464,7 +466,7 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double star
     const bool at_floor = params_.at_floor_factor > 0.0 && !noise_limited_ && relative_ <= kAtFloorFall &&
                           std::abs(light_gain - 1.0) <= kSameLight && camera_noise >= 0.0 &&
                           camera_noise < params_.noise_min && floor_ratio_ <= params_.at_floor_factor &&
-                          offset_linear <= params_.goal_linear && offset_angular <= params_.goal_angular;
+                          offset_within(1.0);
     if ((start_at_goal && floor_ratio_ <= params_.floor_factor) ||
         (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor) || at_floor)
     {
