@@ -178,7 +178,7 @@ struct ConvergenceParams
   /// noise, measured, in quadrature. Range [0, 255].
   double floor_noise = 0.29;
   /// A run whose first residual was at most start_floor_factor x the goal's floor under the desired
-  /// image's own light (confirmFloor's start_floor) started at the goal, as far as the cost can
+  /// image's own light (FloorProbe::start) started at the goal, as far as the cost can
   /// tell: its residual cannot fall to max_relative_residual of its start (the floor is above
   /// that), so there a settled run whose step to the goal is within goal_linear / goal_angular is
   /// converged when its residual is within floor_factor x the floor under the current light
@@ -278,6 +278,18 @@ constexpr double kAtFloorFall = 1e-3;
 /// ... and how close to 1 the light gain must be: the desired image's own light.
 constexpr double kSameLight = 0.02;
 
+/// What the goal's floor probes measured at a verdict frame (confirmAtGoal forms it), for
+/// ConvergenceMonitor::confirmFloor. Only `residual` is needed; the rest defaults to "not known".
+struct FloorProbe
+{
+  double residual = 0.0;        ///< goalFloorResidual at this frame: the goal's residual under the current light
+  double start = 0.0;           ///< the goal's floor under the desired image's own light (a start at the goal)
+  double offset_linear = 0.0;   ///< the goal's apparent offset under the noise: the probes' step [m] ...
+  double offset_angular = 0.0;  ///< ... and [rad] (GoalFloorScratch::offset_linear, offset_angular)
+  double light_gain = 0.0;      ///< lightGain of the images (0: not known)
+  double camera_noise = -1.0;   ///< the camera's noise measured on still frames [gray levels] (-1: not known)
+};
+
 class ConvergenceMonitor
 {
 public:
@@ -306,21 +318,20 @@ public:
   /// Mean residual e^T e over the window.
   double meanResidual() const { return mean_residual_; }
   /// The rule's last clause (ConvergenceParams::floor_factor) for a verdict of Converged: it stands
-  /// when the window's mean residual is at most floor_factor x `floor_residual`
+  /// when the window's mean residual is at most floor_factor x the probe's `residual`
   /// (goalFloorResidual at this frame), else it becomes Stalled with the reason. Returns the
   /// verdict. confirmAtGoal (feature.h) forms the floor and calls it.
   /// For a Stalled verdict that only the relative residual made (start_floor_factor), the floor
-  /// decides: Converged when the first residual was at most start_floor_factor x `start_floor`
+  /// decides: Converged when the first residual was at most start_floor_factor x `start`
   /// (the goal's floor under the desired image's own light: rounding and noise, no light change, so
   /// a start whose residual is a change of light or a far view is never a start at the goal) and the
-  /// residual is within floor_factor x `floor_residual`; else the stall stands.
+  /// residual is within floor_factor x `residual`; else the stall stands.
   /// A noise-limited verdict (noise_limited) also needs `offset_linear` [m] and `offset_angular`
   /// [rad], the goal's apparent offset under the noise (the floor's probes' step), within
   /// noise_offset_factor x the goal's tolerance; else it is Stalled.
   /// `light_gain` (lightGain of the images) and `camera_noise` (measured on still frames, -1 unknown)
   /// let a run at the goal's floor be converged (at_floor_factor): 0 / -1 say nothing of them.
-  ServoOutcome confirmFloor(double floor_residual, double start_floor = 0.0, double offset_linear = 0.0,
-                            double offset_angular = 0.0, double light_gain = 0.0, double camera_noise = -1.0);
+  ServoOutcome confirmFloor(const FloorProbe& probe);
   /// Whether the last verdict waits for confirmFloor: Converged with floor_factor > 0, or a stall
   /// that only the relative residual made, with the step at the goal (start_floor_factor > 0, a
   /// noise-limited run, or at_floor_factor > 0).
@@ -350,6 +361,14 @@ public:
   /// not a false minimum of the grid's cost, so a loop does not go on with a finer grid
   /// (stall_regrid), whose own probe would only say less.
   bool noiseHidden() const { return noise_hidden_; }
+  /// Whether a loop goes on with a finer grid now (FeatureParams::stall_regrid): the last verdict is
+  /// a stall that is not noiseHidden, the feature regrids after a stall (`feature_regrids`:
+  /// FeatureParams::effectiveStallRegrid) and the loop has not regridded yet (`regridded`). The node
+  /// and the in-process loop decide with it.
+  bool regridAfterStall(bool feature_regrids, bool regridded) const
+  {
+    return outcome_ == ServoOutcome::Stalled && !noise_hidden_ && feature_regrids && !regridded;
+  }
   /// The factor of the law's gain for the next iteration: goal_gain while the window's step says the
   /// goal, else 1.
   double gainFactor() const { return step_at_goal_ ? params_.goal_gain : 1.0; }

@@ -428,9 +428,10 @@ void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angul
   noise_angular_ = noise_limited_ ? params_.noise_settle * angular : 0.0;
 }
 
-ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double start_floor, double offset_linear,
-                                              double offset_angular, double light_gain, double camera_noise)
+ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
 {
+  const double floor_residual = probe.residual, start_floor = probe.start;
+  const double offset_linear = probe.offset_linear, offset_angular = probe.offset_angular;
   if (!wantsFloor())
     return outcome_;
   floor_ratio_ = floor_residual > 0.0 ? mean_residual_ / floor_residual
@@ -464,8 +465,8 @@ ServoOutcome ConvergenceMonitor::confirmFloor(double floor_residual, double star
     // at_floor_factor: the residual fell to the goal's own floor, under the desired image's light,
     // with a quiet camera: where the cost can tell, that is the goal
     const bool at_floor = params_.at_floor_factor > 0.0 && !noise_limited_ && relative_ <= kAtFloorFall &&
-                          std::abs(light_gain - 1.0) <= kSameLight && camera_noise >= 0.0 &&
-                          camera_noise < params_.noise_min && floor_ratio_ <= params_.at_floor_factor &&
+                          std::abs(probe.light_gain - 1.0) <= kSameLight && probe.camera_noise >= 0.0 &&
+                          probe.camera_noise < params_.noise_min && floor_ratio_ <= params_.at_floor_factor &&
                           offset_within(1.0);
     if ((start_at_goal && floor_ratio_ <= params_.floor_factor) ||
         (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor) || at_floor)

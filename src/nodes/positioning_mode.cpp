@@ -51,8 +51,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
   state_ = SERVOING;
   if (params_.pioneer)
     return true;  // heading only: the robot drives on, there is no goal pose to settle at
-  if (monitor_.outcome() == hbvs::ServoOutcome::Stalled && !monitor_.noiseHidden() && !regridded_ &&
-      fparams_.effectiveStallRegrid())
+  if (monitor_.regridAfterStall(fparams_.effectiveStallRegrid(), regridded_))
   {
     // FeatureParams::stall_regrid: once, go on from here with a grid one cell finer each way.
     const std::string why = monitor_.reason();

@@ -105,8 +105,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     if (res.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here
     camera.step(v, params.dt);
-    if (res.outcome == ServoOutcome::Stalled && !monitor.noiseHidden() && !regridded &&
-        active->params().effectiveStallRegrid())
+    if (monitor.regridAfterStall(active->params().effectiveStallRegrid(), regridded != nullptr))
     {
       regridded = Feature::create(stallRegrid(active->params()), cam);
       regridded->setDesired(desired_img);

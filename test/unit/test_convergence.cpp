@@ -240,7 +240,7 @@ TEST(Convergence, TheGoalsFloorOverturnsAConvergedVerdictFarAboveIt)
       ServoOutcome o = settleAt(m, start, r);
       ASSERT_EQ(o, ServoOutcome::Converged);
       EXPECT_EQ(m.wantsFloor(), factor > 0.0);
-      o = m.confirmFloor(floor, 0.0, 5e-3, 0.01);  // a probe's offset judges noise-limited runs only
+      o = m.confirmFloor({floor, 0.0, 5e-3, 0.01});  // a probe's offset judges noise-limited runs only
       const bool overturned = factor > 0.0 && floor < r.residual;  // 10x above it: a local minimum
       EXPECT_EQ(o, overturned ? ServoOutcome::Stalled : ServoOutcome::Converged) << factor << " " << floor;
       EXPECT_EQ(m.outcome(), o);
@@ -387,7 +387,7 @@ TEST(Convergence, AFarStartIsNotAStartAtTheGoal)
       o = m.update(r, Twist::Zero(), kAll6);
     ASSERT_EQ(o, ServoOutcome::Stalled);
     ASSERT_GT(m.relativeResidual(), m.params().max_relative_residual);
-    o = m.confirmFloor(r.residual, r.residual);
+    o = m.confirmFloor({r.residual, r.residual});
     EXPECT_EQ(o, start_far ? ServoOutcome::Stalled : ServoOutcome::Converged) << start_far;
   }
   ConvergenceParams bad;
@@ -421,7 +421,7 @@ TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
       EXPECT_EQ(m.wantsFloor(), start_factor > 0.0);
       // at the floor under this light (ratio 1); the start 1x or 1000x the floor under the desired
       // image's own light (1000x: the start's residual was a change of light or a far view)
-      o = m.confirmFloor(r.residual, start_floor);
+      o = m.confirmFloor({r.residual, start_floor});
       const bool at_goal = start_factor > 0.0 && start_floor == r.residual;
       EXPECT_EQ(o, at_goal ? ServoOutcome::Converged : ServoOutcome::Stalled) << start_factor << " " << start_floor;
       EXPECT_EQ(m.outcome(), o);
@@ -482,8 +482,13 @@ TEST(Convergence, ARunThatFellToTheGoalsFloorUnderItsLightIsConverged)
     ServoOutcome o = settleAt(m, synthetic(L, c.start_scale * dr, Eigen::VectorXd::Zero(36)), r);
     ASSERT_EQ(o, ServoOutcome::Stalled) << c.start_scale;
     EXPECT_GT(m.relativeResidual(), m.params().max_relative_residual);
-    o = m.confirmFloor(r.residual / c.ratio, 0.0, c.offset * p.goal_linear, c.offset * p.goal_angular, c.gain,
-                       c.noise);  // not a start at the goal
+    FloorProbe probe;  // not a start at the goal
+    probe.residual = r.residual / c.ratio;
+    probe.offset_linear = c.offset * p.goal_linear;
+    probe.offset_angular = c.offset * p.goal_angular;
+    probe.light_gain = c.gain;
+    probe.camera_noise = c.noise;
+    o = m.confirmFloor(probe);
     EXPECT_EQ(o, c.converged ? ServoOutcome::Converged : ServoOutcome::Stalled)
         << "fall " << c.start_scale * c.start_scale << " factor " << c.factor << " ratio " << c.ratio << " gain "
         << c.gain << " noise " << c.noise << " offset " << c.offset;
@@ -558,7 +563,7 @@ TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
             const double lin = angular ? 0.0 : fraction * q.goal_linear;
             const double ang = angular ? fraction * q.goal_angular : 0.0;
             const bool hidden = factor > 0.0 && fraction > 1.0;
-            EXPECT_EQ(mm.confirmFloor(r.residual, 0.0, lin, ang), hidden ? ServoOutcome::Stalled : ServoOutcome::Converged)
+            EXPECT_EQ(mm.confirmFloor({r.residual, 0.0, lin, ang}), hidden ? ServoOutcome::Stalled : ServoOutcome::Converged)
                 << "factor " << factor << " offset " << lin << " m " << ang << " rad";
             if (hidden)
             {
@@ -566,8 +571,8 @@ TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
             }
             EXPECT_EQ(mm.noiseHidden(), hidden) << "not a false minimum: no regrid";
           }
-      EXPECT_EQ(at_floor.confirmFloor(r.residual), ServoOutcome::Converged) << "at the floor under this noise";
-      EXPECT_EQ(m.confirmFloor(1e-3 * r.residual), ServoOutcome::Stalled) << "1000x the floor: a local minimum";
+      EXPECT_EQ(at_floor.confirmFloor({r.residual}), ServoOutcome::Converged) << "at the floor under this noise";
+      EXPECT_EQ(m.confirmFloor({1e-3 * r.residual}), ServoOutcome::Stalled) << "1000x the floor: a local minimum";
     }
   // the window mean twist above the noise's bound: still on its way
   ConvergenceMonitor m;

@@ -529,7 +529,7 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
     // a noise-limited run's stall needs the current floor alone)
     const bool ask_start = out == ServoOutcome::Stalled && monitor.params().start_floor_factor > 0.0;
     const double start = ask_start ? startFloor(monitor.params(), feature, desired, current, s) : 0.0;
-    out = monitor.confirmFloor(floor, start, s.offset_linear, s.offset_angular, s.gain, s.still_noise);
+    out = monitor.confirmFloor({floor, start, s.offset_linear, s.offset_angular, s.gain, s.still_noise});
   }
   cv::swap(s.sampled, s.previous);  // this frame's rows are the next verdict's previous frame
   return out;
