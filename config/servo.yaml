@@ -54,6 +54,9 @@ damping: adaptive        # fixed: mu stays as set (the paper's law); adaptive (d
                          # (x mu_decrease when it fell, x mu_increase when it rose, within [mu_min, mu]);
                          # near the goal the weak directions of H then get Gauss-Newton steps
 damping_engage: 0.01     # (0, 1]; 1: adapt from the start (then within [mu_min, mu_max])
+damping_rise: false      # once engaged, a frame whose cost rose may raise mu above `mu` up to mu_max (true), or not;
+                         # true calms hog under dim light but lets noisy runs settle where the rule cannot tell the goal
+                         # (docs/results.md "the damping's rise near the goal")
 near_switch: 0.001       # [0, 1]: once the cost is below this x its first value, the twist comes from the per-bin
                          # residual with the desired image's matrix (settles near the goal instead of jittering,
                          # leaves the false minima of the cell cost; not hs_synth, which has no such terms:

@@ -20,7 +20,13 @@ struct DampingParams
   bool adaptive = false;  ///< false: mu stays ControlParams::mu (the paper's law)
   double engage = 0.01;   ///< adapt once e^T e < engage x its first value; (0, 1] (1: from the start)
   double mu_min = 1e-4;   ///< lower bound of mu, >= 0
-  double mu_max = 1.0;    ///< upper bound of mu while adapting, >= mu_min (mu0 at most once engaged)
+  double mu_max = 1.0;    ///< upper bound of mu while adapting, >= mu_min (mu0 at most once engaged, unless `rise`)
+  /// Once engaged, a frame whose residual rose may raise mu above mu0 up to mu_max (the classical
+  /// Levenberg-Marquardt range: a cost that has become rough near the goal, as hog's under falling
+  /// light, gets more damping instead of a jittering Gauss-Newton step); false: within [mu_min, mu0].
+  /// Far from the goal (not engaged) mu stays mu0 either way. Off by default: the servo then settles
+  /// where the rule cannot always tell the goal (docs/results.md "the damping's rise near the goal").
+  bool rise = false;
   double decrease = 0.7;  ///< mu *= this after a frame whose residual e^T e fell, (0, 1]
   double increase = 4.0;  ///< mu *= this after a frame whose residual rose, >= 1
   /// Throws std::invalid_argument naming the bad value and its range.

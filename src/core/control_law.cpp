@@ -105,7 +105,7 @@ double AdaptiveDamping::update(double residual)
   if (first_ < 0.0)
     first_ = residual;
   const bool engaged = params_.engage >= 1.0 || residual < params_.engage * first_;
-  const double top = params_.engage >= 1.0 ? params_.mu_max : std::min(params_.mu_max, mu0_);
+  const double top = params_.engage >= 1.0 || params_.rise ? params_.mu_max : std::min(params_.mu_max, mu0_);
   if (!engaged && params_.engage < 1.0 && mu_ >= mu0_)
     mu_ = mu0_;  // far from the goal: the fixed law
   else if (previous_ >= 0.0 && std::isfinite(residual))

@@ -52,6 +52,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.damping.mu_max = required<double>(pnh, "mu_max");
   c.damping.decrease = required<double>(pnh, "mu_decrease");
   c.damping.increase = required<double>(pnh, "mu_increase");
+  c.damping.rise = required<bool>(pnh, "damping_rise");
   c.near_switch = required<double>(pnh, "near_switch");
   c.near_linear = required<double>(pnh, "near_linear");
   c.near_angular = required<double>(pnh, "near_angular");

@@ -50,6 +50,7 @@ struct Options
   double max_linear = 0.0, max_angular = 0.0;               // saturation [m/s], [rad/s] (0: none)
   bool adaptive = true;                                     // adaptive LM damping (DampingParams), as config/servo.yaml
   double mu_min = 1e-4, mu_max = 1.0, mu_increase = 4.0, engage = 0.01;
+  bool damping_rise = false;                                // DampingParams::rise, as config/servo.yaml
   bool hellinger = true;                                    // FeatureParams::hellinger
   int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
   double overlap = -1.0;                                    // FeatureParams::cell_overlap
@@ -134,6 +135,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        (AdaptiveDamping, from --mu down to --mu-min) (adaptive, the node's default)
   --mu-min M --mu-max M --mu-increase F   bounds and rise factor of the adaptive damping (0.0001, 1, 4)
   --engage F           adapt once the residual is below F x its first value (0.01; 1: from the start)
+  --damping-rise N     1: once engaged, mu may rise above --mu up to --mu-max when the cost rises
+                       (DampingParams::rise; config/servo.yaml damping_rise) (0)
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
   --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (-1: the feature's)     --bins N (0: the paper's)
   --law hbvs|paper     hbvs: the options as set; paper: the paper's literal law (disjoint cells, HSV's
@@ -419,6 +422,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.damping.mu_max = std::max(o.mu_max, o.mu);
   cp.damping.increase = o.mu_increase;
   cp.damping.engage = o.engage;
+  cp.damping.rise = o.damping_rise;
   cp.max_angular = o.max_angular;
   cp.near_switch = o.near_switch;
   cp.near_linear = o.near_linear;
@@ -664,6 +668,8 @@ int main(int argc, char** argv)
         o.mu_min = num(next(), "--mu-min");
       else if (a == "--engage")
         o.engage = num(next(), "--engage");
+      else if (a == "--damping-rise")
+        o.damping_rise = num(next(), "--damping-rise") != 0.0;
       else if (a == "--mu-max")
         o.mu_max = num(next(), "--mu-max");
       else if (a == "--mu-increase")

@@ -599,3 +599,38 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
     EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg) << t;
   }
 }
+
+// DampingParams::rise (hog's default): under 10 % light the 8-bit rounding makes hog's cost rough near
+// the goal and moves its minimum ~0.3 deg off. With mu capped at the configured 1e-3 the near
+// Gauss-Newton step of that roughness jitters the camera 1-3 mm a frame; letting mu rise to mu_max
+// keeps it within 1 mm / 0.5 deg (the study's success). Neither is at the goal, and the rule must
+// not say so. The default study's largest step, one of its starts (step 9, run 8, falling light).
+TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
+{
+  const StudyView v;
+  const Pose start =
+      v.desired * poseFromXyzRpy(-0.001068, 0.006993, 0.019481, -13.2660 * kDeg, -1.0079 * kDeg, 29.7987 * kDeg);
+  PositioningParams pp = studyRun();
+  pp.effects.illumination = 0.1;
+  pp.record = true;
+  double worst_mm[2] = {0.0, 0.0}, worst_deg[2] = {0.0, 0.0};
+  for (int rise = 0; rise < 2; ++rise)
+  {
+    auto f = Feature::create(studyFeature("hog"), v.cam);
+    ControlParams cp = studyLaw();
+    cp.damping.rise = rise == 1;
+    const PositioningResult r = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
+    ASSERT_EQ(r.iterations, 400) << "rise " << rise << ": " << toString(r.outcome) << " " << r.reason;
+    for (int k = 300; k < 400; ++k)
+    {
+      worst_mm[rise] = std::max(worst_mm[rise], 1e3 * r.errors[k].translation);
+      worst_deg[rise] = std::max(worst_deg[rise], r.errors[k].rotation / kDeg);
+    }
+    std::printf("[ hog        ] 10 %% light, rise %d: %s, the last 100 iterations within %.3f mm %.3f deg\n", rise,
+                toString(r.outcome), worst_mm[rise], worst_deg[rise]);
+    EXPECT_NE(r.outcome, ServoOutcome::Converged) << "rise " << rise << ": the cost's minimum is not the goal here";
+  }
+  EXPECT_LE(worst_mm[1], 1.0);
+  EXPECT_LE(worst_deg[1], 0.5);
+  EXPECT_GT(worst_mm[0], worst_mm[1]) << "without the rise the camera wanders farther";
+}

@@ -148,3 +148,38 @@ TEST(Damping, FixedFarAdaptiveNear)
   p.decrease = 0.0;
   EXPECT_THROW(AdaptiveDamping{p}, std::invalid_argument);
 }
+
+TEST(Damping, RiseLetsMuClimbAboveMu0NearTheGoalOnly)
+{
+  DampingParams p;
+  p.adaptive = true;
+  p.engage = 0.01;
+  p.mu_max = 1.0;
+  p.rise = true;
+  AdaptiveDamping d(p);
+  d.reset(1e-3);
+  // Far from the goal mu stays mu0 whatever the residual does, rise or not.
+  EXPECT_DOUBLE_EQ(d.update(100.0), 1e-3);
+  EXPECT_DOUBLE_EQ(d.update(120.0), 1e-3);
+  // Near it (below 1 % of the first residual) a frame whose residual rose multiplies mu by
+  // mu_increase past mu0, up to mu_max; one that fell divides it again.
+  d.update(0.5);
+  const double near = d.mu();
+  EXPECT_DOUBLE_EQ(near, 1e-3 * p.decrease);
+  EXPECT_DOUBLE_EQ(d.update(0.6), near * p.increase);
+  for (int k = 0; k < 20; ++k)
+    d.update(0.6 + 0.01 * (k + 1));  // a cost that keeps rising near the goal (< 1 % of the first)
+  EXPECT_DOUBLE_EQ(d.mu(), p.mu_max);
+  EXPECT_DOUBLE_EQ(d.update(0.5), p.mu_max * p.decrease);
+  // Back far from the goal: mu0 again.
+  EXPECT_DOUBLE_EQ(d.update(50.0), 1e-3);
+  // Without rise the same frames never take mu above mu0.
+  p.rise = false;
+  AdaptiveDamping capped(p);
+  capped.reset(1e-3);
+  capped.update(100.0);
+  capped.update(0.5);
+  for (int k = 0; k < 20; ++k)
+    capped.update(0.6 + 0.01 * k);
+  EXPECT_DOUBLE_EQ(capped.mu(), 1e-3);
+}
