@@ -430,16 +430,14 @@ void ConvergenceMonitor::setNoiseTwist(double noise, double linear, double angul
 
 ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
 {
-  const double floor_residual = probe.residual, start_floor = probe.start;
-  const double offset_linear = probe.offset_linear, offset_angular = probe.offset_angular;
   if (!wantsFloor())
     return outcome_;
-  floor_ratio_ = floor_residual > 0.0 ? mean_residual_ / floor_residual
+  floor_ratio_ = probe.residual > 0.0 ? mean_residual_ / probe.residual
                                       : (mean_residual_ > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   // noise_offset_factor: under this noise the cost's minimum is somewhere within the goal's apparent
   // offset; a settled run cannot be told from the goal any closer than that
   const auto offset_within = [&](double factor) {
-    return offset_linear <= factor * params_.goal_linear && offset_angular <= factor * params_.goal_angular;
+    return probe.offset_linear <= factor * params_.goal_linear && probe.offset_angular <= factor * params_.goal_angular;
   };
   const double f = params_.noise_offset_factor;
   const bool blurred = noise_limited_ && f > 0.0 && !offset_within(f);
@@ -451,7 +449,7 @@ ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
                   "the motion settled where the camera's noise hides the goal: under it the goal itself says "
                   "%.3g mm and %.3g deg to go (the goal needs <= %.3g mm, %.3g deg), so the servo may be anywhere "
                   "within that",
-                  1e3 * offset_linear, offset_angular * 180.0 / M_PI, 1e3 * f * params_.goal_linear,
+                  1e3 * probe.offset_linear, probe.offset_angular * 180.0 / M_PI, 1e3 * f * params_.goal_linear,
                   f * params_.goal_angular * 180.0 / M_PI);
     return outcome_ = ServoOutcome::Stalled;
   }
@@ -460,7 +458,7 @@ ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
     // floor_decides_: a start at the goal (start_floor_factor), or a noise-limited run (noise_settle),
     // at the goal's floor is converged
     floor_decides_ = false;
-    const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * start_floor &&
+    const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * probe.start &&
                                start_linear_ <= params_.start_linear && start_angular_ <= params_.start_angular;
     // at_floor_factor: the residual fell to the goal's own floor, under the desired image's light,
     // with a quiet camera: where the cost can tell, that is the goal

@@ -600,7 +600,7 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
   }
 }
 
-// DampingParams::rise (hog's default): under 10 % light the 8-bit rounding makes hog's cost rough near
+// DampingParams::rise (off by default, docs/results.md): under 10 % light the 8-bit rounding makes hog's cost rough near
 // the goal and moves its minimum ~0.3 deg off. With mu capped at the configured 1e-3 the near
 // Gauss-Newton step of that roughness jitters the camera 1-3 mm a frame; letting mu rise to mu_max
 // keeps it within 1 mm / 0.5 deg (the study's success). Neither is at the goal, and the rule must

@@ -514,25 +514,31 @@ TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
     v[4] = 5e-3 + (k % 2 ? -1.0 : 1.0) * 2e-2;
     return v;
   };
+  // Four windows of jittering frames at r, the loop measuring the noise's twist whenever the monitor
+  // asks: the twist the noise commands at the goal, 4 mm/s and 0.04 rad/s (0.25 x that > 5e-4, 5e-3).
+  // Returns the last outcome; `asked` says whether it asked.
+  auto jitterAt = [&](ConvergenceMonitor& m, double noise, bool& asked) {
+    ServoOutcome o = ServoOutcome::Running;
+    asked = false;
+    for (int k = 0; k < 4 * m.params().window && o == ServoOutcome::Running; ++k)
+    {
+      o = m.update(r, jitter(k), kAll6);
+      if (m.wantsNoise())
+      {
+        asked = true;
+        m.setNoiseTwist(noise, 4e-3, 4e-2, 1e-4, 1e-4);
+      }
+    }
+    return o;
+  };
   for (const double noise : {0.0, 0.1, 0.5})
     for (const double settle : {0.0, 0.25})
     {
       ConvergenceParams p;
       p.noise_settle = settle;
       ConvergenceMonitor m(p);
-      const int w = m.params().window;
-      ServoOutcome o = ServoOutcome::Running;
       bool asked = false;
-      for (int k = 0; k < 4 * w && o == ServoOutcome::Running; ++k)
-      {
-        o = m.update(r, jitter(k), kAll6);
-        if (m.wantsNoise())
-        {
-          asked = true;
-          // the twist the noise commands at the goal: 4 mm/s and 0.04 rad/s (0.25 x that > 5e-4, 5e-3)
-          m.setNoiseTwist(noise, 4e-3, 4e-2, 1e-4, 1e-4);
-        }
-      }
+      const ServoOutcome o = jitterAt(m, noise, asked);
       const bool limited = settle > 0.0 && noise >= p.noise_min;
       EXPECT_EQ(asked, settle > 0.0) << "noise " << noise << " settle " << settle;
       EXPECT_EQ(m.noiseLimited(), limited);
@@ -553,13 +559,8 @@ TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
             ConvergenceParams q = p;
             q.noise_offset_factor = factor;
             ConvergenceMonitor mm(q);
-            for (int k = 0; k < 4 * w && mm.outcome() == ServoOutcome::Running; ++k)
-            {
-              mm.update(r, jitter(k), kAll6);
-              if (mm.wantsNoise())
-                mm.setNoiseTwist(noise, 4e-3, 4e-2, 1e-4, 1e-4);
-            }
-            ASSERT_EQ(mm.outcome(), ServoOutcome::Stalled);
+            bool mm_asked = false;
+            ASSERT_EQ(jitterAt(mm, noise, mm_asked), ServoOutcome::Stalled);
             const double lin = angular ? 0.0 : fraction * q.goal_linear;
             const double ang = angular ? fraction * q.goal_angular : 0.0;
             const bool hidden = factor > 0.0 && fraction > 1.0;
