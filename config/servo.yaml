@@ -45,7 +45,7 @@ robust_release: -1       # ... and stop once it is below this x the first frame'
 hog_min_gradient: 0.05   # hog: ignore pixels with |grad I| below max(this [gray levels/px], ...
 hog_relative_gradient: 0.1 # ... this x the image's mean |grad I|)
 law: hbvs                # hbvs: the parameters as set here; paper: the paper's literal law for reproductions
-                         # (disjoint cells, HSV's hue, e = rho, the current image's matrix, mu fixed, no near switch)
+                         # (disjoint cells, HSV's hue, e = rho, the current image's matrix, mu fixed, no trust region, no near switch)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)
 gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
 mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)
@@ -71,6 +71,11 @@ mu_decrease: 0.7
 mu_increase: 4.0
 max_linear: 0.1          # saturation of the camera twist's linear part [m/s]
 max_angular: 0.3         # ... and angular part [rad/s]
+trust_angular: 0.0       # > 0: the law's step (before the gain) is scaled, its direction kept, to turn at most this
+                         # [rad] (0.5236: 30 deg); far from the goal a histogram cost's step can ask for tens of degrees
+                         # that the interaction matrix cannot vouch for. 0 (default): none; 30 deg wins at the study's
+                         # largest noise on its own scene, loses a little on two others (docs/results.md
+                         # "a trust region on the step")
 robot: gantry            # gantry: 6-DoF camera twist; pioneer: angular.z from the camera's rotation about its y axis
 output_frame: ""         # gantry: "" publishes the camera twist; a frame name (e.g. base_link) expresses it there via tf2
 base_frame: base_link    # pioneer: the robot's base frame (tf2 camera -> base)

@@ -41,6 +41,17 @@ struct ControlParams
   double max_linear = 0.0;   ///< norm limit of the linear part [m/s]; 0 = none
   double max_angular = 0.0;  ///< norm limit of the angular part [rad/s]; 0 = none
   DampingParams damping;     ///< how mu evolves (AdaptiveDamping); default: fixed
+  /// Trust region of the step: the Levenberg-Marquardt step of eq. (15) (the motion that the linear
+  /// model says cancels the error, before the gain) is scaled down, its direction kept, so that it
+  /// turns the camera by at most this [rad]. Far from the goal the ill-conditioned H of a histogram
+  /// cost can ask for a turn of tens of degrees in one step, along the x-translation / y-rotation
+  /// valley, where the interaction matrix cannot vouch for it: hs at the default study's largest noise
+  /// was told 82 deg by its first step and left the scene in two frames. Scaling the whole step, not
+  /// its parts, keeps the translation that compensates the turn. 0 (default, config/servo.yaml's):
+  /// none, the paper's law. Range [0, pi]. 30 deg (half the study's field of view) wins at the default
+  /// study's largest noise (hs 85 -> 90 %) but loses a few runs on the held-out textures, where
+  /// the first large turns also bring some starts home (docs/results.md "a trust region on the step").
+  double trust_angular = 0.0;
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
   /// frame's, the twist comes from the per-bin residual with the desired image's matrix
   /// (FeatureResult::H_near, g_near; FeatureParams::near_bins, the default); back to the
@@ -58,7 +69,7 @@ struct ControlParams
 };
 
 /// v = -lambda (H + mu diag(H))^-1 g on the DoF of the mask (the others are exactly 0), with
-/// H = L^T L and g = L^T e. Saturation scales the linear and the angular parts so their norms
+/// H = L^T L and g = L^T e, the step (H + mu diag(H))^-1 g first scaled into trust_angular. Saturation scales the linear and the angular parts so their norms
 /// stay within the limits, keeping each part's direction. Returns zero when g is zero or the
 /// reduced system is singular (no information along some servoed DoF) -- never NaN.
 /// @param[out] solved false when the system was singular or the input non-finite.
@@ -93,8 +104,8 @@ private:
 
 /// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
 /// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
-/// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no
-/// near-goal switch. Everything else (gain, mu, bins, grid, blur, saturation) stays as set.
+/// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no trust
+/// region of the step (trust_angular 0), no near-goal switch. Everything else (gain, mu, bins, grid, blur, saturation) stays as set.
 void usePaperLaw(FeatureParams& feature, ControlParams& control);
 
 class AdaptiveDamping

@@ -17,6 +17,7 @@ void ControlParams::validate() const
   requireRange("mu", mu, 0.0, 1e6);
   requireRange("max_linear", max_linear, 0.0, 1e3, "m/s (0: no limit)");
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
+  requireRange("trust_angular", trust_angular, 0.0, M_PI, "rad (0: no trust region)");
   requireRange("near_switch", near_switch, 0.0, 1.0, "(0: the paper's law throughout)");
   requireRange("near_linear", near_linear, 0.0, 10.0, "m (0: near_switch alone)");
   requireRange("near_angular", near_angular, 0.0, 10.0, "rad (0: near_switch alone)");
@@ -83,6 +84,7 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.esm = false;
   feature.desired_bins = false;
   control.damping.adaptive = false;
+  control.trust_angular = 0.0;
   control.near_switch = 0.0;
   control.near_linear = control.near_angular = 0.0;
 }
@@ -189,9 +191,19 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
   Eigen::LDLT<MatR> ldlt(Hr);
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
     return v;
-  const VecR x = ldlt.solve(gr);
+  VecR x = ldlt.solve(gr);
   if (!x.allFinite())
     return v;
+  if (params.trust_angular > 0.0)
+  {
+    // the trust region: the whole step scaled, so that its translation still compensates its turn
+    double turn = 0.0;
+    for (int i = 0; i < n; ++i)
+      turn += idx[i] >= 3 ? x[i] * x[i] : 0.0;
+    turn = std::sqrt(turn);
+    if (turn > params.trust_angular)
+      x *= params.trust_angular / turn;
+  }
   for (int i = 0; i < n; ++i)
     v[idx[i]] = -params.lambda * x[i];
   if (solved)

@@ -43,6 +43,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.mu = required<double>(pnh, "mu");
   c.max_linear = required<double>(pnh, "max_linear");
   c.max_angular = required<double>(pnh, "max_angular");
+  c.trust_angular = required<double>(pnh, "trust_angular");
   const std::string damping = required<std::string>(pnh, "damping");
   if (damping != "fixed" && damping != "adaptive")
     throw std::invalid_argument("parameter ~damping = '" + damping + "': valid are fixed (the paper's law), adaptive");

@@ -74,6 +74,7 @@ struct Options
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
+  double trust_angular_deg = 0.0;                           // ControlParams::trust_angular, as config/servo.yaml
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
   double start_linear = ConvergenceParams().start_linear;  // ConvergenceParams::start_linear [m]
@@ -131,6 +132,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        (the demo's: 0.144,-0.177,0.013,-28,-18,-2.4 with --scene config/scenes/gantry.yaml
                        --depth 0.8 --steps 1 --runs 1)
   --max-linear V --max-angular W  saturation of the camera twist [m/s], [rad/s] (0: none)
+  --trust-angular DEG  the law's step is scaled, its direction kept, to turn at most DEG
+                       (ControlParams::trust_angular; 0: none, the node's default) (0)
   --damping fixed|adaptive  mu fixed at --mu (the paper's law) or adapted from the cost reached
                        (AdaptiveDamping, from --mu down to --mu-min) (adaptive, the node's default)
   --mu-min M --mu-max M --mu-increase F   bounds and rise factor of the adaptive damping (0.0001, 1, 4)
@@ -140,7 +143,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --error hellinger|matusita  the error of a cell (FeatureParams::hellinger) (hellinger)
   --grid RxC           cells of the grid (6x6)     --overlap F   cell overlap (-1: the feature's)     --bins N (0: the paper's)
   --law hbvs|paper     hbvs: the options as set; paper: the paper's literal law (disjoint cells, HSV's
-                       hue, e = rho, the current image's matrix, mu fixed, no near switch: usePaperLaw) (hbvs)
+                       hue, e = rho, the current image's matrix, mu fixed, no trust region, no near switch: usePaperLaw) (hbvs)
   --hue-origin DEG     hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;
                        -1: the desired image's least populated hue; 0: the paper's) (0)
   --robust none|tukey|huber|auto  robust weights of the cells (FeatureParams::robust; histogram features;
@@ -424,6 +427,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.damping.engage = o.engage;
   cp.damping.rise = o.damping_rise;
   cp.max_angular = o.max_angular;
+  cp.trust_angular = o.trust_angular_deg * M_PI / 180.0;
   cp.near_switch = o.near_switch;
   cp.near_linear = o.near_linear;
   cp.near_angular = o.near_angular_deg * M_PI / 180.0;
@@ -774,6 +778,8 @@ int main(int argc, char** argv)
         o.max_linear = num(next(), "--max-linear");
       else if (a == "--max-angular")
         o.max_angular = num(next(), "--max-angular");
+      else if (a == "--trust-angular")
+        o.trust_angular_deg = num(next(), "--trust-angular");
       else if (a == "--plane-width")
         o.plane_width = num(next(), "--plane-width");
       else if (a == "--width")

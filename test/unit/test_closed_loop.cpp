@@ -332,6 +332,34 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   expectConvergedAtTheGoal(r[2], 0);
 }
 
+// ControlParams::trust_angular (off by default), the default study's conditions: from this start of
+// its largest noise (1.8 cm, 17 deg about y: the x-translation / y-rotation valley) hs's first steps
+// ask for turns of tens of degrees and, taken, leave the plane's texture (> 50 mm away at 400
+// iterations); scaled into 30 deg they bring the camera to the goal, and the rule says so. (The
+// same 30 deg keeps hog, from StallRegrid's start, out of its 6x6 false minimum.)
+TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
+{
+  const StudyView v;
+  const Pose start =
+      v.desired * poseFromXyzRpy(-0.011754, 0.012959, 0.001893, 1.2324 * kDeg, -17.3269 * kDeg, -2.1706 * kDeg);
+  PositioningResult r[2];
+  for (int trust = 0; trust < 2; ++trust)
+  {
+    auto f = Feature::create(studyFeature("hs"), v.cam);
+    ControlParams cp = studyLaw();
+    cp.trust_angular = trust ? 30.0 * kDeg : 0.0;
+    r[trust] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, studyRun());
+    std::printf("[ hs         ] trust region %d: %s after %d iterations, %.4f mm %.4f deg\n", trust,
+                toString(r[trust].outcome), r[trust].iterations, 1e3 * r[trust].final_error.translation,
+                r[trust].final_error.rotation / kDeg);
+  }
+  EXPECT_NE(r[0].outcome, ServoOutcome::Converged);
+  EXPECT_GT(r[0].final_error.translation, 50e-3) << "without the trust region hs leaves the scene here";
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+}
+
 class NearStart : public ::testing::TestWithParam<std::string>
 {
 };

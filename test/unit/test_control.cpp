@@ -1,8 +1,11 @@
 #include "hbvs/control_law.h"
+#include "hbvs/feature.h"
 
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+
+#include <cmath>
 
 using namespace hbvs;
 
@@ -84,6 +87,40 @@ TEST(ControlLaw, SaturationKeepsDirection)
   EXPECT_NEAR(v.head<3>().norm(), p.max_linear, 1e-12);
   EXPECT_NEAR(v.tail<3>().norm(), p.max_angular, 1e-12);
   EXPECT_NEAR(v.head<3>().normalized().dot(free.head<3>().normalized()), 1.0, 1e-12);
+}
+
+// ControlParams::trust_angular: a step that turns more than the trust region is scaled as a whole
+// (its translation with it, the same factor), so the twist keeps its direction; a step within it is
+// untouched, and the saturation still applies after it.
+TEST(ControlLaw, TrustRegionScalesTheWholeStep)
+{
+  Matrix6 H;
+  Vector6 g;
+  randomSystem(H, g, 5);
+  ControlParams p;
+  p.lambda = 2.0;
+  const Twist free = computeVelocity(H, g, p);
+  const double turn = free.tail<3>().norm() / p.lambda;  // the step's rotation, before the gain
+  ASSERT_GT(turn, 0.0);
+  p.trust_angular = 0.4 * turn;
+  const Twist v = computeVelocity(H, g, p);
+  EXPECT_NEAR(v.tail<3>().norm() / p.lambda, p.trust_angular, 1e-12);
+  EXPECT_LT((v - 0.4 * free).norm(), 1e-12 * free.norm()) << "both parts scaled by the same factor";
+  p.trust_angular = 1.01 * turn;
+  EXPECT_EQ(computeVelocity(H, g, p), free) << "a step within the trust region is the law's own";
+  p.trust_angular = 0.4 * turn;
+  p.max_linear = 0.1 * v.head<3>().norm();
+  EXPECT_NEAR(computeVelocity(H, g, p).head<3>().norm(), p.max_linear, 1e-12);
+  FeatureParams fp;
+  ControlParams paper = p;
+  usePaperLaw(fp, paper);
+  EXPECT_EQ(paper.trust_angular, 0.0) << "the paper's literal law has no trust region";
+  for (double bad : {-0.1, 4.0, std::nan("")})
+  {
+    ControlParams q;
+    q.trust_angular = bad;
+    EXPECT_THROW(q.validate(), std::invalid_argument) << bad;
+  }
 }
 
 TEST(ControlLaw, NeverReturnsNaN)
