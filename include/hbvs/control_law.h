@@ -46,7 +46,7 @@ struct ControlParams
   /// turns the camera by at most this [rad]. Far from the goal the ill-conditioned H of a histogram
   /// cost can ask for a turn of tens of degrees in one step, along the x-translation / y-rotation
   /// valley, where the interaction matrix cannot vouch for it: hs at the default study's largest noise
-  /// was told 82 deg by its first step and left the scene in two frames. Scaling the whole step, not
+  /// was told to turn 69 deg by its first step and left the scene in two frames. Scaling the whole step, not
   /// its parts, keeps the translation that compensates the turn. 0 (default, config/servo.yaml's):
   /// none, the paper's law. Range [0, pi]. 30 deg (half the study's field of view) wins at the default
   /// study's largest noise (hs 85 -> 90 %) but loses a few runs on the held-out textures, where
@@ -69,8 +69,9 @@ struct ControlParams
 };
 
 /// v = -lambda (H + mu diag(H))^-1 g on the DoF of the mask (the others are exactly 0), with
-/// H = L^T L and g = L^T e, the step (H + mu diag(H))^-1 g first scaled into trust_angular. Saturation scales the linear and the angular parts so their norms
-/// stay within the limits, keeping each part's direction. Returns zero when g is zero or the
+/// H = L^T L and g = L^T e, the step (H + mu diag(H))^-1 g first scaled as a whole into
+/// trust_angular. Saturation scales the linear and the angular parts so their norms stay within the
+/// limits, keeping each part's direction. Returns zero when g is zero or the
 /// reduced system is singular (no information along some servoed DoF) -- never NaN.
 /// @param[out] solved false when the system was singular or the input non-finite.
 Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved = nullptr);
@@ -105,7 +106,8 @@ private:
 /// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
 /// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
 /// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no trust
-/// region of the step (trust_angular 0), no near-goal switch. Everything else (gain, mu, bins, grid, blur, saturation) stays as set.
+/// region of the step (trust_angular 0), no near-goal switch. Everything else (gain, mu, bins, grid,
+/// blur, saturation) stays as set.
 void usePaperLaw(FeatureParams& feature, ControlParams& control);
 
 class AdaptiveDamping
