@@ -61,6 +61,9 @@ near_switch: 0.001       # [0, 1]: once the cost is below this x its first value
                          # residual with the desired image's matrix (settles near the goal instead of jittering,
                          # leaves the false minima of the cell cost; not hs_synth, which has no such terms:
                          # docs/results.md); 0: the paper's law throughout
+near_release: 10.0       # [1, 1e6]: ... and the per-bin terms stay until the cost exceeds this x near_switch x its first
+                         # value (a hysteresis: under dim light the cost's floor can sit at near_switch's level, and
+                         # the law would flip between the two terms); 1: back as soon as it is above near_switch's
 near_linear: 0.002       # ... or from a start where that residual's own Gauss-Newton step says at most this translation [m] ...
 near_angular: 0.0087     # ... and rotation [rad] (0.5 deg) are left: a start near the goal, whose cost cannot fall
                          # by near_switch (there the cell terms, flat at the goal, jitter), until its cost doubles;

@@ -57,6 +57,14 @@ struct ControlParams
   /// (FeatureResult::H_near, g_near; FeatureParams::near_bins, the default); back to the
   /// paper's terms if the cost rises above it again. 0: never (the paper's law). Range [0, 1].
   double near_switch = 0.0;
+  /// ... and once in force, the per-bin terms stay until the cost exceeds near_release x near_switch
+  /// x the first frame's (a hysteresis): under dim light the 8-bit camera's floor of the cost can sit
+  /// at near_switch's level, where a switch without one flips every few frames between the per-bin
+  /// law, which settles, and the cells' law, which jitters at the goal (hs at 40 % light wandered
+  /// 0.7-1.5 mm / 0.4-0.8 deg from the goal for 400 iterations: docs/results.md "the near switch's
+  /// hysteresis"). 1 (default here): back as soon as the cost is above near_switch's; config/servo.yaml:
+  /// 10. Range [1, 1e6].
+  double near_release = 1.0;
   /// ... or from the first frame, when the per-bin terms' own Gauss-Newton step there says at most
   /// this translation [m] and rotation [rad] are left (a start near the goal, whose cost cannot fall
   /// by near_switch: there the cells' terms, flat at the goal, jitter), until the cost exceeds twice
@@ -83,24 +91,29 @@ Twist saturate(const Twist& v, double max_linear, double max_angular);
 class NearGoalSwitch
 {
 public:
-  explicit NearGoalSwitch(double ratio = 0.0, double linear = 0.0, double angular = 0.0)
-    : ratio_(ratio), linear_(linear), angular_(angular)
+  explicit NearGoalSwitch(double ratio = 0.0, double linear = 0.0, double angular = 0.0, double release = 1.0)
+    : ratio_(ratio), linear_(linear), angular_(angular), release_(release)
   {
   }
-  /// ControlParams::near_switch, near_linear, near_angular.
-  explicit NearGoalSwitch(const ControlParams& c) : NearGoalSwitch(c.near_switch, c.near_linear, c.near_angular) {}
+  /// ControlParams::near_switch, near_linear, near_angular, near_release.
+  explicit NearGoalSwitch(const ControlParams& c)
+    : NearGoalSwitch(c.near_switch, c.near_linear, c.near_angular, c.near_release)
+  {
+  }
   /// Starts over: the next frame's cost is the reference.
   void reset()
   {
     first_ = -1.0;
     start_near_ = false;
+    engaged_ = false;
   }
   /// True when this frame's twist should come from r.H_near, r.g_near.
   bool update(const FeatureResult& r);
 
 private:
-  double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, first_ = -1.0;
+  double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, release_ = 1.0, first_ = -1.0;
   bool start_near_ = false;  // the first frame's per-bin step was within linear_ / angular_
+  bool engaged_ = false;     // the cost fell below ratio_ and has not risen above release_ x it since
 };
 
 /// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells

@@ -19,6 +19,7 @@ void ControlParams::validate() const
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
   requireRange("trust_angular", trust_angular, 0.0, M_PI, "rad (0: no trust region)");
   requireRange("near_switch", near_switch, 0.0, 1.0, "(0: the paper's law throughout)");
+  requireRange("near_release", near_release, 1.0, 1e6, "(1: no hysteresis)");
   requireRange("near_linear", near_linear, 0.0, 10.0, "m (0: near_switch alone)");
   requireRange("near_angular", near_angular, 0.0, 10.0, "rad (0: near_switch alone)");
   damping.validate();
@@ -67,7 +68,12 @@ bool NearGoalSwitch::update(const FeatureResult& r)
     return false;
   if (start_near_ && r.cost > 2.0 * first_)
     start_near_ = false;  // it was not: the cost's ratio alone from here
-  return start_near_ || r.cost < ratio_ * first_;
+  // near_release: in below the ratio, out only above release_ x it
+  if (r.cost < ratio_ * first_)
+    engaged_ = true;
+  else if (r.cost > release_ * ratio_ * first_)
+    engaged_ = false;
+  return start_near_ || engaged_;
 }
 
 void usePaperLaw(FeatureParams& feature, ControlParams& control)

@@ -74,6 +74,7 @@ struct Options
   bool esm = false;                                         // FeatureParams::esm
   bool desired_bins = false;                                // FeatureParams::desired_bins
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
+  double near_release = 10.0;                               // ControlParams::near_release, as config/servo.yaml
   double trust_angular_deg = 0.0;                           // ControlParams::trust_angular, as config/servo.yaml
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
@@ -177,6 +178,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        with the desired image's matrix (FeatureParams::desired_bins) (current)
   --near-switch F      below F x the first cost, the twist from the per-bin residual with the desired
                        image's matrix (ControlParams::near_switch; 0: never) (0.001, the node's default)
+  --near-release F     ... and back to the cells' terms only above F x that (ControlParams::near_release;
+                       1: no hysteresis) (10, the node's default)
   --near-linear M --near-angular DEG  ... or from a start where the per-bin step says at most M [m] and DEG (a
                        start near the goal; ControlParams::near_linear, near_angular; 0: the cost's ratio alone)
                        (0.002, 0.5)
@@ -429,6 +432,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.max_angular = o.max_angular;
   cp.trust_angular = o.trust_angular_deg * M_PI / 180.0;
   cp.near_switch = o.near_switch;
+  cp.near_release = o.near_release;
   cp.near_linear = o.near_linear;
   cp.near_angular = o.near_angular_deg * M_PI / 180.0;
   if (o.paper_law)
@@ -695,6 +699,8 @@ int main(int argc, char** argv)
       }
       else if (a == "--near-switch")
         o.near_switch = num(next(), "--near-switch");
+      else if (a == "--near-release")
+        o.near_release = num(next(), "--near-release");
       else if (a == "--pyramid")
         o.pyramid = static_cast<int>(num(next(), "--pyramid"));
       else if (a == "--overlap")

@@ -144,7 +144,7 @@ FeatureParams studyFeature(const std::string& type)
 }
 
 /// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
-/// below 0.1 % of the first cost) ...
+/// below 0.1 % of the first cost, until 1 %) ...
 ControlParams studyLaw()
 {
   ControlParams cp;
@@ -152,6 +152,7 @@ ControlParams studyLaw()
   cp.mu = 1e-3;
   cp.damping.adaptive = true;
   cp.near_switch = 1e-3;
+  cp.near_release = 10.0;
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * kDeg;
   return cp;
@@ -257,6 +258,40 @@ TEST(NearGoalSwitch, SwitchesBelowTheRatioOfTheFirstCostAndBack)
   EXPECT_THROW(cp.validate(), std::invalid_argument);
 }
 
+// ControlParams::near_release: once in force, the per-bin terms stay until the cost exceeds
+// near_release x the switch's level, and come back only below that level again.
+TEST(NearGoalSwitch, StaysInForceWithinItsRelease)
+{
+  NearGoalSwitch sw(0.01, 0.0, 0.0, 10.0);
+  FeatureResult r;
+  r.has_near = true;
+  r.cost = 2.0;
+  EXPECT_FALSE(sw.update(r));  // the reference: the switch's level is 0.02
+  r.cost = 0.021;
+  EXPECT_FALSE(sw.update(r)) << "not in force before the cost has fallen below the level";
+  r.cost = 0.019;
+  EXPECT_TRUE(sw.update(r));
+  r.cost = 0.19;  // risen above the level, within 10x it
+  EXPECT_TRUE(sw.update(r));
+  r.cost = 0.21;  // beyond 10x: back to the cells' terms
+  EXPECT_FALSE(sw.update(r));
+  r.cost = 0.1;
+  EXPECT_FALSE(sw.update(r)) << "back in force only below the level again";
+  r.cost = 0.01;
+  EXPECT_TRUE(sw.update(r));
+  sw.reset();
+  r.cost = 2.0;
+  EXPECT_FALSE(sw.update(r));
+  r.cost = 0.1;
+  EXPECT_FALSE(sw.update(r)) << "reset: not in force";
+  for (double bad : {0.5, std::nan("")})
+  {
+    ControlParams cp;
+    cp.near_release = bad;
+    EXPECT_THROW(cp.validate(), std::invalid_argument) << bad;
+  }
+}
+
 TEST(NearGoalSwitch, SwitchesWhereThePerBinStepSaysTheGoalIsNear)
 {
   // ControlParams::near_linear / near_angular: a start near the goal, whose cost cannot fall by
@@ -360,6 +395,37 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
 }
 
+// ControlParams::near_release, the default study's conditions under 40 % light (step 6 of its falling
+// light, run 9): the 8-bit camera's floor of hs's cost sits at 0.1 % of its first value, the
+// near switch's level. Without the hysteresis the law flips between the per-bin terms and the cells'
+// ones, which jitter at the goal, and the camera wanders ~1 mm / 0.6 deg from it for 400 iterations;
+// with it the per-bin law stays in force and the camera settles at the goal.
+TEST(NearGoalSwitch, TheReleaseSettlesHsUnderDimLight)
+{
+  const StudyView v;
+  const Pose start =
+      v.desired * poseFromXyzRpy(0.004212, -0.000130, 0.006627, 4.5800 * kDeg, 0.0654 * kDeg, 12.9511 * kDeg);
+  PositioningParams pp = studyRun();
+  pp.effects.illumination = 0.4;
+  PositioningResult r[2];
+  for (int release = 0; release < 2; ++release)
+  {
+    auto f = Feature::create(studyFeature("hs"), v.cam);
+    ControlParams cp = studyLaw();
+    cp.near_release = release ? 10.0 : 1.0;
+    r[release] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
+    std::printf("[ hs         ] 40 %% light, near_release %g: %s after %d iterations, %.4f mm %.4f deg\n",
+                cp.near_release, toString(r[release].outcome), r[release].iterations,
+                1e3 * r[release].final_error.translation, r[release].final_error.rotation / kDeg);
+  }
+  EXPECT_EQ(r[0].outcome, ServoOutcome::Running) << "without the hysteresis it never settles here";
+  EXPECT_GT(r[0].final_error.translation, 0.5e-3);
+  EXPECT_NE(r[1].outcome, ServoOutcome::Running);
+  EXPECT_LT(r[1].iterations, 200);
+  EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+}
+
 class NearStart : public ::testing::TestWithParam<std::string>
 {
 };
@@ -405,9 +471,10 @@ INSTANTIATE_TEST_SUITE_P(PerBinFeatures, NearStart, ::testing::Values("hs", "hog
 // above the settled velocity: intensity is called converged only when a quiet stretch of noise lets
 // the window's mean twist under it (182 iterations); noise-limited (the default) the rule measures
 // the camera's noise on the two still frames of the start and calls it converged once the mean twist
-// is within a quarter of what that noise commands at the goal. hs is not at the goal here: the
-// desired frame's own noise moves its minimum 0.35 deg away, and the noise's own step is beyond the
-// tolerance the rule can tell (kNoiseStepFraction): it must not be called converged either way.
+// is within a quarter of what that noise commands at the goal. hs: without the near switch's
+// hysteresis (near_release 1) the law flips back to the cells' terms, whose minimum the desired
+// frame's own noise moves 0.35 deg away, and it must not be called converged there; with it (the
+// default) the per-bin law stays in force, settles within 0.1 deg and is called converged.
 TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
 {
   const StudyView v;
@@ -443,8 +510,21 @@ TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
     }
     else
     {
-      EXPECT_GT(r[1].final_error.rotation, 0.1 * kDeg) << "hs is away from the goal here";
-      EXPECT_NE(r[1].outcome, ServoOutcome::Converged);
+      ASSERT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+      EXPECT_LE(r[1].final_error.translation, 0.2e-3);
+      EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+      auto f = Feature::create(studyFeature(t), v.cam);
+      PositioningParams pp = studyRun();
+      pp.effects.noise_sigma = 0.5;
+      pp.desired_frames = 1;
+      ControlParams cp = studyLaw();
+      cp.near_release = 1.0;
+      const PositioningResult flip = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
+      std::printf("[ %-11s ] noise 0.5, near_release 1: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
+                  toString(flip.outcome), flip.iterations, 1e3 * flip.final_error.translation,
+                  flip.final_error.rotation / kDeg);
+      EXPECT_GT(flip.final_error.rotation, 0.1 * kDeg) << "the cells' minimum is away from the goal here";
+      EXPECT_NE(flip.outcome, ServoOutcome::Converged);
     }
   }
 }
