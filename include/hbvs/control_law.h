@@ -55,7 +55,8 @@ struct ControlParams
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
   /// frame's, the twist comes from the per-bin residual with the desired image's matrix
   /// (FeatureResult::H_near, g_near; FeatureParams::near_bins, the default); back to the
-  /// paper's terms if the cost rises above it again. 0: never (the paper's law). Range [0, 1].
+  /// paper's terms if the cost rises above near_release x it again. 0: never (the paper's law).
+  /// Range [0, 1].
   double near_switch = 0.0;
   /// ... and once in force, the per-bin terms stay until the cost exceeds near_release x near_switch
   /// x the first frame's (a hysteresis): under dim light the 8-bit camera's floor of the cost can sit
