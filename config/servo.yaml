@@ -68,6 +68,10 @@ near_linear: 0.002       # ... or from a start where that residual's own Gauss-N
 near_angular: 0.0087     # ... and rotation [rad] (0.5 deg) are left: a start near the goal, whose cost cannot fall
                          # by near_switch (there the cell terms, flat at the goal, jitter), until its cost doubles;
                          # 0: near_switch alone
+near_step_switch: 0.01   # [0, 1]: ... or once the cost, below this x its first value, has stopped falling (10 frames
+                         # without falling by a tenth) where that step says at most near_linear / near_angular: under
+                         # dim light the 8-bit camera's floor of the cost lies above near_switch, and the cell terms
+                         # jitter about the goal (docs/results.md "the near switch where the cost stopped falling"); 0: off
 mu_min: 0.0001
 mu_max: 1.0
 mu_decrease: 0.7

@@ -73,6 +73,15 @@ struct ControlParams
   /// 0: the cost's ratio alone. Ranges [0, 10].
   double near_linear = 0.0;
   double near_angular = 0.0;
+  /// ... or once the cost, below this fraction of the first frame's, has not fallen by a tenth for
+  /// kNearStepPatience frames and the per-bin terms' Gauss-Newton step says at most near_linear /
+  /// near_angular are left (then it stays in force as after near_switch). Under dim light the 8-bit
+  /// camera's floor of the cost lies above near_switch x the first cost, so the cost's ratio alone
+  /// never hands over, and the cells' terms jitter about the goal (hog at 10 % light 1-3 mm a frame).
+  /// Asked only where the cost stopped falling: while it falls, the cells' terms are the faster ones
+  /// (handing over at 1 % of the cost when the step allowed it slowed hog and intensity on gravel by
+  /// 7-10 iterations). 0 (default here): off. Range [0, 1].
+  double near_step_switch = 0.0;
   /// Throws std::invalid_argument naming the bad value and its valid range.
   void validate() const;
 };
@@ -88,23 +97,30 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
 /// Saturates a twist as computeVelocity does.
 Twist saturate(const Twist& v, double max_linear, double max_angular);
 
+/// ControlParams::near_step_switch: frames without the cost falling below 0.9 x its lowest before
+/// the per-bin step is asked.
+constexpr int kNearStepPatience = 10;
+
 /// Chooses, frame by frame, the Gauss-Newton terms the twist is made of (ControlParams::near_switch).
 class NearGoalSwitch
 {
 public:
-  explicit NearGoalSwitch(double ratio = 0.0, double linear = 0.0, double angular = 0.0, double release = 1.0)
-    : ratio_(ratio), linear_(linear), angular_(angular), release_(release)
+  explicit NearGoalSwitch(double ratio = 0.0, double linear = 0.0, double angular = 0.0, double release = 1.0,
+                          double step_ratio = 0.0)
+    : ratio_(ratio), linear_(linear), angular_(angular), release_(release), step_ratio_(step_ratio)
   {
   }
-  /// ControlParams::near_switch, near_linear, near_angular, near_release.
+  /// ControlParams::near_switch, near_linear, near_angular, near_release, near_step_switch.
   explicit NearGoalSwitch(const ControlParams& c)
-    : NearGoalSwitch(c.near_switch, c.near_linear, c.near_angular, c.near_release)
+    : NearGoalSwitch(c.near_switch, c.near_linear, c.near_angular, c.near_release, c.near_step_switch)
   {
   }
   /// Starts over: the next frame's cost is the reference.
   void reset()
   {
     first_ = -1.0;
+    best_ = -1.0;
+    since_best_ = 0;
     start_near_ = false;
     engaged_ = false;
   }
@@ -112,7 +128,9 @@ public:
   bool update(const FeatureResult& r);
 
 private:
-  double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, release_ = 1.0, first_ = -1.0;
+  double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, release_ = 1.0, step_ratio_ = 0.0, first_ = -1.0;
+  double best_ = -1.0;  // the lowest cost so far that fell below 0.9 x the one before it
+  int since_best_ = 0;  // frames since best_ was set
   bool start_near_ = false;  // the first frame's per-bin step was within linear_ / angular_
   bool engaged_ = false;     // the cost fell below ratio_ and has not risen above release_ x it since
 };
@@ -329,6 +347,17 @@ public:
   explicit ConvergenceMonitor(const ConvergenceParams& params = ConvergenceParams());
   /// Forgets the history (a new goal or a restart).
   void reset();
+  /// reset(), for a loop that goes on from a stall with another grid (regridAfterStall): its next
+  /// frame is no start of the run, so the rule's start-at-the-goal clause (start_floor_factor) does not
+  /// apply to it. The stall's point is where the cost stopped falling: under another light than the
+  /// desired image's, the 8-bit rounding's minimum, and the finer grid's residual starts there within
+  /// the goal's floor (hog under falling light on coffee.png and astronaut.png was called converged
+  /// 0.12-0.74 deg from the goal that way: docs/results.md "a regrid is no start at the goal").
+  void restartAfterRegrid()
+  {
+    reset();
+    regridded_ = true;
+  }
   /// One control iteration: the feature's result and the commanded camera twist [m/s, rad/s]
   /// over the servoed DoF. Allocation-free once it has seen an error vector of this size.
   ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask);
@@ -423,11 +452,12 @@ private:
   bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
   bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
   bool noise_hidden_ = false;   // noise_offset_factor's Stalled
+  bool regridded_ = false;      // restartAfterRegrid: this history did not begin at the run's start
   bool step_at_goal_ = false;                             // the last update's window step says the goal (goal_gain)
   int noise_age_ = 64;                                    // updates since the last setNoiseTwist
   int limited_frames_ = 0;                                // consecutive updates noise-limited
   double noise_linear_ = 0.0, noise_angular_ = 0.0;
-  char reason_[256] = "";
+  char reason_[512] = "";
   double unexplained_ = 0.0, noise_ratio_ = 0.0, relative_ = 1.0, first_ = 0.0, goal_linear_ = 0.0,
          goal_angular_ = 0.0, mean_residual_ = 0.0, floor_ratio_ = 0.0, start_linear_ = 0.0, start_angular_ = 0.0;
 };

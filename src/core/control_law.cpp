@@ -22,6 +22,7 @@ void ControlParams::validate() const
   requireRange("near_release", near_release, 1.0, 1e6, "(1: no hysteresis)");
   requireRange("near_linear", near_linear, 0.0, 10.0, "m (0: near_switch alone)");
   requireRange("near_angular", near_angular, 0.0, 10.0, "rad (0: near_switch alone)");
+  requireRange("near_step_switch", near_step_switch, 0.0, 1.0, "(0: off)");
   damping.validate();
   bool any = false;
   for (bool b : dof_mask)
@@ -73,6 +74,21 @@ bool NearGoalSwitch::update(const FeatureResult& r)
     engaged_ = true;
   else if (r.cost > release_ * ratio_ * first_)
     engaged_ = false;
+  // near_step_switch: where the cost stopped falling below that level, the per-bin step says whether
+  // the goal is near
+  if (best_ < 0.0 || r.cost < 0.9 * best_)
+  {
+    best_ = r.cost;
+    since_best_ = 0;
+  }
+  else
+    ++since_best_;
+  if (!engaged_ && r.cost < step_ratio_ * first_ && since_best_ >= kNearStepPatience && (linear_ > 0.0 || angular_ > 0.0))
+  {
+    const DofMask all{{true, true, true, true, true, true}};
+    const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
+    engaged_ = step.allFinite() && step.head<3>().norm() <= linear_ && step.tail<3>().norm() <= angular_;
+  }
   return start_near_ || engaged_;
 }
 
@@ -309,7 +325,7 @@ void ConvergenceMonitor::reset()
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
-  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = noise_hidden_ = false;
+  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = noise_hidden_ = regridded_ = false;
   noise_age_ = 64;  // at least a window: measure at the first chance
   noise_linear_ = noise_angular_ = 0.0;
   limited_frames_ = 0;
@@ -422,8 +438,11 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
     std::snprintf(reason_, sizeof(reason_),
                   "the motion settled with the residual at %.3g of its start (the goal needs <= %.3g) and %.3g times "
                   "its frame-to-frame noise, %.0f %% of it unexplained by any camera motion: a local minimum of the "
-                  "cost",
-                  relative_, params_.max_relative_residual, noise_ratio_, 100.0 * unexplained_);
+                  "cost%s",
+                  relative_, params_.max_relative_residual, noise_ratio_, 100.0 * unexplained_,
+                  regridded_ ? " (or, since the finer grid started at the coarser one's stall, that stall's point: "
+                               "the cost cannot tell it from the goal)"
+                             : "");
   }
   else
     std::snprintf(reason_, sizeof(reason_),
@@ -476,7 +495,8 @@ ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
     // floor_decides_: a start at the goal (start_floor_factor), or a noise-limited run (noise_settle),
     // at the goal's floor is converged
     floor_decides_ = false;
-    const bool start_at_goal = params_.start_floor_factor > 0.0 && first_ <= params_.start_floor_factor * probe.start &&
+    const bool start_at_goal = params_.start_floor_factor > 0.0 && !regridded_ &&
+                               first_ <= params_.start_floor_factor * probe.start &&
                                start_linear_ <= params_.start_linear && start_angular_ <= params_.start_angular;
     // at_floor_factor: the residual fell to the goal's own floor, under the desired image's light,
     // with a quiet camera: where the cost can tell, that is the goal

@@ -59,7 +59,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     try
     {
       rebuildFeature();
-      monitor_.reset();
+      monitor_.restartAfterRegrid();
       damping_.reset(cparams_.mu);
       ROS_INFO("hbvs_servo: stalled after %u iterations (%s); going on with a %dx%d grid", iteration_, why.c_str(),
                fparams_.grid_rows + 1, fparams_.grid_cols + 1);

@@ -56,6 +56,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.damping.rise = required<bool>(pnh, "damping_rise");
   c.near_switch = required<double>(pnh, "near_switch");
   c.near_release = required<double>(pnh, "near_release");
+  c.near_step_switch = required<double>(pnh, "near_step_switch");
   c.near_linear = required<double>(pnh, "near_linear");
   c.near_angular = required<double>(pnh, "near_angular");
   const std::string law = required<std::string>(pnh, "law");

@@ -110,7 +110,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       regridded = Feature::create(stallRegrid(active->params()), cam);
       regridded->setDesired(desired_img);
       active = regridded.get();
-      monitor.reset();
+      monitor.restartAfterRegrid();
       damping.reset(control.mu);
       res.outcome = ServoOutcome::Running;
       ++res.regrids;

@@ -75,6 +75,7 @@ struct Options
   bool desired_bins = false;                                // FeatureParams::desired_bins
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
   double near_release = 10.0;                               // ControlParams::near_release, as config/servo.yaml
+  double near_step_switch = 0.01;                           // ControlParams::near_step_switch, as config/servo.yaml
   double trust_angular_deg = 0.0;                           // ControlParams::trust_angular, as config/servo.yaml
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
@@ -180,6 +181,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        image's matrix (ControlParams::near_switch; 0: never) (0.001, the node's default)
   --near-release F     ... and back to the cells' terms only above F x that (ControlParams::near_release;
                        1: no hysteresis) (10, the node's default)
+  --near-step-switch F ... or below F x the first cost, once it stopped falling, when the per-bin step says at
+                       most --near-linear / --near-angular (ControlParams::near_step_switch; 0: off) (0.01, the
+                       node's default)
   --near-linear M --near-angular DEG  ... or from a start where the per-bin step says at most M [m] and DEG (a
                        start near the goal; ControlParams::near_linear, near_angular; 0: the cost's ratio alone)
                        (0.002, 0.5)
@@ -433,6 +437,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.trust_angular = o.trust_angular_deg * M_PI / 180.0;
   cp.near_switch = o.near_switch;
   cp.near_release = o.near_release;
+  cp.near_step_switch = o.near_step_switch;
   cp.near_linear = o.near_linear;
   cp.near_angular = o.near_angular_deg * M_PI / 180.0;
   if (o.paper_law)
@@ -701,6 +706,8 @@ int main(int argc, char** argv)
         o.near_switch = num(next(), "--near-switch");
       else if (a == "--near-release")
         o.near_release = num(next(), "--near-release");
+      else if (a == "--near-step-switch")
+        o.near_step_switch = num(next(), "--near-step-switch");
       else if (a == "--pyramid")
         o.pyramid = static_cast<int>(num(next(), "--pyramid"));
       else if (a == "--overlap")

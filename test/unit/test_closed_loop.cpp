@@ -115,10 +115,10 @@ namespace
 {
 /// hbvs_study's default scene: chelsea.png on a 0.4 m plane, one texel per pixel of a 200 px wide,
 /// 60 deg camera at `depth` (black background).
-Scene studyScene(double depth)
+Scene studyScene(double depth, const std::string& texture = "chelsea.png")
 {
   Scene s;
-  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/chelsea.png", 0.4, 0.0, Pose::Identity(),
+  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + texture, 0.4, 0.0, Pose::Identity(),
                                200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
   return s;
 }
@@ -144,7 +144,8 @@ FeatureParams studyFeature(const std::string& type)
 }
 
 /// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
-/// below 0.1 % of the first cost, until 1 %) ...
+/// below 0.1 % of the first cost, until 1 %, or below 1 % where the cost stopped falling and the
+/// per-bin step says the goal is near) ...
 ControlParams studyLaw()
 {
   ControlParams cp;
@@ -153,6 +154,7 @@ ControlParams studyLaw()
   cp.damping.adaptive = true;
   cp.near_switch = 1e-3;
   cp.near_release = 10.0;
+  cp.near_step_switch = 0.01;
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * kDeg;
   return cp;
@@ -337,6 +339,69 @@ TEST(NearGoalSwitch, SwitchesWhereThePerBinStepSaysTheGoalIsNear)
   EXPECT_THROW(cp.validate(), std::invalid_argument);
 }
 
+TEST(NearGoalSwitch, AsksTheStepOnceTheCostStoppedFalling)
+{
+  // ControlParams::near_step_switch: below 1 % of the first cost, once the cost has not fallen by a
+  // tenth for kNearStepPatience frames, the per-bin terms take over where their step is within
+  // near_linear / near_angular, and stay (near_release) as after near_switch.
+  const auto make = [] { return NearGoalSwitch(1e-3, 2e-3, 0.5 * kDeg, 10.0, 0.01); };
+  FeatureResult r;
+  r.has_near = true;
+  r.H_near = Matrix6::Identity();
+  r.g_near << 1e-3, -1e-3, 0, 0, 1e-3, 0;  // 1.4 mm, 0.057 deg
+  NearGoalSwitch sw = make();
+  r.cost = 1.0;
+  r.g_near[0] = 0.01;  // the first frame 10 mm away: no start near the goal (near_linear's own clause)
+  EXPECT_FALSE(sw.update(r));
+  r.g_near[0] = 1e-3;
+  // still falling below 1 %, by more than a tenth a frame: the cells' terms, the faster there
+  double c = 0.0099;
+  for (int k = 0; k < 3 * kNearStepPatience / 2; ++k, c *= 0.89)
+    EXPECT_FALSE(sw.update((r.cost = c, r))) << k;
+  ASSERT_GT(c, 1e-3 * 1.0);  // never below near_switch's level
+  // flat at 0.3 %: in force after kNearStepPatience frames
+  for (int k = 1; k < kNearStepPatience; ++k)
+    EXPECT_FALSE(sw.update((r.cost = 3e-3 * (k % 2 ? 1.05 : 0.97), r))) << k;
+  EXPECT_TRUE(sw.update((r.cost = 3e-3, r))) << "the frame kNearStepPatience after the last fall";
+  EXPECT_TRUE(sw.update((r.cost = 9e-3, r))) << "stays within near_release x near_switch";
+  EXPECT_FALSE(sw.update((r.cost = 1.1e-2, r))) << "released above it";
+  // flat, but the step says more than near_angular: not in force
+  NearGoalSwitch far = make();
+  r.cost = 1.0;
+  r.g_near[4] = 0.6 * kDeg;
+  far.update(r);
+  for (int k = 0; k < 3 * kNearStepPatience; ++k)
+    EXPECT_FALSE(far.update((r.cost = 3e-3, r))) << k;
+  // flat above 1 %: not asked
+  NearGoalSwitch high = make();
+  r.cost = 1.0;
+  r.g_near[0] = 0.01;
+  high.update(r);
+  r.g_near[0] = 1e-3;
+  r.g_near[4] = 1e-3;
+  for (int k = 0; k < 3 * kNearStepPatience; ++k)
+    EXPECT_FALSE(high.update((r.cost = 0.02, r))) << k;
+  // off (0), and never in the paper's law (near_switch 0)
+  NearGoalSwitch off(1e-3, 2e-3, 0.5 * kDeg, 10.0, 0.0), paper(0.0, 2e-3, 0.5 * kDeg, 10.0, 0.01);
+  r.cost = 1.0;
+  r.g_near[0] = 0.01;
+  off.update(r);
+  paper.update(r);
+  r.g_near[0] = 1e-3;
+  for (int k = 0; k < 3 * kNearStepPatience; ++k)
+  {
+    r.cost = 3e-3;
+    EXPECT_FALSE(off.update(r)) << k;
+    EXPECT_FALSE(paper.update(r)) << k;
+  }
+  for (double bad : {-0.1, 1.5, std::nan("")})
+  {
+    ControlParams cp;
+    cp.near_step_switch = bad;
+    EXPECT_THROW(cp.validate(), std::invalid_argument) << bad;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(ColourAndGradient, DesiredBins, ::testing::Values("hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
@@ -367,6 +432,28 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   expectConvergedAtTheGoal(r[2], 0);
 }
 
+// ConvergenceMonitor::restartAfterRegrid, the default study's conditions on coffee.png under 40 % light
+// (its falling light's step 6, run 0): hog's 6x6 cost stops falling where the 8-bit rounding of the
+// dim image puts its minimum, ~0.3 mm / 0.18 deg from the goal, and the rule says stalled; the loop
+// goes on with 7x7 cells from there, whose residual starts within the goal's floor. Taken as a start at
+// the goal, that was called converged after 96 iterations 0.33 mm / 0.18 deg away. The regrid's verdict
+// must be what it is: a stall away from the goal.
+TEST(StallRegrid, IsNoStartAtTheGoalUnderDimLight)
+{
+  const StudyView v;
+  const Scene coffee = studyScene(v.depth, "coffee.png");
+  const Pose start =
+      v.desired * poseFromXyzRpy(-0.002304, 0.001345, 0.039243, -10.3882 * kDeg, 5.8029 * kDeg, -9.4412 * kDeg);
+  PositioningParams pp = studyRun();
+  pp.effects.illumination = 0.4;
+  auto f = Feature::create(studyFeature("hog"), v.cam);
+  const PositioningResult r = runPositioning(coffee, v.cam, *f, studyLaw(), v.desired, start, pp);
+  printRegridRun("hog", 0, r);
+  EXPECT_EQ(r.regrids, 1);
+  ASSERT_GT(r.final_error.rotation, 0.1 * kDeg) << "the rounding's minimum is beyond the goal's tolerance";
+  EXPECT_EQ(r.outcome, ServoOutcome::Stalled) << r.reason;
+}
+
 // ControlParams::trust_angular (off by default), the default study's conditions: from this start of
 // its largest noise (1.8 cm, 17 deg about y: the x-translation / y-rotation valley) hs's first steps
 // ask for turns of tens of degrees and, taken, leave the plane's texture (> 50 mm away at 400
@@ -395,6 +482,23 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
 }
 
+namespace
+{
+/// hs at the default study's view from `start` under `light` (of the desired image's), with `cp` and
+/// the study's run; prints `label` with the outcome.
+PositioningResult hsUnderLight(const StudyView& v, const Pose& start, double light, const ControlParams& cp,
+                               const char* label)
+{
+  auto f = Feature::create(studyFeature("hs"), v.cam);
+  PositioningParams pp = studyRun();
+  pp.effects.illumination = light;
+  const PositioningResult r = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
+  std::printf("[ hs         ] %.0f %% light, %s: %s after %d iterations, %.4f mm %.4f deg\n", 100.0 * light, label,
+              toString(r.outcome), r.iterations, 1e3 * r.final_error.translation, r.final_error.rotation / kDeg);
+  return r;
+}
+}  // namespace
+
 // ControlParams::near_release, the default study's conditions under 40 % light (step 6 of its falling
 // light, run 9): the 8-bit camera's floor of hs's cost sits at 0.1 % of its first value, the
 // near switch's level. Without the hysteresis the law flips between the per-bin terms and the cells'
@@ -405,18 +509,13 @@ TEST(NearGoalSwitch, TheReleaseSettlesHsUnderDimLight)
   const StudyView v;
   const Pose start =
       v.desired * poseFromXyzRpy(0.004212, -0.000130, 0.006627, 4.5800 * kDeg, 0.0654 * kDeg, 12.9511 * kDeg);
-  PositioningParams pp = studyRun();
-  pp.effects.illumination = 0.4;
   PositioningResult r[2];
   for (int release = 0; release < 2; ++release)
   {
-    auto f = Feature::create(studyFeature("hs"), v.cam);
     ControlParams cp = studyLaw();
     cp.near_release = release ? 10.0 : 1.0;
-    r[release] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
-    std::printf("[ hs         ] 40 %% light, near_release %g: %s after %d iterations, %.4f mm %.4f deg\n",
-                cp.near_release, toString(r[release].outcome), r[release].iterations,
-                1e3 * r[release].final_error.translation, r[release].final_error.rotation / kDeg);
+    cp.near_step_switch = 0.0;  // which also settles it here (NearGoalSwitch.WhereTheCostStoppedFalling)
+    r[release] = hsUnderLight(v, start, 0.4, cp, release ? "near_release 10" : "near_release 1");
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Running) << "without the hysteresis it never settles here";
   EXPECT_GT(r[0].final_error.translation, 0.5e-3);
@@ -424,6 +523,32 @@ TEST(NearGoalSwitch, TheReleaseSettlesHsUnderDimLight)
   EXPECT_LT(r[1].iterations, 200);
   EXPECT_LE(r[1].final_error.translation, 0.2e-3);
   EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+}
+
+// ControlParams::near_step_switch, the default study's conditions under 20 % light (step 8 of its falling
+// light, run 8): the 8-bit camera's floor of hs's cost lies above near_switch's 0.1 % of its first
+// value, so the cost's ratio never hands the twist to the per-bin terms, and the cells' terms jitter
+// about the goal (1.4-2.3 mm / 0.8-1.2 deg away after 400 iterations). Once the cost has stopped falling
+// where the per-bin step says the goal is near, the per-bin law settles the camera at that cost's
+// minimum: the rounding's, 0.4 mm / 0.25 deg away, which the rule must call stalled.
+TEST(NearGoalSwitch, WhereTheCostStoppedFalling)
+{
+  const StudyView v;
+  const Pose start =
+      v.desired * poseFromXyzRpy(0.011123, 0.007546, -0.065088, 9.9073 * kDeg, 1.9677 * kDeg, 13.8724 * kDeg);
+  PositioningResult r[2];
+  for (int on = 0; on < 2; ++on)
+  {
+    ControlParams cp = studyLaw();
+    cp.near_step_switch = on ? 0.01 : 0.0;
+    r[on] = hsUnderLight(v, start, 0.2, cp, on ? "near_step_switch 0.01" : "near_step_switch 0");
+  }
+  EXPECT_EQ(r[0].outcome, ServoOutcome::Running) << "without it the cells' terms never settle here";
+  EXPECT_GT(r[0].final_error.translation, 1e-3);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << r[1].reason;  // settled within the budget
+  EXPECT_LE(r[1].final_error.translation, 0.6e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.35 * kDeg);
+  EXPECT_GT(r[1].final_error.rotation, 0.1 * kDeg) << "the rounding's minimum: not the goal, and not called so";
 }
 
 class NearStart : public ::testing::TestWithParam<std::string>
@@ -519,6 +644,7 @@ TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
       pp.desired_frames = 1;
       ControlParams cp = studyLaw();
       cp.near_release = 1.0;
+      cp.near_step_switch = 0.0;  // which hands the per-bin terms back once the cost stops falling
       const PositioningResult flip = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
       std::printf("[ %-11s ] noise 0.5, near_release 1: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
                   toString(flip.outcome), flip.iterations, 1e3 * flip.final_error.translation,
@@ -713,6 +839,7 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
 // Gauss-Newton step of that roughness jitters the camera 1-3 mm a frame; letting mu rise to mu_max
 // keeps it within 1 mm / 0.5 deg (the study's success). Neither is at the goal, and the rule must
 // not say so. The default study's largest step, one of its starts (step 9, run 8, falling light).
+// Both runs without near_step_switch (the law before it), which settles hog here by itself.
 TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
 {
   const StudyView v;
@@ -727,6 +854,7 @@ TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
     auto f = Feature::create(studyFeature("hog"), v.cam);
     ControlParams cp = studyLaw();
     cp.damping.rise = rise == 1;
+    cp.near_step_switch = 0.0;  // which settles it at the per-bin cost's minimum (NearGoalSwitch.WhereTheCostStoppedFalling)
     const PositioningResult r = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
     ASSERT_EQ(r.iterations, 400) << "rise " << rise << ": " << toString(r.outcome) << " " << r.reason;
     for (int k = 300; k < 400; ++k)

@@ -444,6 +444,47 @@ TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
   EXPECT_FALSE(m.wantsFloor());
 }
 
+TEST(Convergence, ARegridIsNoStartAtTheGoal)
+{
+  // ConvergenceMonitor::restartAfterRegrid: a loop that goes on from a stall with a finer grid starts
+  // a new history at the stall's point, where the finer grid's residual is within the goal's floor.
+  // That is where the cost stopped falling, not the run's start: the start-at-the-goal clause
+  // (start_floor_factor) that calls the same history converged after reset() leaves it stalled.
+  const Eigen::MatrixXd L = randomL(3);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult r = synthetic(L, dr, Eigen::VectorXd::Zero(36));
+  for (const bool regrid : {false, true})
+  {
+    ConvergenceMonitor m;
+    // a first history that stalls (the regrid's cause), then the restart
+    ServoOutcome o = ServoOutcome::Running;
+    for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+      o = m.update(r, Twist::Zero(), kAll6);
+    ASSERT_EQ(o, ServoOutcome::Stalled);
+    if (regrid)
+      m.restartAfterRegrid();
+    else
+      m.reset();
+    EXPECT_EQ(m.outcome(), ServoOutcome::Running);
+    o = ServoOutcome::Running;
+    for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+      o = m.update(r, Twist::Zero(), kAll6);
+    ASSERT_EQ(o, ServoOutcome::Stalled);
+    o = m.confirmFloor({r.residual, r.residual});
+    EXPECT_EQ(o, regrid ? ServoOutcome::Stalled : ServoOutcome::Converged) << regrid;
+    if (regrid)
+    {
+      // a later reset (a new goal) is a start again
+      m.reset();
+      o = ServoOutcome::Running;
+      for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
+        o = m.update(r, Twist::Zero(), kAll6);
+      EXPECT_EQ(m.confirmFloor({r.residual, r.residual}), ServoOutcome::Converged);
+    }
+  }
+}
+
 TEST(Convergence, ARunThatFellToTheGoalsFloorUnderItsLightIsConverged)
 {
   // ConvergenceParams::at_floor_factor: a run whose residual fell 3600x (not the 1e4x of
