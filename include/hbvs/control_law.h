@@ -128,6 +128,9 @@ public:
   bool update(const FeatureResult& r);
 
 private:
+  /// The per-bin terms' Gauss-Newton step within linear_ / angular_ (false when both are 0).
+  bool stepSaysNear(const FeatureResult& r) const;
+
   double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, release_ = 1.0, step_ratio_ = 0.0, first_ = -1.0;
   double best_ = -1.0;  // the lowest cost so far that fell below 0.9 x the one before it
   int since_best_ = 0;  // frames since best_ was set

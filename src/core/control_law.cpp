@@ -58,12 +58,7 @@ bool NearGoalSwitch::update(const FeatureResult& r)
     first_ = r.cost;
     // A start near the goal, told once by the per-bin step at the first frame (far from the goal
     // that step can say little too: it is never asked again).
-    if (ratio_ > 0.0 && r.has_near && (linear_ > 0.0 || angular_ > 0.0))
-    {
-      const DofMask all{{true, true, true, true, true, true}};
-      const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
-      start_near_ = step.allFinite() && step.head<3>().norm() <= linear_ && step.tail<3>().norm() <= angular_;
-    }
+    start_near_ = ratio_ > 0.0 && r.has_near && stepSaysNear(r);
   }
   if (ratio_ <= 0.0 || !r.has_near)
     return false;
@@ -83,13 +78,18 @@ bool NearGoalSwitch::update(const FeatureResult& r)
   }
   else
     ++since_best_;
-  if (!engaged_ && r.cost < step_ratio_ * first_ && since_best_ >= kNearStepPatience && (linear_ > 0.0 || angular_ > 0.0))
-  {
-    const DofMask all{{true, true, true, true, true, true}};
-    const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
-    engaged_ = step.allFinite() && step.head<3>().norm() <= linear_ && step.tail<3>().norm() <= angular_;
-  }
+  if (!engaged_ && r.cost < step_ratio_ * first_ && since_best_ >= kNearStepPatience)
+    engaged_ = stepSaysNear(r);
   return start_near_ || engaged_;
+}
+
+bool NearGoalSwitch::stepSaysNear(const FeatureResult& r) const
+{
+  if (linear_ <= 0.0 && angular_ <= 0.0)
+    return false;  // near_linear / near_angular 0: the cost's ratio alone
+  const DofMask all{{true, true, true, true, true, true}};
+  const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
+  return step.allFinite() && step.head<3>().norm() <= linear_ && step.tail<3>().norm() <= angular_;
 }
 
 void usePaperLaw(FeatureParams& feature, ControlParams& control)

@@ -458,28 +458,20 @@ TEST(Convergence, ARegridIsNoStartAtTheGoal)
   {
     ConvergenceMonitor m;
     // a first history that stalls (the regrid's cause), then the restart
-    ServoOutcome o = ServoOutcome::Running;
-    for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
-      o = m.update(r, Twist::Zero(), kAll6);
-    ASSERT_EQ(o, ServoOutcome::Stalled);
+    ASSERT_EQ(settleAt(m, r, r), ServoOutcome::Stalled);
     if (regrid)
       m.restartAfterRegrid();
     else
       m.reset();
     EXPECT_EQ(m.outcome(), ServoOutcome::Running);
-    o = ServoOutcome::Running;
-    for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
-      o = m.update(r, Twist::Zero(), kAll6);
-    ASSERT_EQ(o, ServoOutcome::Stalled);
-    o = m.confirmFloor({r.residual, r.residual});
+    ASSERT_EQ(settleAt(m, r, r), ServoOutcome::Stalled);
+    const ServoOutcome o = m.confirmFloor({r.residual, r.residual});
     EXPECT_EQ(o, regrid ? ServoOutcome::Stalled : ServoOutcome::Converged) << regrid;
     if (regrid)
     {
       // a later reset (a new goal) is a start again
       m.reset();
-      o = ServoOutcome::Running;
-      for (int k = 0; k < 2 * m.params().window && o == ServoOutcome::Running; ++k)
-        o = m.update(r, Twist::Zero(), kAll6);
+      ASSERT_EQ(settleAt(m, r, r), ServoOutcome::Stalled);
       EXPECT_EQ(m.confirmFloor({r.residual, r.residual}), ServoOutcome::Converged);
     }
   }
