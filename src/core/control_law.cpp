@@ -504,12 +504,23 @@ ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
                           std::abs(probe.light_gain - 1.0) <= kSameLight && probe.camera_noise >= 0.0 &&
                           probe.camera_noise < params_.noise_min && floor_ratio_ <= params_.at_floor_factor &&
                           offset_within(1.0);
-    if ((start_at_goal && floor_ratio_ <= params_.floor_factor) ||
+    // ... where the goal itself, under the floor's rounding and noise, says it is within the tolerance:
+    // a feature whose step there says more cannot tell a start near the goal from a point that far
+    // away (hs on astronaut.png at 0.8 m: 5.6 mm, and a run from 2 mm settled 4.7 mm away)
+    const bool resolves = offset_within(1.0);
+    if ((start_at_goal && floor_ratio_ <= params_.floor_factor && resolves) ||
         (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor) || at_floor)
     {
       reason_[0] = '\0';
       outcome_ = ServoOutcome::Converged;
     }
+    else if (start_at_goal && floor_ratio_ <= params_.floor_factor)
+      std::snprintf(reason_, sizeof(reason_),
+                    "the motion settled at the goal's floor after a start near the goal, but the goal itself, under "
+                    "the camera's rounding and noise, says %.3g mm and %.3g deg to go (the goal needs <= %.3g mm, "
+                    "%.3g deg): this feature cannot tell the goal closer than that here",
+                    1e3 * probe.offset_linear, probe.offset_angular * 180.0 / M_PI, 1e3 * params_.goal_linear,
+                    params_.goal_angular * 180.0 / M_PI);
     return outcome_;
   }
   if (floor_ratio_ <= params_.floor_factor)

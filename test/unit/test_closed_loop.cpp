@@ -724,6 +724,38 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
 // carries to the goal, and hs_synth ends stalled (its 7x7 grid stops there too): never converged
 // away from the goal. Those are the unweighted costs' minima (robust none); with its default robust
 // weights hs_synth converges at the goal from that start (0.014 mm in 46 iterations).
+namespace
+{
+/// hbvs_study's precision protocol at 0.8 m (docs/results.md "the goal's own floor"): a 640x480,
+/// 60 deg camera 0.8 m in front of a 1.4 m plane of `texture` (black background) ...
+struct FarView
+{
+  static constexpr double depth = 0.8;
+  CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
+  Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
+  Scene scene;
+  explicit FarView(const std::string& texture)
+  {
+    scene.background = cv::Vec3f(0, 0, 0);
+    scene.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + texture, 1.4, 0.0, Pose::Identity(),
+                                     640 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+  }
+  Pose start(const double (&xyz_rpy_deg)[6]) const
+  {
+    const double* c = xyz_rpy_deg;
+    return desired * poseFromXyzRpy(c[0], c[1], c[2], c[3] * kDeg, c[4] * kDeg, c[5] * kDeg);
+  }
+};
+
+/// ... and its feature: `type` at that depth, blur 1.5 px, the registry's cell overlap.
+FeatureParams farFeature(const std::string& type)
+{
+  FeatureParams fp = studyFeature(type);
+  fp.depth = FarView::depth;
+  return fp;
+}
+}  // namespace
+
 TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
 {
   struct Case
@@ -735,31 +767,19 @@ TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
   };
   const Case cases[] = {{"hog", "chelsea.png", {-0.034, 0.013, -0.016, -0.0918, -0.0426, -3.3327}, true},
                         {"hs_synth", "coffee.png", {0.025, -0.012, -0.010, -3.2581, 4.1507, -6.2352}, false}};
-  const CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
-  const double depth = 0.8;
-  const Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
   for (const Case& c : cases)
   {
-    Scene s;
-    s.background = cv::Vec3f(0, 0, 0);
-    s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + c.texture, 1.4, 0.0, Pose::Identity(),
-                                 640 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
-    const Pose start = desired * poseFromXyzRpy(c.start[0], c.start[1], c.start[2], c.start[3] * kDeg,
-                                                c.start[4] * kDeg, c.start[5] * kDeg);
+    const FarView v(c.texture);
     PositioningResult r[3];
     for (int clause = 0; clause < 3; ++clause)
     {
-      FeatureParams fp;
-      fp.type = c.feature;
-      fp.depth = depth;
-      fp.blur_sigma = 1.5;
-      fp.cell_overlap = -1.0;  // the registry's
+      FeatureParams fp = farFeature(c.feature);
       // the minima this clause exists for are the unweighted costs'; run 2 has the default weights
       fp.robust = clause < 2 ? "none" : "auto";
-      auto f = Feature::create(fp, cam);
+      auto f = Feature::create(fp, v.cam);
       PositioningParams pp = studyRun();
       pp.convergence.floor_factor = clause ? ConvergenceParams().floor_factor : 0.0;
-      r[clause] = runPositioning(s, cam, *f, studyLaw(), desired, start, pp);
+      r[clause] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, v.start(c.start), pp);
       std::printf("[ %-11s ] %s, floor_factor %g: %s after %d iterations (%d regrids), %.4f mm %.4f deg, residual %.0f x "
                   "the goal's floor\n",
                   c.feature, c.texture, pp.convergence.floor_factor, toString(r[clause].outcome), r[clause].iterations,
@@ -791,6 +811,42 @@ TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
       EXPECT_EQ(r[2].outcome, ServoOutcome::Converged) << r[2].reason;
       EXPECT_LE(r[2].final_error.translation, 0.2e-3);
       EXPECT_LE(r[2].final_error.rotation, 0.02 * kDeg);
+    }
+  }
+}
+
+// The start-at-the-goal clause (start_floor_factor) asks the goal itself too: where the floor's
+// probes, at the goal, give a step beyond the tolerance, the feature cannot tell a start near the
+// goal from a point that far away. hs on astronaut.png at 0.8 m (its orange suit and grey background
+// give few hue edges): at the goal the probes' step says 5.6 mm / 0.37 deg, and from a start 2 mm
+// away, whose residual is within 100x the floor, the servo settles 4.7 mm / 0.34 deg from the goal
+// at a residual within the floor. Without the question it was called converged there; it must be
+// stalled, saying why. hog, whose probes' step there says 0.26 mm, converges at the goal from the same
+// start and says so.
+TEST(GoalFloor, AStartNearTheGoalIsNotConvergedWhereTheFeatureCannotTell)
+{
+  const FarView v("astronaut.png");
+  const double start[6] = {0.002, 0, 0, 0, 0, 0};
+  for (const std::string t : {"hs", "hog"})
+  {
+    auto f = Feature::create(farFeature(t), v.cam);
+    const PositioningResult r = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, v.start(start), studyRun());
+    std::printf("[ %-11s ] astronaut at 0.8 m from 2 mm: %s after %d iterations, %.4f mm %.4f deg, the goal's "
+                "own step %.3f mm %.4f deg\n",
+                t.c_str(), toString(r.outcome), r.iterations, 1e3 * r.final_error.translation,
+                r.final_error.rotation / kDeg, 1e3 * r.floor_offset_linear, r.floor_offset_angular / kDeg);
+    const ConvergenceParams rule;
+    if (t == "hs")
+    {
+      EXPECT_GT(r.floor_offset_linear, 2.0 * rule.goal_linear) << "the feature cannot tell the goal here";
+      EXPECT_EQ(r.outcome, ServoOutcome::Stalled) << r.reason;
+      EXPECT_NE(r.reason.find("cannot tell the goal"), std::string::npos) << r.reason;
+      EXPECT_GT(r.final_error.translation, 1e-3) << "the case is the one the clause exists for";
+    }
+    else
+    {
+      EXPECT_LE(r.floor_offset_linear, rule.goal_linear);
+      expectConvergedAtTheGoal(r, 0);
     }
   }
 }

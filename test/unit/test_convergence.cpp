@@ -434,6 +434,23 @@ TEST(Convergence, AStartAtTheGoalIsJudgedByTheGoalsFloor)
         EXPECT_NE(std::string(m.reason()).find("of its start"), std::string::npos) << m.reason();
       }
     }
+  // ... and the goal itself must say it resolves the tolerance: where the floor's probes give a step
+  // beyond it (the goal's apparent offset), a start near the goal is no proof of being there
+  for (const double offset : {0.5, 1.5})
+  {
+    ConvergenceParams p;
+    p.at_floor_factor = 0.0;
+    ConvergenceMonitor m(p);
+    ASSERT_EQ(settleAt(m, r, r), ServoOutcome::Stalled);
+    FloorProbe probe{r.residual, r.residual};
+    probe.offset_linear = offset * p.goal_linear;
+    const ServoOutcome o = m.confirmFloor(probe);
+    EXPECT_EQ(o, offset < 1.0 ? ServoOutcome::Converged : ServoOutcome::Stalled) << offset;
+    if (o == ServoOutcome::Stalled)
+    {
+      EXPECT_NE(std::string(m.reason()).find("cannot tell the goal"), std::string::npos) << m.reason();
+    }
+  }
   // settled 5 mm away: the step says so, the floor is not asked
   ConvergenceMonitor m;
   const FeatureResult far = synthetic(L, 500.0 * dr, Eigen::VectorXd::Zero(36));
