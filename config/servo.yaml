@@ -78,11 +78,11 @@ mu_decrease: 0.7
 mu_increase: 4.0
 max_linear: 0.1          # saturation of the camera twist's linear part [m/s]
 max_angular: 0.3         # ... and angular part [rad/s]
-trust_angular: 0.0       # > 0: the law's step (before the gain) is scaled, its direction kept, to turn at most this
+trust_angular: -1.0      # > 0: the law's step (before the gain) is scaled, its direction kept, to turn at most this
                          # [rad] (0.5236: 30 deg); far from the goal a histogram cost's step can ask for tens of degrees
-                         # that the interaction matrix cannot vouch for. 0 (default): none; 30 deg wins at the study's
-                         # largest noise on its own scene, loses a little on two others (docs/results.md
-                         # "a trust region on the step")
+                         # that the interaction matrix cannot vouch for. 0: none. -1 (default): the feature's, 30 deg
+                         # for hs (its far first steps leave the scene), none for the others (their first large turns
+                         # also bring starts home on the held-out textures; docs/results.md "a trust region on the step")
 robot: gantry            # gantry: 6-DoF camera twist; pioneer: angular.z from the camera's rotation about its y axis
 output_frame: ""         # gantry: "" publishes the camera twist; a frame name (e.g. base_link) expresses it there via tf2
 base_frame: base_link    # pioneer: the robot's base frame (tf2 camera -> base)

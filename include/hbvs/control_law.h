@@ -47,10 +47,12 @@ struct ControlParams
   /// cost can ask for a turn of tens of degrees in one step, along the x-translation / y-rotation
   /// valley, where the interaction matrix cannot vouch for it: hs at the default study's largest noise
   /// was told to turn 69 deg by its first step and left the scene in two frames. Scaling the whole step, not
-  /// its parts, keeps the translation that compensates the turn. 0 (default, config/servo.yaml's):
-  /// none, the paper's law. Range [0, pi]. 30 deg (half the study's field of view) wins at the default
-  /// study's largest noise (hs 85 -> 90 %) but loses a few runs on the held-out textures, where
-  /// the first large turns also bring some starts home (docs/results.md "a trust region on the step").
+  /// its parts, keeps the translation that compensates the turn. 0 (this struct's default): none, the
+  /// paper's law. Range [0, pi], or -1 (config/servo.yaml's): the feature's (FeatureInfo::trust_angular,
+  /// resolved by forFeature): 30 deg for hs, whose far first steps ask for the impossible (the default
+  /// study's largest noise 85 -> 90 %), none for the others, whose first large turns also bring some
+  /// starts home (hog and intensity lose runs on the held-out textures with it; docs/results.md "a
+  /// trust region on the step"). computeVelocity refuses an unresolved -1.
   double trust_angular = 0.0;
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
   /// frame's, the twist comes from the per-bin residual with the desired image's matrix
@@ -84,6 +86,8 @@ struct ControlParams
   double near_step_switch = 0.0;
   /// Throws std::invalid_argument naming the bad value and its valid range.
   void validate() const;
+  /// This law for the feature `type`: trust_angular -1 resolved to the feature's (FeatureInfo::trust_angular).
+  ControlParams forFeature(const std::string& type) const;
 };
 
 /// v = -lambda (H + mu diag(H))^-1 g on the DoF of the mask (the others are exactly 0), with

@@ -45,6 +45,10 @@ struct FeatureInfo
   /// FeatureParams::robust_release when it is -1 and robust "auto" (measured: hog's Huber weights
   /// far from the goal only)
   double robust_release;
+  /// ControlParams::trust_angular when it is -1 [deg] (measured: 30 for hs, whose first steps from far
+  /// starts ask for turns of tens of degrees and leave the scene; 0, none, for the others, whose first
+  /// large turns also bring starts home on the held-out textures)
+  double trust_angular_deg;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };

@@ -17,7 +17,8 @@ void ControlParams::validate() const
   requireRange("mu", mu, 0.0, 1e6);
   requireRange("max_linear", max_linear, 0.0, 1e3, "m/s (0: no limit)");
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
-  requireRange("trust_angular", trust_angular, 0.0, M_PI, "rad (0: no trust region)");
+  if (trust_angular != -1.0)
+    requireRange("trust_angular", trust_angular, 0.0, M_PI, "rad (0: no trust region, -1: the feature's)");
   requireRange("near_switch", near_switch, 0.0, 1.0, "(0: the paper's law throughout)");
   requireRange("near_release", near_release, 1.0, 1e6, "(1: no hysteresis)");
   requireRange("near_linear", near_linear, 0.0, 10.0, "m (0: near_switch alone)");
@@ -109,6 +110,14 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   control.trust_angular = 0.0;
   control.near_switch = 0.0;
   control.near_linear = control.near_angular = 0.0;
+}
+
+ControlParams ControlParams::forFeature(const std::string& type) const
+{
+  ControlParams p = *this;
+  if (p.trust_angular == -1.0)
+    p.trust_angular = featureInfo(type).trust_angular_deg * M_PI / 180.0;
+  return p;
 }
 
 AdaptiveDamping::AdaptiveDamping(const DampingParams& params) : params_(params)
@@ -216,6 +225,9 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
   VecR x = ldlt.solve(gr);
   if (!x.allFinite())
     return v;
+  if (params.trust_angular < 0.0)
+    throw std::invalid_argument("trust_angular = -1 (the feature's) reached the control law unresolved: "
+                                "ControlParams::forFeature resolves it");
   if (params.trust_angular > 0.0)
   {
     // the trust region: the whole step scaled, so that its translation still compensates its turn

@@ -23,7 +23,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     }
     feature_->compute(img, result_);
     bool solved = false;
-    hbvs::ControlParams law = cparams_;
+    hbvs::ControlParams law = cparams_.forFeature(fparams_.type);
     law.mu = damping_.update(result_.residual);
     const bool near = near_.update(result_);
     // ConvergenceParams::goal_gain: the gain's factor while the window's step says the goal

@@ -22,7 +22,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   AdaptiveDamping damping(control.damping);
   damping.reset(control.mu);
   NearGoalSwitch near(control);
-  ControlParams law = control;
+  ControlParams law = control.forFeature(feature.params().type);
   Renderer renderer;
   cv::Mat img, desired_img;
   {

@@ -76,7 +76,7 @@ struct Options
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
   double near_release = 10.0;                               // ControlParams::near_release, as config/servo.yaml
   double near_step_switch = 0.01;                           // ControlParams::near_step_switch, as config/servo.yaml
-  double trust_angular_deg = 0.0;                           // ControlParams::trust_angular, as config/servo.yaml
+  double trust_angular_deg = -1.0;                          // ControlParams::trust_angular, as config/servo.yaml (-1: the feature's)
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   double start_floor_factor = ConvergenceParams().start_floor_factor;
   double start_linear = ConvergenceParams().start_linear;  // ConvergenceParams::start_linear [m]
@@ -135,7 +135,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        --depth 0.8 --steps 1 --runs 1)
   --max-linear V --max-angular W  saturation of the camera twist [m/s], [rad/s] (0: none)
   --trust-angular DEG  the law's step is scaled, its direction kept, to turn at most DEG
-                       (ControlParams::trust_angular; 0: none, the node's default) (0)
+                       (ControlParams::trust_angular; 0: none; -1: the feature's, 30 for hs, none for
+                       the others, the node's default) (-1)
   --damping fixed|adaptive  mu fixed at --mu (the paper's law) or adapted from the cost reached
                        (AdaptiveDamping, from --mu down to --mu-min) (adaptive, the node's default)
   --mu-min M --mu-max M --mu-increase F   bounds and rise factor of the adaptive damping (0.0001, 1, 4)
@@ -434,7 +435,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.damping.engage = o.engage;
   cp.damping.rise = o.damping_rise;
   cp.max_angular = o.max_angular;
-  cp.trust_angular = o.trust_angular_deg * M_PI / 180.0;
+  cp.trust_angular = o.trust_angular_deg == -1.0 ? -1.0 : o.trust_angular_deg * M_PI / 180.0;
   cp.near_switch = o.near_switch;
   cp.near_release = o.near_release;
   cp.near_step_switch = o.near_step_switch;

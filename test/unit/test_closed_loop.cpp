@@ -53,7 +53,7 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
 namespace
 {
 /// config/servo.yaml's law: gain 5, mu 0.1 adapted near the goal, the per-bin law below 1e-3 of the
-/// first cost, the twist saturated at 0.1 m/s and 0.3 rad/s.
+/// first cost, the twist saturated at 0.1 m/s and 0.3 rad/s, the feature's trust region.
 ControlParams servoYamlLaw()
 {
   ControlParams cp;
@@ -65,6 +65,7 @@ ControlParams servoYamlLaw()
   cp.near_switch = 1e-3;
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * kDeg;
+  cp.trust_angular = -1.0;
   return cp;
 }
 }  // namespace
@@ -145,7 +146,7 @@ FeatureParams studyFeature(const std::string& type)
 
 /// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
 /// below 0.1 % of the first cost, until 1 %, or below 1 % where the cost stopped falling and the
-/// per-bin step says the goal is near) ...
+/// per-bin step says the goal is near, the feature's trust region) ...
 ControlParams studyLaw()
 {
   ControlParams cp;
@@ -157,6 +158,7 @@ ControlParams studyLaw()
   cp.near_step_switch = 0.01;
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * kDeg;
+  cp.trust_angular = -1.0;
   return cp;
 }
 
@@ -454,11 +456,11 @@ TEST(StallRegrid, IsNoStartAtTheGoalUnderDimLight)
   EXPECT_EQ(r.outcome, ServoOutcome::Stalled) << r.reason;
 }
 
-// ControlParams::trust_angular (off by default), the default study's conditions: from this start of
-// its largest noise (1.8 cm, 17 deg about y: the x-translation / y-rotation valley) hs's first steps
-// ask for turns of tens of degrees and, taken, leave the plane's texture (> 50 mm away at 400
-// iterations); scaled into 30 deg they bring the camera to the goal, and the rule says so. (The
-// same 30 deg keeps hog, from StallRegrid's start, out of its 6x6 false minimum.)
+// ControlParams::trust_angular (-1 by default: the feature's, 30 deg for hs), the default study's
+// conditions: from this start of its largest noise (1.8 cm, 17 deg about y: the x-translation /
+// y-rotation valley) hs's first steps ask for turns of tens of degrees and, taken (trust_angular 0),
+// leave the plane's texture (> 50 mm away at 400 iterations); scaled into hs's 30 deg they bring the
+// camera to the goal, and the rule says so.
 TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
 {
   const StudyView v;
@@ -469,7 +471,7 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   {
     auto f = Feature::create(studyFeature("hs"), v.cam);
     ControlParams cp = studyLaw();
-    cp.trust_angular = trust ? 30.0 * kDeg : 0.0;
+    cp.trust_angular = trust ? -1.0 : 0.0;
     r[trust] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, studyRun());
     std::printf("[ hs         ] trust region %d: %s after %d iterations, %.4f mm %.4f deg\n", trust,
                 toString(r[trust].outcome), r[trust].iterations, 1e3 * r[trust].final_error.translation,
