@@ -78,6 +78,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     {
       res.mus.push_back(law.mu);
       res.costs.push_back(fr.cost);
+      res.valid_cells.push_back(fr.valid_cells);
       res.velocities.push_back(v);
       res.errors.push_back(poseError(desired, camera.pose()));
     }

@@ -189,7 +189,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        start near the goal; ControlParams::near_linear, near_angular; 0: the cost's ratio alone)
                        (0.002, 0.5)
   --trace FILE         CSV of every iteration of the first job (cost, residual, mu, |v|, pose error,
-                       Gauss-Newton distance, eigenvalues of H)
+                       Gauss-Newton distance, eigenvalues of H, valid cells)
   --width N --height N image size [px] (200 x 150)      --hfov DEG (60)
   --float              render 32-bit float images instead of an 8-bit camera's (no rounding: what the
                        camera's quantisation costs, e.g. under --illumination)
@@ -527,15 +527,16 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   {
     std::ofstream t(o.trace);
     t << "iteration,cost,residual,mu,v_linear,v_angular,translation_mm,rotation_deg,gauss_newton_mm,gauss_newton_deg,"
-         "h_eig0,h_eig1,h_eig2,h_eig3,h_eig4,h_eig5\n";
+         "h_eig0,h_eig1,h_eig2,h_eig3,h_eig4,h_eig5,valid_cells\n";
     for (size_t k = 0; k < res.costs.size(); ++k)
     {
       char line[512];
       const Vector6& ev = res.h_eigen[k];
-      std::snprintf(line, sizeof(line), "%zu,%.9g,%.9g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g\n",
+      std::snprintf(line, sizeof(line), "%zu,%.9g,%.9g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d\n",
                     k, res.costs[k], res.residuals[k], res.mus[k], res.velocities[k].head<3>().norm(),
                     res.velocities[k].tail<3>().norm(), 1e3 * res.errors[k].translation, res.errors[k].rotation / d,
-                    1e3 * res.goal_linears[k], res.goal_angulars[k] / d, ev[0], ev[1], ev[2], ev[3], ev[4], ev[5]);
+                    1e3 * res.goal_linears[k], res.goal_angulars[k] / d, ev[0], ev[1], ev[2], ev[3], ev[4], ev[5],
+                    res.valid_cells[k]);
       t << line;
     }
   }

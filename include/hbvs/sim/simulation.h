@@ -63,6 +63,7 @@ struct PositioningResult
   std::vector<double> goal_linears;   ///< goalLinear [m], per iteration (record)
   std::vector<double> goal_angulars;  ///< goalAngular [rad], per iteration (record)
   std::vector<Vector6> h_eigen;     ///< eigenvalues of S^-1 H S^-1 (rotations at the depth), ascending (record)
+  std::vector<int> valid_cells;     ///< FeatureResult::valid_cells, per iteration (record)
   std::vector<Twist> velocities;    ///< per iteration (record)
   std::vector<PoseError> errors;    ///< per iteration (record)
 };
