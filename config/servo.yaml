@@ -116,6 +116,9 @@ noise_min: 0.2           # [gray levels] the camera noise from which that applie
 noise_floor_factor: 3.0  # ... and such a residual is the goal's within this x the goal's floor under that noise
 noise_offset_factor: 1.0 # ... and converged only where the goal's apparent offset under that noise (the step the goal
                          # itself gives) is within this x goal_linear / goal_angular; beyond it: stalled (0: off)
+light_offset_factor: 1.0 # under another light than the desired image's, converged only where the goal's apparent offset
+                         # (the goal itself rounded like the current image) is within this x goal_linear / goal_angular:
+                         # the 8-bit rounding moves the cost's minimum; beyond it: stalled (0: off)
 camera_noise: -1.0       # [gray levels] the camera's noise if known; -1: measured on the idle frames before a start
                          # (the camera must be still then; the smallest of the last 8 frame pairs)
 goal_gain: 1.0           # the law's gain x this while the window's step says the goal (0, 1]; 1: off (a lower gain

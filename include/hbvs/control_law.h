@@ -290,6 +290,17 @@ struct ConvergenceParams
   /// anywhere within that offset (hog at the 20 deg view with 0.5 gray levels: offsets 1.02-1.16 mm,
   /// runs called converged up to 1.63 mm away). 0: off. Range [0, 1e3].
   double noise_offset_factor = 1.0;
+  /// Under another light than the desired image's (the floor's light gain beyond kSameLight of 1) the
+  /// 8-bit camera's rounding of the dimmer (or brighter) image is a bias, not noise: it moves the cost's
+  /// minimum itself, and a run settles there with its residual fallen 1e4x and its step saying the
+  /// goal. A converged verdict then needs the goal's apparent offset (the floor's probes' step, which
+  /// holds the rounding at this light) within light_offset_factor x goal_linear / goal_angular; beyond
+  /// it the verdict is Stalled with that reason (hs and hs_synth on retina.jpg under falling light were
+  /// called converged 0.11-0.64 deg from the goal in 57 of 160 runs, the goal's step saying 0.12-1.1
+  /// deg). The probe can overstate the offset (a stall at the goal then: the safe error) and
+  /// understate it (hog on grass.png at 20 % light: 0.058 deg said, 0.104 deg away). 0: off. Range
+  /// [0, 1e3].
+  double light_offset_factor = 1.0;
   /// The camera's noise [gray levels], when known; -1 (default): measured on frames of the still
   /// camera (the node's idle frames before a start, the in-process loop's first pose; see
   /// GoalFloorScratch::still_noise). Range -1 or [0, 255].
@@ -426,17 +437,17 @@ public:
   void setNoiseTwist(double noise, double linear, double angular, double step_linear, double step_angular);
   /// Whether the run is noise-limited (setNoiseTwist).
   bool noiseLimited() const { return noise_limited_; }
-  /// The last verdict is Stalled because the camera's noise hides the goal (noise_offset_factor):
-  /// not a false minimum of the grid's cost, so a loop does not go on with a finer grid
-  /// (stall_regrid), whose own probe would only say less.
-  bool noiseHidden() const { return noise_hidden_; }
+  /// The last verdict is Stalled because the camera's noise (noise_offset_factor) or its rounding
+  /// under another light (light_offset_factor) hides the goal: not a false minimum of the grid's cost,
+  /// so a loop does not go on with a finer grid (stall_regrid), whose minimum moves alike.
+  bool goalHidden() const { return goal_hidden_; }
   /// Whether a loop goes on with a finer grid now (FeatureParams::stall_regrid): the last verdict is
-  /// a stall that is not noiseHidden, the feature regrids after a stall (`feature_regrids`:
+  /// a stall that is not goalHidden, the feature regrids after a stall (`feature_regrids`:
   /// FeatureParams::effectiveStallRegrid) and the loop has not regridded yet (`regridded`). The node
   /// and the in-process loop decide with it.
   bool regridAfterStall(bool feature_regrids, bool regridded) const
   {
-    return outcome_ == ServoOutcome::Stalled && !noise_hidden_ && feature_regrids && !regridded;
+    return outcome_ == ServoOutcome::Stalled && !goal_hidden_ && feature_regrids && !regridded;
   }
   /// The factor of the law's gain for the next iteration: goal_gain while the window's step says the
   /// goal, else 1.
@@ -458,7 +469,7 @@ private:
   ServoOutcome outcome_ = ServoOutcome::Running;
   bool floor_decides_ = false;  // Stalled only for the relative residual: the floor may decide (start_floor_factor)
   bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
-  bool noise_hidden_ = false;   // noise_offset_factor's Stalled
+  bool goal_hidden_ = false;   // noise_offset_factor's or light_offset_factor's Stalled
   bool regridded_ = false;      // restartAfterRegrid: this history did not begin at the run's start
   bool step_at_goal_ = false;                             // the last update's window step says the goal (goal_gain)
   int noise_age_ = 64;                                    // updates since the last setNoiseTwist

@@ -289,6 +289,7 @@ void ConvergenceParams::validate() const
   requireAbove("noise_min", noise_min, 0.0, 255.0, "gray levels");
   requireRange("noise_floor_factor", noise_floor_factor, 0.0, 1e6);
   requireRange("noise_offset_factor", noise_offset_factor, 0.0, 1e3, "(0: off)");
+  requireRange("light_offset_factor", light_offset_factor, 0.0, 1e3, "(0: off)");
   requireRange("at_floor_factor", at_floor_factor, 0.0, 1e3, "(0: off)");
   if (camera_noise != -1.0)
     requireRange("camera_noise", camera_noise, 0.0, 255.0, "gray levels (-1: measured on still frames)");
@@ -337,7 +338,7 @@ void ConvergenceMonitor::reset()
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
-  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = noise_hidden_ = regridded_ = false;
+  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = goal_hidden_ = regridded_ = false;
   noise_age_ = 64;  // at least a window: measure at the first chance
   noise_linear_ = noise_angular_ = 0.0;
   limited_frames_ = 0;
@@ -349,7 +350,7 @@ void ConvergenceMonitor::reset()
 ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask)
 {
   reason_[0] = '\0';
-  floor_decides_ = noise_hidden_ = false;
+  floor_decides_ = goal_hidden_ = false;
   const int cells = static_cast<int>(r.error.size());
   if (cells == 0 || r.valid_cells < params_.min_valid_fraction * cells)
   {
@@ -493,13 +494,28 @@ ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
   if (blurred && (outcome_ == ServoOutcome::Converged || floor_decides_))
   {
     floor_decides_ = false;
-    noise_hidden_ = true;
+    goal_hidden_ = true;
     std::snprintf(reason_, sizeof(reason_),
                   "the motion settled where the camera's noise hides the goal: under it the goal itself says "
                   "%.3g mm and %.3g deg to go (the goal needs <= %.3g mm, %.3g deg), so the servo may be anywhere "
                   "within that",
                   1e3 * probe.offset_linear, probe.offset_angular * 180.0 / M_PI, 1e3 * f * params_.goal_linear,
                   f * params_.goal_angular * 180.0 / M_PI);
+    return outcome_ = ServoOutcome::Stalled;
+  }
+  // light_offset_factor: under another light the rounding's bias moves the cost's minimum; a verdict
+  // needs the goal's apparent offset, which holds that bias, within the tolerance
+  const double lf = params_.light_offset_factor;
+  const bool other_light = probe.light_gain > 0.0 && std::abs(probe.light_gain - 1.0) > kSameLight;
+  if (outcome_ == ServoOutcome::Converged && other_light && lf > 0.0 && !offset_within(lf))
+  {
+    goal_hidden_ = true;
+    std::snprintf(reason_, sizeof(reason_),
+                  "the motion settled where the camera's rounding under this light (%.0f %% of the desired image's) "
+                  "hides the goal: the goal itself, rounded like this image, says %.3g mm and %.3g deg to go (the goal "
+                  "needs <= %.3g mm, %.3g deg), so the servo may be anywhere within that",
+                  100.0 * probe.light_gain, 1e3 * probe.offset_linear, probe.offset_angular * 180.0 / M_PI,
+                  1e3 * lf * params_.goal_linear, lf * params_.goal_angular * 180.0 / M_PI);
     return outcome_ = ServoOutcome::Stalled;
   }
   if (outcome_ == ServoOutcome::Stalled)

@@ -98,6 +98,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.noise_min = required<double>(pnh, "noise_min");
   m.noise_floor_factor = required<double>(pnh, "noise_floor_factor");
   m.noise_offset_factor = required<double>(pnh, "noise_offset_factor");
+  m.light_offset_factor = required<double>(pnh, "light_offset_factor");
   m.at_floor_factor = required<double>(pnh, "at_floor_factor");
   m.camera_noise = required<double>(pnh, "camera_noise");
   m.goal_gain = required<double>(pnh, "goal_gain");

@@ -86,6 +86,7 @@ struct Options
   double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
   double noise_floor_factor = ConvergenceParams().noise_floor_factor;
   double noise_offset_factor = ConvergenceParams().noise_offset_factor;
+  double light_offset_factor = ConvergenceParams().light_offset_factor;
   double at_floor_factor = ConvergenceParams().at_floor_factor;
   double goal_gain = ConvergenceParams().goal_gain;    // ConvergenceParams::goal_gain
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
@@ -217,6 +218,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --noise-floor-factor F  ... within F x that floor (ConvergenceParams::noise_floor_factor) (3)
   --noise-offset-factor F  ... and converged only where the goal's apparent offset under that noise is within
                        F x the tolerance (ConvergenceParams::noise_offset_factor; 0: off) (1)
+  --light-offset-factor F  under another light, converged only where the goal's apparent offset (the goal
+                       rounded like the current image) is within F x the tolerance
+                       (ConvergenceParams::light_offset_factor; 0: off) (1)
   --goal-gain F        the law's gain x F while the window's step says the goal
                        (ConvergenceParams::goal_gain; 1: off) (1)
   --desired-frames N   the desired image is the mean of N frames of the still camera at the goal (its
@@ -462,6 +466,7 @@ ConvergenceParams ruleParams(const Options& o)
   rule.camera_noise = o.camera_noise;
   rule.noise_floor_factor = o.noise_floor_factor;
   rule.noise_offset_factor = o.noise_offset_factor;
+  rule.light_offset_factor = o.light_offset_factor;
   rule.at_floor_factor = o.at_floor_factor;
   rule.goal_gain = o.goal_gain;
   return rule;
@@ -779,6 +784,8 @@ int main(int argc, char** argv)
         o.at_floor_factor = num(next(), "--at-floor-factor");
       else if (a == "--noise-offset-factor")
         o.noise_offset_factor = num(next(), "--noise-offset-factor");
+      else if (a == "--light-offset-factor")
+        o.light_offset_factor = num(next(), "--light-offset-factor");
       else if (a == "--noise-floor-factor")
         o.noise_floor_factor = num(next(), "--noise-floor-factor");
       else if (a == "--goal-gain")

@@ -489,10 +489,11 @@ namespace
 /// hs at the default study's view from `start` under `light` (of the desired image's), with `cp` and
 /// the study's run; prints `label` with the outcome.
 PositioningResult hsUnderLight(const StudyView& v, const Pose& start, double light, const ControlParams& cp,
-                               const char* label)
+                               const char* label, const ConvergenceParams& rule = ConvergenceParams())
 {
   auto f = Feature::create(studyFeature("hs"), v.cam);
   PositioningParams pp = studyRun();
+  pp.convergence = rule;
   pp.effects.illumination = light;
   const PositioningResult r = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
   std::printf("[ hs         ] %.0f %% light, %s: %s after %d iterations, %.4f mm %.4f deg\n", 100.0 * light, label,
@@ -551,6 +552,33 @@ TEST(NearGoalSwitch, WhereTheCostStoppedFalling)
   EXPECT_LE(r[1].final_error.translation, 0.6e-3);
   EXPECT_LE(r[1].final_error.rotation, 0.35 * kDeg);
   EXPECT_GT(r[1].final_error.rotation, 0.1 * kDeg) << "the rounding's minimum: not the goal, and not called so";
+}
+
+// ConvergenceParams::light_offset_factor, the default study's conditions on retina.jpg at 70 % light
+// (step 3 of its falling light, run 3): the dimmer image's 8-bit rounding moves hs's cost minimum
+// 0.15 deg from the goal, and the run settles there with its residual fallen 1e4x and its step saying
+// the goal. Without the clause it was called converged there; with it (the default) it is stalled,
+// the reason naming the rounding, where the goal itself, rounded like the image, says more than 0.1 deg.
+TEST(LightOffset, TheRoundingUnderAnotherLightHidesTheGoal)
+{
+  StudyView v;
+  v.scene = studyScene(v.depth, "retina.jpg");
+  const Pose start =
+      v.desired * poseFromXyzRpy(0.003720, 0.001639, 0.014611, 1.7236 * kDeg, -0.0123 * kDeg, -2.4235 * kDeg);
+  PositioningResult r[2];
+  for (int on = 0; on < 2; ++on)
+  {
+    ConvergenceParams rule;
+    rule.light_offset_factor = on ? 1.0 : 0.0;
+    r[on] = hsUnderLight(v, start, 0.7, studyLaw(), on ? "light_offset_factor 1" : "light_offset_factor 0", rule);
+  }
+  EXPECT_EQ(r[0].outcome, ServoOutcome::Converged) << "the false success the clause exists for";
+  EXPECT_GT(r[0].final_error.rotation, 0.1 * kDeg);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << r[1].reason;
+  EXPECT_NE(r[1].reason.find("rounding under this light"), std::string::npos) << r[1].reason;
+  EXPECT_GT(r[1].floor_offset_angular, 0.1 * kDeg);
+  EXPECT_GT(r[1].final_error.rotation, 0.1 * kDeg);
+  EXPECT_LT(r[1].final_error.rotation, 0.5 * kDeg) << "at the rounding's minimum, near the goal";
 }
 
 class NearStart : public ::testing::TestWithParam<std::string>

@@ -546,6 +546,53 @@ TEST(Convergence, ARunThatFellToTheGoalsFloorUnderItsLightIsConverged)
   }
 }
 
+TEST(Convergence, UnderAnotherLightTheGoalsOffsetDecides)
+{
+  // ConvergenceParams::light_offset_factor: a run whose residual fell 1e6x and whose step says the goal
+  // is converged by the rule's main clause. Under another light than the desired image's (the floor's
+  // gain beyond kSameLight of 1) the 8-bit rounding moves the cost's minimum, and the goal's apparent
+  // offset (the floor's probes' step) says how far: within the tolerance the verdict stands, beyond it
+  // it is Stalled, hidden (no regrid), with that reason. Under the desired image's light, with the gain
+  // unknown, or with the factor 0, the offset is not asked.
+  const Eigen::MatrixXd L = randomL(8);
+  const FeatureResult start = synthetic(L, Vector6::Constant(1e-2), Eigen::VectorXd::Zero(36));
+  const FeatureResult r = synthetic(L, Vector6::Constant(1e-5), Eigen::VectorXd::Zero(36));
+  struct Case
+  {
+    double gain, offset, factor;  // offset: the floor's angular step, x the tolerance
+    bool converged;
+  } const cases[] = {
+      {0.5, 0.5, 1.0, true},    // another light, the goal's offset within the tolerance
+      {0.5, 1.5, 1.0, false},   // ... beyond it: the rounding hides the goal
+      {0.5, 1.5, 2.0, true},    // ... within a looser factor
+      {0.5, 1.5, 0.0, true},    // off
+      {1.01, 1.5, 1.0, true},   // the desired image's light (within kSameLight): not asked
+      {0.0, 1.5, 1.0, true},    // light unknown: not asked
+  };
+  for (const Case& c : cases)
+  {
+    ConvergenceParams p;
+    p.light_offset_factor = c.factor;
+    ConvergenceMonitor m(p);
+    ASSERT_EQ(settleAt(m, start, r), ServoOutcome::Converged);
+    FloorProbe probe{r.residual, r.residual};
+    probe.offset_angular = c.offset * p.goal_angular;
+    probe.light_gain = c.gain;
+    const ServoOutcome o = m.confirmFloor(probe);
+    EXPECT_EQ(o, c.converged ? ServoOutcome::Converged : ServoOutcome::Stalled)
+        << "gain " << c.gain << " offset " << c.offset << " factor " << c.factor;
+    EXPECT_EQ(m.goalHidden(), !c.converged);
+    EXPECT_FALSE(m.regridAfterStall(true, false) && !c.converged) << "a hidden goal is no false minimum";
+    if (!c.converged)
+    {
+      EXPECT_NE(std::string(m.reason()).find("rounding under this light"), std::string::npos) << m.reason();
+    }
+  }
+  ConvergenceParams bad;
+  bad.light_offset_factor = -1.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
 TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
 {
   // ConvergenceParams::noise_settle: at the goal, a twist jittering at 2 mm/s (what a camera's noise
@@ -620,7 +667,7 @@ TEST(Convergence, ANoiseLimitedRunSettlesWithinItsNoiseTwist)
             {
               EXPECT_NE(std::string(mm.reason()).find("noise hides the goal"), std::string::npos) << mm.reason();
             }
-            EXPECT_EQ(mm.noiseHidden(), hidden) << "not a false minimum: no regrid";
+            EXPECT_EQ(mm.goalHidden(), hidden) << "not a false minimum: no regrid";
           }
       EXPECT_EQ(at_floor.confirmFloor({r.residual}), ServoOutcome::Converged) << "at the floor under this noise";
       EXPECT_EQ(m.confirmFloor({1e-3 * r.residual}), ServoOutcome::Stalled) << "1000x the floor: a local minimum";
