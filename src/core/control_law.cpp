@@ -194,6 +194,9 @@ double unexplainedFromStep(const FeatureResult& r, const Vector6& step)
 Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved)
 {
   params.validate();
+  if (params.trust_angular < 0.0)
+    throw std::invalid_argument("trust_angular = -1 (the feature's) reached the control law unresolved: "
+                                "ControlParams::forFeature resolves it");
   Twist v = Twist::Zero();
   if (solved)
     *solved = false;
@@ -225,9 +228,6 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
   VecR x = ldlt.solve(gr);
   if (!x.allFinite())
     return v;
-  if (params.trust_angular < 0.0)
-    throw std::invalid_argument("trust_angular = -1 (the feature's) reached the control law unresolved: "
-                                "ControlParams::forFeature resolves it");
   if (params.trust_angular > 0.0)
   {
     // the trust region: the whole step scaled, so that its translation still compensates its turn
@@ -526,16 +526,16 @@ ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
     const bool start_at_goal = params_.start_floor_factor > 0.0 && !regridded_ &&
                                first_ <= params_.start_floor_factor * probe.start &&
                                start_linear_ <= params_.start_linear && start_angular_ <= params_.start_angular;
+    // Both clauses below need the goal itself, under the floor's rounding and noise, to say it is
+    // within the tolerance: a feature whose step there says more cannot tell the goal from a point that
+    // far away (hs on astronaut.png at 0.8 m: 5.6 mm, and a run from 2 mm settled 4.7 mm away)
+    const bool resolves = offset_within(1.0);
     // at_floor_factor: the residual fell to the goal's own floor, under the desired image's light,
     // with a quiet camera: where the cost can tell, that is the goal
     const bool at_floor = params_.at_floor_factor > 0.0 && !noise_limited_ && relative_ <= kAtFloorFall &&
                           std::abs(probe.light_gain - 1.0) <= kSameLight && probe.camera_noise >= 0.0 &&
                           probe.camera_noise < params_.noise_min && floor_ratio_ <= params_.at_floor_factor &&
-                          offset_within(1.0);
-    // ... where the goal itself, under the floor's rounding and noise, says it is within the tolerance:
-    // a feature whose step there says more cannot tell a start near the goal from a point that far
-    // away (hs on astronaut.png at 0.8 m: 5.6 mm, and a run from 2 mm settled 4.7 mm away)
-    const bool resolves = offset_within(1.0);
+                          resolves;
     if ((start_at_goal && floor_ratio_ <= params_.floor_factor && resolves) ||
         (noise_limited_ && floor_ratio_ <= params_.noise_floor_factor) || at_floor)
     {

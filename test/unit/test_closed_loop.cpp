@@ -115,12 +115,12 @@ INSTANTIATE_TEST_SUITE_P(OverlapFeatures, PaperStart, ::testing::Values("intensi
 namespace
 {
 /// hbvs_study's default scene: chelsea.png on a 0.4 m plane, one texel per pixel of a 200 px wide,
-/// 60 deg camera at `depth` (black background).
-Scene studyScene(double depth, const std::string& texture = "chelsea.png")
+/// 60 deg camera at `depth` (black background); `width` [m] and `pixels` for other views.
+Scene studyScene(double depth, const std::string& texture = "chelsea.png", double width = 0.4, int pixels = 200)
 {
   Scene s;
-  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + texture, 0.4, 0.0, Pose::Identity(),
-                               200 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
+  s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + texture, width, 0.0, Pose::Identity(),
+                               pixels / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
   return s;
 }
 
@@ -764,12 +764,7 @@ struct FarView
   CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
   Pose desired = poseFromXyzRpy(0, 0, -depth, 0, 0, 0);
   Scene scene;
-  explicit FarView(const std::string& texture)
-  {
-    scene.background = cv::Vec3f(0, 0, 0);
-    scene.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + texture, 1.4, 0.0, Pose::Identity(),
-                                     640 / (2.0 * depth * std::tan(30.0 * kDeg)), 1.0));
-  }
+  explicit FarView(const std::string& texture) : scene(studyScene(depth, texture, 1.4, 640)) {}
   Pose start(const double (&xyz_rpy_deg)[6]) const
   {
     const double* c = xyz_rpy_deg;
