@@ -27,8 +27,11 @@ hs_synth_hue_origin: 0.0 # hs_synth: where the hue circle is cut for (H + S) / 2
                          # origin); -1: the desired image's least populated hue (scene-dependent: docs/results.md)
 stall_regrid: -1         # after a stall, go on once with a grid one cell finer each way (6x6 -> 7x7) before reporting
                          # it: 1 on, 0 off, -1 the feature's (on for hog and hs_synth, whose costs have false minima near the goal)
-hs_dark: 0.0             # hs: pixel weights fade out below this x the image's mean value (1 above 3x); 0: the paper's
-                         # (0.2 wins under falling light, stops at false minima elsewhere: docs/results.md)
+hs_dark: 0.2             # hs: pixel weights fade out below this x the image's mean value (1 above 3x); 0: the paper's
+                         # (0.2 with hs_achromatic, the dark pixels then colourless mass: docs/results.md)
+hs_achromatic: true      # hs: a cell's colourless pixels (each pixel's 1 - saturation weight) are one more bin, so
+                         # the share of colour in a cell counts (true); false: the paper's, normalised over the
+                         # saturated pixels (docs/method.md)
 hs_synth_dark: 0.2       # hs_synth: hue and saturation fade out below this x the image's mean value (1 above 3x);
                          # 0: the paper's (H + S) / 2 (0.2: settles near the goal instead of wandering: docs/results.md)
 hs_synth_hue_fade: 30.0  # hs_synth: the hue term fades to 0 over this many degrees before the cut, so (H + S) / 2 does
@@ -114,7 +117,7 @@ noise_settle: 0.25       # a camera with noise (>= noise_min, measured on still 
                          # residual (0: off, the converged_linear / converged_angular velocity alone)
 noise_min: 0.2           # [gray levels] the camera noise from which that applies
 noise_floor_factor: 3.0  # ... and such a residual is the goal's within this x the goal's floor under that noise
-noise_offset_factor: 1.0 # ... and converged only where the goal's apparent offset under that noise (the step the goal
+noise_offset_factor: 1.0 # ... and with such a camera converged only where the goal's apparent offset under its noise (the step the goal
                          # itself gives) is within this x goal_linear / goal_angular; beyond it: stalled (0: off)
 light_offset_factor: 1.0 # under another light than the desired image's, converged only where the goal's apparent offset
                          # (the goal itself rounded like the current image) is within this x goal_linear / goal_angular:

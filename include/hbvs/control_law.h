@@ -143,7 +143,7 @@ private:
 };
 
 /// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
-/// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
+/// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0, no rest bin for hs), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
 /// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no trust
 /// region of the step (trust_angular 0), no near-goal switch. Everything else (gain, mu, bins, grid,
 /// blur, saturation) stays as set.
@@ -282,9 +282,10 @@ struct ConvergenceParams
   /// the goal under the camera's own noise, so there the ratio is ~1 (0.5-1.8 in the default study
   /// with 0.5 gray levels), while photometric's far minima under that noise read 6x. Range [0, 1e6].
   double noise_floor_factor = 3.0;
-  /// ... and a noise-limited run is converged only where that noise lets the cost tell the goal: the
-  /// goal's apparent offset under it (GoalFloorScratch::offset_linear / offset_angular: the step to
-  /// the goal that the goal itself gives under the camera's noise, formed with the floor) within
+  /// ... and a run of a noisy camera (noise-limited, or camera_noise >= noise_min) is converged only
+  /// where that noise lets the cost tell the goal: the goal's apparent offset under it
+  /// (GoalFloorScratch::offset_linear / offset_angular: the step to the goal that the goal itself
+  /// gives under the camera's noise, formed with the floor) within
   /// noise_offset_factor x goal_linear / goal_angular. Beyond it the verdict is Stalled with that
   /// reason: the noise moves the cost's minimum farther than the tolerance, so a settled run there is
   /// anywhere within that offset (hog at the 20 deg view with 0.5 gray levels: offsets 1.02-1.16 mm,
@@ -406,7 +407,8 @@ public:
   /// (the goal's floor under the desired image's own light: rounding and noise, no light change, so
   /// a start whose residual is a change of light or a far view is never a start at the goal) and the
   /// residual is within floor_factor x `residual`; else the stall stands.
-  /// A noise-limited verdict (noise_limited) also needs `offset_linear` [m] and `offset_angular`
+  /// A verdict under a noisy camera (noise_limited, or `camera_noise` >= noise_min) also needs
+  /// `offset_linear` [m] and `offset_angular`
   /// [rad], the goal's apparent offset under the noise (the floor's probes' step), within
   /// noise_offset_factor x the goal's tolerance; else it is Stalled.
   /// `light_gain` (lightGain of the images) and `camera_noise` (measured on still frames, -1 unknown)

@@ -161,9 +161,20 @@ struct FeatureParams
   /// float images the same runs end exactly at the goal). With hs_dark = d > 0 a pixel's weight
   /// is also a smoothstep of its value V, 0 below d x the image's mean V and 1 above 3 d x it (with
   /// its derivative in the interaction matrix). Relative to the mean: a global illumination gain
-  /// changes nothing. 0 (default): the paper's weights (0.2 wins under falling light and loses
-  /// on other scenes, where the servo then stops at a false minimum: docs/results.md). Range [0, 0.3].
-  double hs_dark = 0.0;
+  /// changes nothing. 0.2 (default, with hs_achromatic: the dark pixels then count as colourless mass,
+  /// and the false minima that dropping them left on other scenes are gone: docs/results.md "hs's
+  /// colourless share"); 0: the paper's weights. Range [0, 0.3].
+  double hs_dark = 0.2;
+  /// hs: every pixel counts. Each cell's histogram is normalised over its saturated pixels (their
+  /// weights W), so the colourless part of a cell, and how much of the cell it is, is invisible:
+  /// a view that slides off a coloured plane onto a gray or black background changes nothing in
+  /// the cost until a cell has no colour left. With hs_achromatic a cell's N pixels share one
+  /// distribution: q(i) = 1/N sum_x w(x) phi(v(x) - i) over the hue-saturation bins and one more
+  /// bin, the colourless mass q_a = 1 - W / N (each pixel's 1 - w), differentiated with the rest
+  /// (dq_a/dr = -1/N dW/dr). The validity of a cell (some colour in both images) is unchanged.
+  /// true (default: docs/results.md "hs's colourless share"); false: the paper's (eq. 18),
+  /// normalised over the saturated pixels.
+  bool hs_achromatic = true;
   /// hs_synth: dark pixels count as gray. HSV's saturation (max - min) / max and hue divide by the
   /// pixel's value and chroma, so at dark pixels a small change of colour (the texture moving by a
   /// fraction of a pixel) moves (H + S) / 2 by many gray levels: the synthesised image is steep and

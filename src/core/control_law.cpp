@@ -98,6 +98,7 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.cell_overlap = 0.0;
   feature.hs_synth_hue_origin = 0.0;
   feature.hs_dark = 0.0;
+  feature.hs_achromatic = false;
   feature.stall_regrid = 0;
   feature.blur_scale = 1.0;
   feature.hs_synth_dark = 0.0;
@@ -485,12 +486,16 @@ ServoOutcome ConvergenceMonitor::confirmFloor(const FloorProbe& probe)
   floor_ratio_ = probe.residual > 0.0 ? mean_residual_ / probe.residual
                                       : (mean_residual_ > 0.0 ? std::numeric_limits<double>::infinity() : 0.0);
   // noise_offset_factor: under this noise the cost's minimum is somewhere within the goal's apparent
-  // offset; a settled run cannot be told from the goal any closer than that
+  // offset; a settled run cannot be told from the goal any closer than that. That holds for every run
+  // of a noisy camera, not only the noise-limited ones (whose noise probe's step is small by their
+  // definition): hs at the 20 deg view under 0.5 gray levels was called converged 1.1 mm away with the
+  // goal's offset saying 1.15 mm.
   const auto offset_within = [&](double factor) {
     return probe.offset_linear <= factor * params_.goal_linear && probe.offset_angular <= factor * params_.goal_angular;
   };
   const double f = params_.noise_offset_factor;
-  const bool blurred = noise_limited_ && f > 0.0 && !offset_within(f);
+  const bool noisy = noise_limited_ || probe.camera_noise >= params_.noise_min;
+  const bool blurred = noisy && f > 0.0 && !offset_within(f);
   if (blurred && (outcome_ == ServoOutcome::Converged || floor_decides_))
   {
     floor_decides_ = false;

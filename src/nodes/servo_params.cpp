@@ -28,6 +28,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.hs_synth_hue_origin = required<double>(pnh, "hs_synth_hue_origin");
   f.hs_saturation_high = required<double>(pnh, "hs_saturation_high");
   f.hs_dark = required<double>(pnh, "hs_dark");
+  f.hs_achromatic = required<bool>(pnh, "hs_achromatic");
   f.hs_synth_dark = required<double>(pnh, "hs_synth_dark");
   f.hs_synth_hue_fade = required<double>(pnh, "hs_synth_hue_fade");
   f.robust = required<std::string>(pnh, "robust");

@@ -57,6 +57,7 @@ struct Options
   bool paper_law = false;                                  // --law paper: usePaperLaw
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
+  bool hs_achromatic = FeatureParams().hs_achromatic;       // FeatureParams::hs_achromatic
   std::string robust = FeatureParams().robust;              // FeatureParams::robust (histogram features)
   double robust_c = -1.0;                                   // FeatureParams::robust_c (-1: the estimator's usual)
   double robust_engage = FeatureParams().robust_engage;     // FeatureParams::robust_engage
@@ -161,7 +162,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        it (not in the desired image) (0: none)
   --occluder-texture FILE  its texture (data/textures/astronaut.png)
   --hs-dark F          hs: pixel weights fade out below F x the image's mean value
-                       (FeatureParams::hs_dark; 0: the paper's) (0)
+                       (FeatureParams::hs_dark; 0: the paper's) (0.2)
+  --hs-achromatic B    hs: a cell's colourless pixels are one more bin (1) or left out as in the paper (0)
+                       (FeatureParams::hs_achromatic; config/servo.yaml) (1)
   --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
                        1 on, 0 off, -1 the feature's: on for hog and hs_synth) (-1)
   --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
@@ -412,6 +415,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.cell_overlap = o.overlap;
   fp.hs_synth_hue_origin = o.hue_origin;
   fp.hs_dark = o.hs_dark;
+  fp.hs_achromatic = o.hs_achromatic;
   if (featureInfo(method).histogram)
   {
     fp.robust = o.robust;
@@ -742,6 +746,8 @@ int main(int argc, char** argv)
         o.occluder_texture = next();
       else if (a == "--hs-dark")
         o.hs_dark = num(next(), "--hs-dark");
+      else if (a == "--hs-achromatic")
+        o.hs_achromatic = num(next(), "--hs-achromatic") != 0.0;
       else if (a == "--hs-synth-dark")
         o.hs_synth_dark = num(next(), "--hs-synth-dark");
       else if (a == "--hue-fade")

@@ -144,6 +144,17 @@ FeatureParams studyFeature(const std::string& type)
   return fp;
 }
 
+/// hs's histogram as eq. (18) writes it: normalised over the saturated pixels, without the colourless
+/// share's bin (hs_achromatic) and the dark pixels' fade (hs_dark). The tests of the law's and the
+/// rule's mechanisms below were found on that cost; with the defaults hs converges in several of them
+/// without the mechanism (docs/results.md "hs's colourless share"), so they pin it.
+FeatureParams paperHs(FeatureParams fp)
+{
+  fp.hs_achromatic = false;
+  fp.hs_dark = 0.0;
+  return fp;
+}
+
 /// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
 /// below 0.1 % of the first cost, until 1 %, or below 1 % where the cost stopped falling and the
 /// per-bin step says the goal is near, the feature's trust region) ...
@@ -208,7 +219,7 @@ TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
   PositioningResult r[3];
   for (int law = 0; law < 3; ++law)  // the paper's, desired_bins, the paper's switching to it (near_switch)
   {
-    FeatureParams fp = studyFeature(t);
+    FeatureParams fp = t == "hs" ? paperHs(studyFeature(t)) : studyFeature(t);
     fp.cell_overlap = 0.0;  // disjoint cells
     fp.desired_bins = law == 1;
     fp.near_bins = law == 2;
@@ -460,7 +471,8 @@ TEST(StallRegrid, IsNoStartAtTheGoalUnderDimLight)
 // conditions: from this start of its largest noise (1.8 cm, 17 deg about y: the x-translation /
 // y-rotation valley) hs's first steps ask for turns of tens of degrees and, taken (trust_angular 0),
 // leave the plane's texture (> 50 mm away at 400 iterations); scaled into hs's 30 deg they bring the
-// camera to the goal, and the rule says so.
+// camera to the goal, and the rule says so. (paperHs: the cost that cannot see the view slide off the
+// plane; with the colourless share's bin, the default, hs comes home from here without the trust region.)
 TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
 {
   const StudyView v;
@@ -469,7 +481,7 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   PositioningResult r[2];
   for (int trust = 0; trust < 2; ++trust)
   {
-    auto f = Feature::create(studyFeature("hs"), v.cam);
+    auto f = Feature::create(paperHs(studyFeature("hs")), v.cam);
     ControlParams cp = studyLaw();
     cp.trust_angular = trust ? -1.0 : 0.0;
     r[trust] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, studyRun());
@@ -482,6 +494,16 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
   EXPECT_LE(r[1].final_error.translation, 0.2e-3);
   EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+  // the default hs sees the colourless share of its cells grow as the view turns off the plane
+  auto f = Feature::create(studyFeature("hs"), v.cam);
+  ControlParams cp = studyLaw();
+  cp.trust_angular = 0.0;
+  const PositioningResult d = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, studyRun());
+  std::printf("[ hs         ] default histogram, trust region 0: %s after %d iterations, %.4f mm %.4f deg\n",
+              toString(d.outcome), d.iterations, 1e3 * d.final_error.translation, d.final_error.rotation / kDeg);
+  EXPECT_EQ(d.outcome, ServoOutcome::Converged) << d.reason;
+  EXPECT_LE(d.final_error.translation, 0.2e-3);
+  EXPECT_LE(d.final_error.rotation, 0.1 * kDeg);
 }
 
 namespace
@@ -489,9 +511,10 @@ namespace
 /// hs at the default study's view from `start` under `light` (of the desired image's), with `cp` and
 /// the study's run; prints `label` with the outcome.
 PositioningResult hsUnderLight(const StudyView& v, const Pose& start, double light, const ControlParams& cp,
-                               const char* label, const ConvergenceParams& rule = ConvergenceParams())
+                               const char* label, const ConvergenceParams& rule = ConvergenceParams(),
+                               const FeatureParams& fp = studyFeature("hs"))
 {
-  auto f = Feature::create(studyFeature("hs"), v.cam);
+  auto f = Feature::create(fp, v.cam);
   PositioningParams pp = studyRun();
   pp.convergence = rule;
   pp.effects.illumination = light;
@@ -518,7 +541,8 @@ TEST(NearGoalSwitch, TheReleaseSettlesHsUnderDimLight)
     ControlParams cp = studyLaw();
     cp.near_release = release ? 10.0 : 1.0;
     cp.near_step_switch = 0.0;  // which also settles it here (NearGoalSwitch.WhereTheCostStoppedFalling)
-    r[release] = hsUnderLight(v, start, 0.4, cp, release ? "near_release 10" : "near_release 1");
+    r[release] = hsUnderLight(v, start, 0.4, cp, release ? "near_release 10" : "near_release 1", ConvergenceParams(),
+                              paperHs(studyFeature("hs")));
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Running) << "without the hysteresis it never settles here";
   EXPECT_GT(r[0].final_error.translation, 0.5e-3);
@@ -544,7 +568,8 @@ TEST(NearGoalSwitch, WhereTheCostStoppedFalling)
   {
     ControlParams cp = studyLaw();
     cp.near_step_switch = on ? 0.01 : 0.0;
-    r[on] = hsUnderLight(v, start, 0.2, cp, on ? "near_step_switch 0.01" : "near_step_switch 0");
+    r[on] = hsUnderLight(v, start, 0.2, cp, on ? "near_step_switch 0.01" : "near_step_switch 0", ConvergenceParams(),
+                         paperHs(studyFeature("hs")));
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Running) << "without it the cells' terms never settle here";
   EXPECT_GT(r[0].final_error.translation, 1e-3);
@@ -598,7 +623,7 @@ TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
   PositioningResult r[2];
   for (int on = 0; on < 2; ++on)
   {
-    auto f = Feature::create(studyFeature(t), v.cam);
+    auto f = Feature::create(t == "hs" ? paperHs(studyFeature(t)) : studyFeature(t), v.cam);
     ControlParams cp = studyLaw();
     PositioningParams pp = studyRun();
     if (!on)
@@ -668,7 +693,7 @@ TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
       ASSERT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
       EXPECT_LE(r[1].final_error.translation, 0.2e-3);
       EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
-      auto f = Feature::create(studyFeature(t), v.cam);
+      auto f = Feature::create(paperHs(studyFeature(t)), v.cam);  // (the default hs settles at the goal here)
       PositioningParams pp = studyRun();
       pp.effects.noise_sigma = 0.5;
       pp.desired_frames = 1;
@@ -854,7 +879,8 @@ TEST(GoalFloor, AStartNearTheGoalIsNotConvergedWhereTheFeatureCannotTell)
   const double start[6] = {0.002, 0, 0, 0, 0, 0};
   for (const std::string t : {"hs", "hog"})
   {
-    auto f = Feature::create(farFeature(t), v.cam);
+    // paperHs: the default hs, with its colourless share's bin, resolves this scene (0.05 mm)
+    auto f = Feature::create(t == "hs" ? paperHs(farFeature(t)) : farFeature(t), v.cam);
     const PositioningResult r = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, v.start(start), studyRun());
     std::printf("[ %-11s ] astronaut at 0.8 m from 2 mm: %s after %d iterations, %.4f mm %.4f deg, the goal's "
                 "own step %.3f mm %.4f deg\n",
@@ -901,6 +927,7 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
       FeatureParams fp = studyFeature(t);
       fp.robust = robust ? "tukey" : "none";
       fp.robust_engage = 1.0;  // an occluder pulls from the first frame
+      fp.hs_dark = 0.0;  // hs_dark's threshold follows the image's mean value, which the occluder moves
       auto f = Feature::create(fp, v.cam);
       r[robust] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
       std::printf("[ %-11s ] robust %s: %s after %d iterations, %.4f mm %.4f deg\n", t, fp.robust.c_str(),

@@ -112,9 +112,11 @@ TEST(ControlLaw, TrustRegionScalesTheWholeStep)
   p.max_linear = 0.1 * v.head<3>().norm();
   EXPECT_NEAR(computeVelocity(H, g, p).head<3>().norm(), p.max_linear, 1e-12);
   FeatureParams fp;
+  fp.hs_achromatic = true;
   ControlParams paper = p;
   usePaperLaw(fp, paper);
   EXPECT_EQ(paper.trust_angular, 0.0) << "the paper's literal law has no trust region";
+  EXPECT_FALSE(fp.hs_achromatic) << "nor hs's rest bin: eq. (18) normalises over the saturated pixels";
   // -1: the feature's (FeatureInfo::trust_angular_deg), resolved by forFeature; unresolved, refused
   ControlParams a;
   a.trust_angular = -1.0;

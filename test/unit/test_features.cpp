@@ -67,6 +67,24 @@ void expectMatchesFiniteDifferences(Feature& f, const Scene& s, const CameraIntr
     EXPECT_LT(ratio, 1.33) << label << " " << names[k];
   }
 }
+/// The per-bin Jacobian of image 1 (`at1`'s desired image, with esm) contracted with
+/// g(i) = 1 - sqrt(p2(i) / p1(i)) against `plain`'s desired image 2, per cell, against the rows `res`
+/// that `plain` computed for image 1: the worst relative difference over the cells.
+double worstContraction(const Feature& at1, const Feature& plain, const FeatureResult& res)
+{
+  double worst = 0.0;
+  for (int k = 0; k < plain.size(); ++k)
+  {
+    const std::vector<double> p1 = at1.desiredHistogram(k), p2 = plain.desiredHistogram(k);
+    const Eigen::MatrixXd D = at1.desiredJacobian(k);
+    Vector6 row = Vector6::Zero();
+    for (size_t b = 0; b < p1.size(); ++b)
+      if (p1[b] > 1e-14)
+        row += (1.0 - std::sqrt(p2[b] / p1[b])) * D.row(static_cast<Eigen::Index>(b)).transpose();
+    worst = std::max(worst, (row - res.L.row(k).transpose()).norm() / std::max(1e-12, res.L.row(k).norm()));
+  }
+  return worst;
+}
 /// The desired image at hbvs_test::desiredPose and the current one 1-2 cm / 1-2 deg from it, where the
 /// derivative checks compare; returns the current pose.
 Pose renderDerivativeCheck(const Scene& s, const CameraIntrinsics& cam, cv::Mat& dimg, cv::Mat& cimg)
@@ -95,7 +113,8 @@ TEST(Histograms, NormalisedInEveryCell)
     for (int c = 0; c < f->size(); ++c)
     {
       const std::vector<double> p = f->desiredHistogram(c);
-      ASSERT_EQ(static_cast<int>(p.size()), t == "hs" ? 64 : featureInfo(t).default_bins);
+      // hs: 8 x 8 hue-saturation bins and the colourless share's (hs_achromatic)
+      ASSERT_EQ(static_cast<int>(p.size()), t == "hs" ? 65 : featureInfo(t).default_bins);
       EXPECT_NEAR(std::accumulate(p.begin(), p.end(), 0.0), 1.0, 1e-9) << t << " cell " << c;
       for (double v : p)
         EXPECT_GE(v, 0.0);
@@ -612,18 +631,7 @@ TEST(Esm, BinJacobianContractsToTheCurrentImageRow)
     p.esm = true;
     auto at1 = Feature::create(p, cam);
     at1->setDesired(i1);
-    double worst = 0.0;
-    for (int k = 0; k < plain->size(); ++k)
-    {
-      const std::vector<double> p1 = at1->desiredHistogram(k), p2 = plain->desiredHistogram(k);
-      const Eigen::MatrixXd D = at1->desiredJacobian(k);
-      Vector6 row = Vector6::Zero();
-      for (size_t b = 0; b < p1.size(); ++b)
-        if (p1[b] > 1e-14)
-          row += (1.0 - std::sqrt(p2[b] / p1[b])) * D.row(static_cast<Eigen::Index>(b)).transpose();
-      worst = std::max(worst, (row - res.L.row(k).transpose()).norm() / std::max(1e-12, res.L.row(k).norm()));
-    }
-    EXPECT_LT(worst, 1e-9) << t;
+    EXPECT_LT(worstContraction(*at1, *plain, res), 1e-9) << t;
   }
 }
 
@@ -736,6 +744,112 @@ TEST(Colour, DarkPixelWeightIsIlluminationInvariantAndKeepsTheInteractionMatrix)
   }
 }
 
+namespace
+{
+/// hs without (FeatureParams::hs_achromatic false, `plain`) and with the colourless share's bin
+/// (`rest`), both given `desired`.
+void hsWithAndWithoutRestBin(const CameraIntrinsics& cam, const cv::Mat& desired, std::unique_ptr<Feature>& plain,
+                             std::unique_ptr<Feature>& rest)
+{
+  FeatureParams p = paramsFor("hs");
+  p.hs_achromatic = false;
+  plain = Feature::create(p, cam);
+  p.hs_achromatic = true;
+  rest = Feature::create(p, cam);
+  plain->setDesired(desired);
+  rest->setDesired(desired);
+}
+}  // namespace
+
+TEST(Colour, TheRestBinCountsTheColourlessShareOfACell)
+{
+  // FeatureParams::hs_achromatic: a cell's histogram is the share q(i) = c p(i) of its N pixels over
+  // the hue-saturation bins (c = W / N, p the paper's histogram over the saturated pixels) and its
+  // colourless share 1 - c in one more bin; its interaction rows and the desired image's per-bin
+  // Jacobian are those of that distribution.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  cv::Mat dimg, cimg;
+  const Pose current = renderDerivativeCheck(s, cam, dimg, cimg);
+  std::unique_ptr<Feature> plain, rest;
+  hsWithAndWithoutRestBin(cam, dimg, plain, rest);
+  double most_colourless = 0.0;
+  for (int k = 0; k < rest->size(); ++k)
+  {
+    const std::vector<double> q = rest->desiredHistogram(k), p = plain->desiredHistogram(k);
+    ASSERT_EQ(q.size(), p.size() + 1);
+    EXPECT_NEAR(std::accumulate(q.begin(), q.end(), 0.0), 1.0, 1e-9) << "cell " << k;
+    const double c = 1.0 - q.back();
+    for (size_t i = 0; i < p.size(); ++i)
+      EXPECT_NEAR(q[i], c * p[i], 1e-9) << "cell " << k << " bin " << i;
+    most_colourless = std::max(most_colourless, q.back());
+  }
+  EXPECT_GT(most_colourless, 0.05) << "the test scene has colourless parts";
+  FeatureResult res;
+  rest->compute(cimg, res);
+  EXPECT_EQ(res.valid_cells, rest->size());
+  expectMatchesFiniteDifferences(*rest, s, cam, current, dimg, res.L, "hs rest bin");
+
+  // The desired image's per-bin Jacobian (esm, near-goal terms) contracts exactly to the rows.
+  FeatureParams rest_params = rest->params();
+  rest_params.hellinger = false;
+  auto raw = Feature::create(rest_params, cam);
+  raw->setDesired(dimg);
+  raw->compute(cimg, res);
+  rest_params.esm = true;
+  auto at_current = Feature::create(rest_params, cam);
+  at_current->setDesired(cimg);
+  ASSERT_EQ(at_current->desiredJacobian(0).rows(), static_cast<Eigen::Index>(at_current->desiredHistogram(0).size()));
+  EXPECT_LT(worstContraction(*at_current, *raw, res), 1e-9);
+
+  // A colourless view is still a fault, not a cost of 0.
+  cv::Mat gray;
+  cv::cvtColor(dimg, gray, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(gray, gray, cv::COLOR_GRAY2BGR);
+  FeatureParams bp = paramsFor("hs");
+  bp.hs_achromatic = true;
+  auto blind = Feature::create(bp, cam);
+  blind->setDesired(gray);
+  blind->compute(gray, res);
+  EXPECT_EQ(res.valid_cells, 0);
+}
+
+TEST(Colour, TheRestBinSeesAViewSlideOffAColouredPlane)
+{
+  // A plane of one colour on a black background: wherever a cell holds some of the plane, the
+  // paper's histogram (over the saturated pixels only) is that colour, so the camera can slide
+  // 3 cm sideways with a cost of exactly 0: hs is blind to it. With the rest bin the cells' share of
+  // colour changes, the cost grows with the offset, and its gradient points back to the goal.
+  const CameraIntrinsics cam = hbvs_test::camera();
+  Scene s;
+  s.background = cv::Vec3f(0, 0, 0);
+  Plane plane;
+  plane.texture = cv::Mat(64, 64, CV_32FC3, cv::Scalar(40, 60, 200));
+  plane.width = plane.height = 0.4;
+  s.planes.push_back(plane);
+  Renderer r;
+  cv::Mat dimg;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_32FC3, dimg);
+  std::unique_ptr<Feature> plain, rest;
+  hsWithAndWithoutRestBin(cam, dimg, plain, rest);
+  double last = 0.0;
+  for (double dx : {0.015, 0.03})
+  {
+    cv::Mat cimg;
+    r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(dx, 0, 0, 0, 0, 0), CV_32FC3, cimg);
+    FeatureResult a, b;
+    plain->compute(cimg, a);
+    rest->compute(cimg, b);
+    EXPECT_GT(a.valid_cells, 0) << dx;
+    EXPECT_LT(a.cost, 1e-12) << dx << ": the paper's hs sees no offset";
+    EXPECT_EQ(b.valid_cells, a.valid_cells) << dx;
+    EXPECT_GT(b.cost, 2.0 * last + 1e-3) << dx;
+    // the camera is dx along its x: going back (-x) must lower the cost, d cost/dt = 2 g . xi < 0
+    EXPECT_GT(b.g[0], 0.0) << dx;
+    last = b.cost;
+  }
+}
+
 // FeatureParams::robust: one-sided weights of the cells' distances (robustCellWeights).
 TEST(Robust, WeightsAreOneSidedAndZeroBeyondTukeysCut)
 {
@@ -805,10 +919,11 @@ TEST(Robust, BadNamesAndConstantsAreRefused)
 
 // An occluder (a patch of another texture) in the current image at the goal: without weights the
 // patch's cells command a twist; with Tukey's weights every cell the patch reaches has weight 0, so
-// the twist is what the unoccluded view gives: 0 for intensity and hs, whose other cells do not
-// change at all (and keep weight 1); hog and hs_synth normalise by the whole image (the mean
-// gradient, the mean value), so the patch moves every cell a little, their weights spread and a
-// twist of at most 2e-3 of the unweighted one is left (hog 3e-4, hs_synth 1.2e-3).
+// the twist is what the unoccluded view gives: 0 for intensity, whose other cells do not change at
+// all (and keep weight 1); hog, hs_synth and hs normalise by the whole image (the mean gradient; the
+// mean value, which hs_dark's and hs_synth_dark's thresholds follow), so the patch moves every cell a
+// little, their weights spread and a twist of at most 2e-3 of the unweighted one is left (hog 3e-4,
+// hs 2e-4, hs_synth 1.2e-3).
 TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
 {
   const CameraIntrinsics cam = hbvs_test::camera();
@@ -853,7 +968,7 @@ TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
         EXPECT_EQ(w, 0.0) << t << " cell " << k;
         ++touched;
       }
-      else if ((cells[k] & near).area() == 0 && (t == "intensity" || t == "hs"))
+      else if ((cells[k] & near).area() == 0 && t == "intensity")
       {
         EXPECT_EQ(w, 1.0) << t << " cell " << k;
       }
@@ -864,7 +979,7 @@ TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
     EXPECT_GT(touched, 0) << t;
     EXPECT_GT(v[0].norm(), 0.1) << t;
     EXPECT_LT(v[1].norm(), 2e-3 * v[0].norm()) << t;
-    if (t == "intensity" || t == "hs")
+    if (t == "intensity")
     {
       EXPECT_EQ(v[1].norm(), 0.0) << t;
       EXPECT_EQ(res[1].residual, 0.0) << t;

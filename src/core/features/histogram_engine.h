@@ -15,6 +15,13 @@
 //   alpha = w sum_i g(i) phi'(v-i),  beta = sum_i g(i) phi(v-i),  gamma = sum_i g(i) p(i).
 // So each cell costs two passes over its pixels: one for p, one for L.
 //
+// The rest bin (kRestBin with FeatureParams::hs_achromatic): each of a cell's N pixels also puts
+// 1 - w into one more bin, so the cell's distribution is q(i) = 1/N sum_x w phi(v - i) and
+// q_a = 1 - W / N, normalised by the constant N instead of W. The same derivation with N for W
+// (no normaliser term) and the rest bin's dq_a/dr = -1/N sum_x dw/dr gives
+//   L = 1/N sum_x [alpha(x) dv/dr + (beta(x) - g_a) dw/dr],   g_a = 1 - sqrt(q*_a / q_a):
+// the same pixel pass with gamma replaced by g_a and 1/W by 1/N.
+//
 // Per-pixel derivatives come from the optical flow constraint (OFCE): an image quantity q that
 // moves with the image has dq/dt = -grad(q) . xdot with xdot = L_x v (eq. 22, normalised
 // coordinates, constant depth Z). Quantities built from the image gradient (HOG) also rotate
@@ -29,7 +36,8 @@
 //
 // A pixel model M provides
 //   static constexpr bool kJoint (2-D histogram), kWeighted (w varies), kFlow (uses M1..M4),
-//   kCyclic1, kCyclic2 (axis wrap-around);
+//   kCyclic1, kCyclic2 (axis wrap-around), kRestBin (w in [0, 1], and FeatureParams::hs_achromatic
+//     may give the cell's 1 - w mass a bin of its own: see "the rest bin" below);
 //   void prepare(const cv::Mat& work, double sigma, const FeatureParams&, const CameraIntrinsics& cam,
 //                int border): its planes of one image, given as float (BGR for colour features) at
 //     the working pyramid level with intrinsics `cam`, still to be blurred by sigma px
@@ -202,7 +210,8 @@ public:
     near_bins_ = params_.effectiveNearBins();
     ax1_.init(nb, M::kCyclic1);
     ax2_.init(M::kJoint ? nb : 1, M::kCyclic2);
-    nbins_ = M::kJoint ? nb * nb : nb;
+    rest_ = M::kRestBin && params_.hs_achromatic;
+    nbins_ = (M::kJoint ? nb * nb : nb) + (rest_ ? 1 : 0);  // the rest bin last
     // Padded bin grids: a pixel's three B-spline bins per axis, i0 .. i0 + 2 with i0 in [-1, n - 1],
     // are at fixed offsets from i0 + 1 there, so the hot loops need no index map (Axis) per bin.
     np2_ = M::kJoint ? nb + 3 : 1;
@@ -627,15 +636,23 @@ private:
     return W;
   }
 
-  /// Folds the padded grid onto the bins (cyclic or clamped axes) and normalises by W into p.
-  void fold(const double* pad, double W, double* p) const
+  /// Folds the padded grid onto the bins (cyclic or clamped axes) and normalises by W into p (with
+  /// the rest bin: by the cell's N pixels, the rest bin holding 1 - W / N).
+  void fold(const double* pad, double W, int N, double* p) const
   {
     std::fill(p, p + nbins_, 0.0);
     const int np2 = np2_, n1p = npad_ / np2, n2 = ax2_.n;
     for (int a = 0; a < n1p; ++a)
       for (int b = 0; b < np2; ++b)
         p[ax1_(a - 1) * n2 + (M::kJoint ? ax2_(b - 1) : 0)] += pad[a * np2 + b];
-    if (W > 0.0)
+    if (rest_)
+    {
+      const double inv = 1.0 / N;
+      for (int i = 0; i + 1 < nbins_; ++i)
+        p[i] *= inv;
+      p[nbins_ - 1] = std::max(0.0, 1.0 - W * inv);
+    }
+    else if (W > 0.0)
     {
       const double inv = 1.0 / W;
       for (int i = 0; i < nbins_; ++i)
@@ -648,7 +665,7 @@ private:
   {
     std::fill(pad, pad + npad_, 0.0);
     const double W = accumulate(rc, pad);
-    fold(pad, W, p);
+    fold(pad, W, rc.area(), p);
     return W;
   }
 
@@ -731,7 +748,7 @@ private:
           pad[t] += bp[t];
         W += bw_[q];
       }
-    fold(pad, W, p);
+    fold(pad, W, cells_[k].area(), p);
     return W;
   }
 
@@ -757,6 +774,8 @@ private:
       gcoef[i] = p[i] > 1e-14 ? 1.0 - sq / sp : 0.0;
       gamma += gcoef[i] * p[i];
     }
+    if (rest_)
+      gamma = gcoef[nbins_ - 1];  // the rest bin's -dw/dr takes the normaliser's place (file comment)
     // g on the padded grid (each padded bin holds the g of the bin it folds onto)
     const int np2 = np2_, n1p = npad_ / np2_, n2 = ax2_.n;
     for (int a = 0; a < n1p; ++a)
@@ -804,7 +823,7 @@ private:
       }
       rs.fold(ys_[r], iz, L);
     }
-    L /= W;
+    L /= rest_ ? static_cast<double>(rc.area()) : W;
     if (params_.esm)
     {
       // ESM-like: the derivative of sqrt(p) replaced by the mean of the current one and the desired
@@ -883,6 +902,17 @@ private:
       if constexpr (M::kWeighted)
         rw.fold(ys_[r], iz, LW);
     }
+    if (rest_)
+    {
+      // normalised by the constant N; the rest bin's dq_a/dr = -1/N dW/dr
+      const double inv = 1.0 / rc.area();
+      for (int i = 0; i + 1 < nbins_; ++i)
+        for (int j = 0; j < 6; ++j)
+          D[i * 6 + j] = Lb[i][j] * inv;
+      for (int j = 0; j < 6; ++j)
+        D[(nbins_ - 1) * 6 + j] = -LW[j] * inv;
+      return;
+    }
     for (int i = 0; i < nbins_; ++i)
       for (int j = 0; j < 6; ++j)
         D[i * 6 + j] = (Lb[i][j] - p[i] * LW[j]) / W;
@@ -890,7 +920,8 @@ private:
 
   M model_;
   Axis ax1_, ax2_;
-  int nbins_ = 0;
+  int nbins_ = 0;            // with rest_ the last is the rest bin
+  bool rest_ = false;        // M::kRestBin && FeatureParams::hs_achromatic: the rest bin (file comment)
   int np2_ = 1, npad_ = 0;  // padded bin grid: (bins + 3) x np2_ (np2_ = bins + 3 for joint histograms, else 1)
   int border_ = 0;
   std::vector<cv::Rect> cells_;

@@ -38,7 +38,8 @@ inline double unsignedOrientation(double y, double x)
 /// v = theta Nc / pi with theta the unsigned orientation of the gradient, w = |grad I|.
 struct HogModel
 {
-  static constexpr bool kJoint = false, kWeighted = true, kFlow = true, kCyclic1 = true, kCyclic2 = false;
+  static constexpr bool kJoint = false, kWeighted = true, kFlow = true, kCyclic1 = true, kCyclic2 = false,
+                        kRestBin = false;
   cv::Mat tmp_, gray_, du_, dv_, duu_, duv_, dvv_;
   std::vector<float> kernel_;
   double fx = 0, fy = 0, n = 0, kth = 0, gmin2 = 0;

@@ -13,7 +13,8 @@ namespace
 /// (times smoothstep(V) with hs_dark: hue and saturation are rounding noise at dark pixels).
 struct HsModel
 {
-  static constexpr bool kJoint = true, kWeighted = true, kFlow = false, kCyclic1 = true, kCyclic2 = false;
+  static constexpr bool kJoint = true, kWeighted = true, kFlow = false, kCyclic1 = true, kCyclic2 = false,
+                        kRestBin = true;
   cv::Mat tmp_, bgr_, hue_, sat_, val_, hu_, hv_, su_, sv_, vu_, vv_;
   double vlo = 0;  // darkFadeLow (hs_dark; 0: off)
   std::vector<float> kernel_;

@@ -13,7 +13,8 @@ namespace features
 /// v = I (Nc - 1) / 255, w = 1.
 struct IntensityModel
 {
-  static constexpr bool kJoint = false, kWeighted = false, kFlow = false, kCyclic1 = false, kCyclic2 = false;
+  static constexpr bool kJoint = false, kWeighted = false, kFlow = false, kCyclic1 = false, kCyclic2 = false,
+                        kRestBin = false;
   cv::Mat tmp_, gray_, du_, dv_;
   std::vector<float> kernel_;
   double k = 0, kx = 0, ky = 0, vmax = 0;
