@@ -319,7 +319,8 @@ public:
   /// Number of rows of the error vector.
   virtual int size() const = 0;
   /// Normalised histogram of cell `cell` of the desired image (empty for photometric), for
-  /// inspection and tests. Bins are row-major (hue, saturation) for hs.
+  /// inspection and tests. Bins are row-major (hue, saturation) for hs, then with hs_achromatic the
+  /// colourless share of the cell.
   virtual std::vector<double> desiredHistogram(int cell) const
   {
     (void)cell;
