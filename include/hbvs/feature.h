@@ -49,6 +49,9 @@ struct FeatureInfo
   /// starts ask for turns of tens of degrees and leave the scene; 0, none, for the others, whose first
   /// large turns also bring starts home on the held-out textures)
   double trust_angular_deg;
+  /// FeatureParams::relight when it is -1 (measured: 1/3 for hog, whose gradients of a dim 8-bit
+  /// image are the rounding's as much as the scene's; 0, off, for the others)
+  double relight;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -224,6 +227,21 @@ struct FeatureParams
   /// for hog, with Huber's weights from the start: the default study's largest step 70 -> 90 %;
   /// 0 for the others), 0 when robust is set. Range -1 or [0, 1), below the effective robust_engage.
   double robust_release = -1.0;
+  /// The desired image under the current image's light: below a light gain of `relight` (lightGain,
+  /// the ratio of the images' means), the feature compares each image with the desired image as the
+  /// camera would see it under that gain (relightImage: an 8-bit desired image's value is the scene's
+  /// within +-0.5, and the relit value is the expected rounding of gain x that), derived again whenever
+  /// the gain moves by more than 0.5 %. A dim 8-bit image's rounding is a bias, not noise: the
+  /// histograms of a desired image taken under full light do not see it, and the cost's minimum moves
+  /// off the goal (hog at 10 % light stalls 0.6-0.9 mm / 0.4-0.5 deg away). The relit image is the
+  /// camera's only in expectation: where g x the interval straddles a rounding boundary (about g / 2 of
+  /// the pixels) the camera's value is one of two; this costs less than the rounding it removes below
+  /// a gain of ~1/3 (the hard-rounded relit image lost at 40 % light: 15 of 40 runs called converged
+  /// 0.10-0.14 deg from the goal). For intensity and photometric, whose features are not invariant to
+  /// the light, it would also compensate the light change itself. 0: off (the paper's). -1 (default):
+  /// the registry's relight for the feature (1/3 for hog, off for the others: docs/results.md "the
+  /// desired image under the current light"). Range -1 or [0, 1].
+  double relight = -1.0;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
@@ -232,6 +250,8 @@ struct FeatureParams
   bool effectiveStallRegrid() const;
   /// near_bins, or the registry's near_terms for the feature when it is -1.
   bool effectiveNearBins() const;
+  /// relight, or the registry's relight for the feature when it is -1.
+  double effectiveRelight() const;
   /// cell_overlap, or the registry's default for the feature when it is -1.
   double effectiveOverlap() const;
   /// blur_sigma x blur_scale (the registry's blur_scale when it is -1) [px]: the blur the feature
@@ -306,12 +326,15 @@ public:
   virtual ~Feature() = default;
 
   /// Sets the desired image I*. Image: CV_8U or CV_32F (0..255), gray or BGR as the feature
-  /// needs, of the camera's size. Throws std::invalid_argument otherwise.
-  virtual void setDesired(const cv::Mat& image) = 0;
+  /// needs, of the camera's size. Throws std::invalid_argument otherwise. Starts a new run (restart).
+  void setDesired(const cv::Mat& image);
   bool hasDesired() const { return has_desired_; }
-  /// Computes error and interaction matrix of `image` with respect to the desired image.
-  /// Throws std::invalid_argument on an unsuitable image or when no desired image is set.
-  virtual void compute(const cv::Mat& image, FeatureResult& out) = 0;
+  /// Computes error and interaction matrix of `image` with respect to the desired image (under
+  /// `image`'s light with FeatureParams::relight). Throws std::invalid_argument on an unsuitable
+  /// image or when no desired image is set.
+  void compute(const cv::Mat& image, FeatureResult& out);
+  /// The light gain the desired image is compared under (FeatureParams::relight; 1: its own light).
+  double light() const { return light_; }
   /// Starts a new run towards the same desired image: what a feature keeps from frame to frame of a
   /// run (FeatureParams::robust_engage's first cost and engagement) starts over, as after setDesired.
   /// A loop calls it when it starts again from wherever the camera is (the node's ~start).
@@ -348,6 +371,11 @@ public:
 
 protected:
   Feature(const FeatureParams& params, const CameraIntrinsics& camera);
+  /// The desired image's terms from `image` (checked): what a feature keeps of I*. Does not start
+  /// a new run (setDesired does): FeatureParams::relight calls it within a run.
+  virtual void loadDesired(const cv::Mat& image) = 0;
+  /// compute() once the desired image's light follows the current image's.
+  virtual void computeFeature(const cv::Mat& image, FeatureResult& out) = 0;
   /// The input as float (BGR for colour features, else gray), reduced to the working level.
   /// Allocation-free once warm.
   const cv::Mat& workImage(const cv::Mat& image);
@@ -359,7 +387,20 @@ protected:
   cv::Mat pyr_[5], pyr_tmp_[4];  ///< float input and its pyramid levels; scratch per level
   CameraIntrinsics camera_;
   bool has_desired_ = false;
+
+private:
+  /// FeatureParams::relight: the desired image reloaded under `image`'s light when it has moved.
+  void followLight(const cv::Mat& image);
+  cv::Mat desired_image_, relit_;  ///< the desired image as set, and as relit (relight only)
+  double desired_level_ = 0.0;     ///< the sum of its channels' means (lightGain's denominator)
+  double light_ = 1.0;             ///< the gain the desired image is loaded under
 };
+
+/// FeatureParams::relight's desired image under a light `gain` (< 1), as a camera that rounds (8-bit,
+/// `rounds`) would see the scene: an 8-bit desired image holds the scene's value within +-0.5, and
+/// `out` (float) is the expected rounding of gain x that value over the interval; a float desired
+/// image is scaled and rounded. Without rounding, the desired image scaled. Allocation-free once warm.
+void relightImage(const cv::Mat& desired, double gain, bool rounds, cv::Mat& out);
 
 /// Scratch of goalFloorResidual (allocation-free once warm).
 struct GoalFloorScratch

@@ -104,6 +104,7 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.hs_synth_dark = 0.0;
   feature.hs_synth_hue_fade = 0.0;
   feature.robust = "none";
+  feature.relight = 0.0;
   feature.hellinger = false;
   feature.esm = false;
   feature.desired_bins = false;

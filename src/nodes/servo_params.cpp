@@ -37,6 +37,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.robust_release = required<double>(pnh, "robust_release");
   f.stall_regrid = required<int>(pnh, "stall_regrid");
   f.blur_scale = required<double>(pnh, "blur_scale");
+  f.relight = required<double>(pnh, "relight");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");
   f.hog_relative_gradient = required<double>(pnh, "hog_relative_gradient");
   hbvs::ControlParams& c = p.control;

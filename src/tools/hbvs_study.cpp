@@ -70,6 +70,7 @@ struct Options
   int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
   int near_bins = FeatureParams().near_bins;                // FeatureParams::near_bins
   double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale
+  double relight = FeatureParams().relight;                 // FeatureParams::relight
   double hog_relative_gradient = FeatureParams().hog_relative_gradient;  // FeatureParams::hog_relative_gradient
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
@@ -173,6 +174,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        (FeatureParams::hog_relative_gradient; config/servo.yaml) (0.1)
   --blur-scale F       the feature smooths with --blur x F (FeatureParams::blur_scale; -1: the feature's,
                        4/3 for hog, 1 for the others) (-1)
+  --relight G          below a light gain G the desired image is seen under the current image's light (scaled
+                       by the gain, rounded like it) (FeatureParams::relight; 0: off; -1: the feature's, 1/3
+                       for hog, off for the others) (-1)
   --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value
                        (FeatureParams::hs_synth_dark; 0: the paper's) (0.2)
   --hue-fade DEG       hs_synth: the hue term fades out over this many degrees before the cut
@@ -428,6 +432,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.stall_regrid = o.stall_regrid;
   fp.near_bins = o.near_bins;
   fp.blur_scale = o.blur_scale;
+  fp.relight = o.relight;
   fp.hog_relative_gradient = o.hog_relative_gradient;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
@@ -754,6 +759,8 @@ int main(int argc, char** argv)
         o.hue_fade = num(next(), "--hue-fade");
       else if (a == "--blur-scale")
         o.blur_scale = num(next(), "--blur-scale");
+      else if (a == "--relight")
+        o.relight = num(next(), "--relight");
       else if (a == "--hog-relative-gradient")
         o.hog_relative_gradient = num(next(), "--hog-relative-gradient");
       else if (a == "--stall-regrid")

@@ -942,6 +942,38 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
   }
 }
 
+// FeatureParams::relight (hog's default below 1/3 of the light): the default study's largest step
+// under its falling light's 10 % (step 9, run 1). Against the desired image under its own light the
+// 8-bit rounding of the dim image moves hog's cost minimum, and the run stalls there, 0.93 mm / 0.52
+// deg from the goal (after its stall's regrid, at the 7x7 cost's minimum). With the desired image
+// relit (scaled by the light gain and rounded like the camera) it comes 3x closer; the double rounding
+// of the relit desired image leaves ~0.14 deg, which the rule must still call stalled.
+TEST(Relight, HogComesCloserToTheGoalUnderADimLight)
+{
+  const StudyView v;
+  const Pose start =
+      v.desired * poseFromXyzRpy(-0.002282, -0.004131, -0.006603, -12.7559 * kDeg, 5.0720 * kDeg, -8.4295 * kDeg);
+  PositioningParams pp = studyRun();
+  pp.effects.illumination = 0.1;
+  PositioningResult r[2];
+  for (int on = 0; on < 2; ++on)
+  {
+    FeatureParams fp = studyFeature("hog");
+    fp.relight = on ? -1.0 : 0.0;
+    auto f = Feature::create(fp, v.cam);
+    r[on] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+    std::printf("[ hog        ] 10 %% light, relight %s: %s after %d iterations, %.4f mm %.4f deg\n", on ? "1/3" : "0",
+                toString(r[on].outcome), r[on].iterations, 1e3 * r[on].final_error.translation,
+                r[on].final_error.rotation / kDeg);
+  }
+  EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled) << r[0].reason;
+  EXPECT_GT(r[0].final_error.translation, 0.8e-3);
+  EXPECT_GT(r[0].final_error.rotation, 0.45 * kDeg);
+  EXPECT_LE(r[1].final_error.translation, 0.4e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.2 * kDeg);
+  EXPECT_NE(r[1].outcome, ServoOutcome::Converged) << "0.1-0.2 deg away is not the goal: " << r[1].reason;
+}
+
 // DampingParams::rise (off by default, docs/results.md): under 10 % light the 8-bit rounding makes hog's cost rough near
 // the goal and moves its minimum ~0.3 deg off. With mu capped at the configured 1e-3 the near
 // Gauss-Newton step of that roughness jitters the camera 1-3 mm a frame; letting mu rise to mu_max
@@ -959,7 +991,9 @@ TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
   double worst_mm[2] = {0.0, 0.0}, worst_deg[2] = {0.0, 0.0};
   for (int rise = 0; rise < 2; ++rise)
   {
-    auto f = Feature::create(studyFeature("hog"), v.cam);
+    FeatureParams fp = studyFeature("hog");
+    fp.relight = 0.0;  // the mechanism as found, on the desired image under its own light
+    auto f = Feature::create(fp, v.cam);
     ControlParams cp = studyLaw();
     cp.damping.rise = rise == 1;
     cp.near_step_switch = 0.0;  // which settles it at the per-bin cost's minimum (NearGoalSwitch.WhereTheCostStoppedFalling)

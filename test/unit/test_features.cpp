@@ -1066,3 +1066,99 @@ TEST(Robust, EngageOnceTheCostHasFallenAndStartOverOnRestart)
   g->compute(near, res);
   EXPECT_EQ(res.weights.size(), 0);
 }
+
+// FeatureParams::relight: below the feature's light gain (1/3 for hog) the desired image is compared
+// under the current image's light, scaled and rounded like it, and derived again as the light moves;
+// above it, and for a feature without it, the desired image itself, to the bit.
+TEST(Relight, TheDesiredImageIsSeenUnderTheCurrentLight)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene scene = hbvs_test::planeScene();
+  const Pose goal = hbvs_test::desiredPose();
+  Renderer renderer;
+  std::mt19937 rng(1);
+  cv::Mat desired, dim, dimmer, half;
+  renderer.render(scene, cam, goal, CV_8UC1, desired);
+  ImageEffects fx;
+  fx.illumination = 0.1;
+  renderer.render(scene, cam, goal, CV_8UC1, dim, fx, 0.0, rng);
+  fx.illumination = 0.08;
+  renderer.render(scene, cam, goal, CV_8UC1, dimmer, fx, 0.0, rng);
+  fx.illumination = 0.5;
+  renderer.render(scene, cam, goal, CV_8UC1, half, fx, 0.0, rng);
+  FeatureParams on = paramsFor("hog"), off = on;
+  off.relight = 0.0;
+  EXPECT_NEAR(on.effectiveRelight(), 1.0 / 3.0, 1e-12);
+  auto a = Feature::create(on, cam), b = Feature::create(off, cam);
+  a->setDesired(desired);
+  b->setDesired(desired);
+  FeatureResult ra, rb;
+  // the goal under 10 % light: against the relit desired image only the double rounding is left
+  a->compute(dim, ra);
+  b->compute(dim, rb);
+  std::printf("[ hog        ] the goal at 10 %% light: cost %.3g relit (at %.4f), %.3g against the desired image\n",
+              ra.cost, a->light(), rb.cost);
+  EXPECT_NEAR(a->light(), 0.1, 0.002);
+  EXPECT_EQ(b->light(), 1.0);
+  EXPECT_LT(ra.cost, 0.3 * rb.cost) << "the dim image's rounding is in the relit desired image too";
+  // a light that moves: relit again
+  a->compute(dimmer, ra);
+  EXPECT_NEAR(a->light(), 0.08, 0.002);
+  // above the gain: the desired image itself, the same terms as without relight
+  a->compute(half, ra);
+  b->compute(half, rb);
+  EXPECT_EQ(a->light(), 1.0);
+  EXPECT_EQ(ra.cost, rb.cost);
+  EXPECT_TRUE(ra.g == rb.g);
+  EXPECT_TRUE(ra.H == rb.H);
+  // a new desired image starts under its own light
+  a->compute(dim, ra);
+  EXPECT_LT(a->light(), 1.0);
+  a->setDesired(desired);
+  EXPECT_EQ(a->light(), 1.0);
+  // the features that are not light-invariant have none by default
+  for (const char* t : {"intensity", "photometric"})
+  {
+    auto c = Feature::create(paramsFor(t), cam);
+    c->setDesired(desired);
+    FeatureResult rc;
+    c->compute(dim, rc);
+    EXPECT_EQ(c->light(), 1.0) << t;
+  }
+  FeatureParams bad = on;
+  bad.relight = 1.5;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+// relightImage: an 8-bit desired image holds the scene within +-0.5 gray levels; under a light gain g
+// the camera rounds g x the scene. The relit value is that rounding's expectation over the interval.
+TEST(Relight, TheRelitImageIsTheCamerasExpectedRounding)
+{
+  cv::Mat desired(1, 256, CV_8UC1);
+  for (int i = 0; i < 256; ++i)
+    desired.at<uchar>(0, i) = static_cast<uchar>(i);
+  for (const double g : {0.1, 0.25, 0.3})
+  {
+    cv::Mat relit;
+    relightImage(desired, g, true, relit);
+    ASSERT_EQ(relit.type(), CV_32FC1);
+    double worst = 0.0;
+    for (int i = 0; i < 256; ++i)
+    {
+      double mc = 0.0;  // the expectation by quadrature over the scene's interval
+      const int n = 4000;
+      for (int k = 0; k < n; ++k)
+        mc += std::round(g * (i - 0.5 + (k + 0.5) / n));
+      worst = std::max(worst, std::abs(relit.at<float>(0, i) - mc / n));
+    }
+    EXPECT_LT(worst, 1e-3) << "gain " << g;
+  }
+  cv::Mat relit;
+  relightImage(desired, 0.1, true, relit);
+  EXPECT_FLOAT_EQ(relit.at<float>(0, 15), 1.5f);  // 1.45-1.55: half of it rounds to 2
+  EXPECT_FLOAT_EQ(relit.at<float>(0, 14), 1.0f);
+  EXPECT_FLOAT_EQ(relit.at<float>(0, 16), 2.0f);
+  relightImage(desired, 0.1, false, relit);  // a float camera: scaled only
+  EXPECT_FLOAT_EQ(relit.at<float>(0, 15), 1.5f);
+  EXPECT_FLOAT_EQ(relit.at<float>(0, 14), 1.4f);
+}

@@ -67,6 +67,8 @@ void FeatureParams::validate() const
       throw std::invalid_argument("robust_release = " + showNumber(robust_release) + " must be below robust_engage (" +
                                   showNumber(effectiveRobustEngage()) + "): the weights would stop before they start");
   }
+  if (relight != -1.0)
+    requireRange("relight", relight, 0.0, 1.0, "(-1: the feature's; 0: off)");
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
   if (pyramid_level >= 0)
@@ -236,6 +238,11 @@ double FeatureParams::effectiveBlur() const
   return blur_sigma * (blur_scale > 0.0 ? blur_scale : featureInfo(type).blur_scale);
 }
 
+double FeatureParams::effectiveRelight() const
+{
+  return relight >= 0.0 ? relight : featureInfo(type).relight;
+}
+
 double FeatureParams::effectiveOverlap() const
 {
   return cell_overlap >= 0.0 ? cell_overlap : featureInfo(type).default_overlap;
@@ -281,6 +288,99 @@ Feature::Feature(const FeatureParams& params, const CameraIntrinsics& camera) : 
   work_sigma_ = workBlur(params_, level_);
   work_ = pyramidIntrinsics(camera_, level_);
   work_.validate();
+}
+
+namespace
+{
+/// FeatureParams::relight: the desired image is relit again once the light gain has moved by more
+/// than this fraction (at 10 % light, 0.1 gray levels at the top of the range: the rounding's
+/// pattern is the same)
+constexpr double kRelightTolerance = 0.005;
+/// ... and, once relit, stays relit up to this factor above FeatureParams::relight's gain
+constexpr double kRelightHysteresis = 1.05;
+
+/// The sum of an image's channel means: lightGain's measure of its light.
+double meanLevel(const cv::Mat& image)
+{
+  const cv::Scalar m = cv::mean(image);
+  return m[0] + m[1] + m[2];
+}
+}  // namespace
+
+void relightImage(const cv::Mat& desired, double gain, bool rounds, cv::Mat& out)
+{
+  if (!rounds)
+  {
+    desired.convertTo(out, CV_32F, gain);  // a float camera: no rounding
+    cv::min(out, 255.0, out);
+    return;
+  }
+  if (desired.depth() != CV_8U || !(gain > 0.0 && gain < 1.0))
+  {
+    desired.convertTo(out, CV_8U, gain);  // a float desired image: its values are the scene's
+    return;
+  }
+  // An 8-bit desired image says the scene's value lies within +-0.5 of it; the camera under this
+  // light rounds gain x that value. Its expectation over the interval, [a, b] = gain x (I -+ 0.5), is
+  // m = round(a), or m + the share of the interval past m + 0.5 (a width below 1: one boundary at most).
+  out.create(desired.size(), CV_MAKETYPE(CV_32F, desired.channels()));
+  const int n = desired.cols * desired.channels();
+  for (int r = 0; r < desired.rows; ++r)
+  {
+    const uchar* d = desired.ptr<uchar>(r);
+    float* o = out.ptr<float>(r);
+    for (int i = 0; i < n; ++i)
+    {
+      const double a = gain * (d[i] - 0.5), b = gain * (d[i] + 0.5);
+      const double m = std::floor(a + 0.5), c = m + 0.5;
+      o[i] = static_cast<float>(b <= c ? m : m + (b - c) / (b - a));
+    }
+  }
+}
+
+void Feature::setDesired(const cv::Mat& image)
+{
+  checkImage(image, "desired");
+  loadDesired(image);
+  has_desired_ = true;
+  light_ = 1.0;
+  if (params_.effectiveRelight() > 0.0)
+  {
+    image.copyTo(desired_image_);
+    desired_level_ = meanLevel(image);
+  }
+  restart();
+}
+
+void Feature::compute(const cv::Mat& image, FeatureResult& out)
+{
+  if (!has_desired_)
+    throw std::invalid_argument("no desired image set");
+  checkImage(image, "current");
+  followLight(image);
+  computeFeature(image, out);
+}
+
+void Feature::followLight(const cv::Mat& image)
+{
+  const double below = params_.effectiveRelight();
+  if (!(below > 0.0) || !(desired_level_ > 0.0))
+    return;
+  const double g = meanLevel(image) / desired_level_;  // lightGain(desired, image)
+  // Relit below the gain `below` (and, once relit, up to kRelightHysteresis x it, so that a gain
+  // about the threshold does not reload every frame); the desired image itself above.
+  const double limit = light_ < 1.0 ? below * kRelightHysteresis : below;
+  const double target = g > 0.0 && g < limit ? g : 1.0;
+  if (std::abs(target / light_ - 1.0) <= kRelightTolerance)
+    return;
+  light_ = target;
+  if (target == 1.0)
+  {
+    loadDesired(desired_image_);
+    return;
+  }
+  relightImage(desired_image_, target, image.depth() == CV_8U, relit_);
+  loadDesired(relit_);
 }
 
 const cv::Mat& Feature::workImage(const cv::Mat& image)

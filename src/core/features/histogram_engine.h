@@ -261,9 +261,8 @@ public:
   int size() const override { return static_cast<int>(cells_.size()); }
   const std::vector<cv::Rect>& cells() const override { return cells_; }
 
-  void setDesired(const cv::Mat& image) override
+  void loadDesired(const cv::Mat& image) override
   {
-    checkImage(image, "desired");
     notifyDesired(model_, 0);
     model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     fillValues();
@@ -293,8 +292,6 @@ public:
           sens_[k] = std::sqrt(H.trace());
       }
     }
-    has_desired_ = true;
-    restart();
   }
 
   void restart() override
@@ -304,11 +301,8 @@ public:
     released_ = false;
   }
 
-  void compute(const cv::Mat& image, FeatureResult& out) override
+  void computeFeature(const cv::Mat& image, FeatureResult& out) override
   {
-    if (!has_desired_)
-      throw std::invalid_argument("no desired image set");
-    checkImage(image, "current");
     model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
     const int n = size();
     out.error.resize(n);
@@ -852,9 +846,12 @@ private:
       return;
     const double iz = 1.0 / params_.depth;
     const int n2 = ax2_.n;
-    std::vector<Vector6> Lb(nbins_, Vector6::Zero());  // setDesired only: may allocate
+    // loadDesired only (setDesired, and FeatureParams::relight within a run): warm after the first
+    std::vector<Vector6>& Lb = lb_;
+    Lb.assign(nbins_, Vector6::Zero());
     Vector6 LW = Vector6::Zero();
-    std::vector<char> touched(nbins_, 0);
+    std::vector<char>& touched = touched_;
+    touched.assign(nbins_, 0);
     for (int r = rc.y; r < rc.y + rc.height; ++r)
     {
       std::fill(rows_.begin(), rows_.end(), RowSums());
@@ -929,6 +926,8 @@ private:
   std::vector<double> rho_;     // per cell: its distance (the cost's terms, summed in order)
   std::vector<double> dstar_;   // esm: per cell, dp*/dr (bins x 6, row-major)
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
+  std::vector<Vector6> lb_;     // binJacobian's per-bin sums
+  std::vector<char> touched_;   // binJacobian's bins of a row
   bool near_bins_ = false;      // FeatureParams::effectiveNearBins
   int robust_ = 0;              // robustType(FeatureParams::effectiveRobust)
   double robust_engage_ = 1.0;  // FeatureParams::effectiveRobustEngage

@@ -38,9 +38,8 @@ public:
   int size() const override { return static_cast<int>(cells_.size()); }
   const std::vector<cv::Rect>& cells() const override { return cells_; }
 
-  void setDesired(const cv::Mat& image) override
+  void loadDesired(const cv::Mat& image) override
   {
-    checkImage(image, "desired");
     gaussianBlur(workImage(image), desired_, work_sigma_, tmp_, kernel_);
     centralDiff(desired_, du_, dv_);
     textured_ = 0;
@@ -56,14 +55,10 @@ public:
       }
       textured_ += sum / rc.area() >= kMinCellTexture;
     }
-    has_desired_ = true;
   }
 
-  void compute(const cv::Mat& image, FeatureResult& out) override
+  void computeFeature(const cv::Mat& image, FeatureResult& out) override
   {
-    if (!has_desired_)
-      throw std::invalid_argument("no desired image set");
-    checkImage(image, "current");
     gaussianBlur(workImage(image), gray_, work_sigma_, tmp_, kernel_);
     centralDiff(gray_, du_, dv_);
     const int n = size();
