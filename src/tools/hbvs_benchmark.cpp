@@ -89,6 +89,48 @@ void servoIteration(benchmark::State& state, const std::string& type)
   cv::setNumThreads(1);
 }
 
+// FeatureParams::relight for hog at 640x480 (the node's blur, the automatic level, one thread): what a
+// frame pays for the light's check (relight 0: none; 1/3, the default, with a current image under full
+// light: the means only; at 10 % light: the means, the desired image relit once before the loop).
+/// `type` with the node's blur and cell overlap at 640x480.
+hbvs::FeatureParams nodeFeature640(const std::string& type)
+{
+  hbvs::FeatureParams fp;
+  fp.type = type;
+  fp.blur_sigma = defaultBlur640();
+  fp.cell_overlap = defaultOverlap();
+  return fp;
+}
+
+void relight(benchmark::State& state)
+{
+  const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(640, 480, 60.0);
+  hbvs::FeatureParams fp = nodeFeature640("hog");
+  fp.relight = state.range(0) != 0 ? -1.0 : 0.0;
+  cv::setNumThreads(1);
+  auto f = hbvs::Feature::create(fp, cam);
+  hbvs::Renderer r;
+  cv::Mat desired, current;
+  hbvs::ImageEffects fx;
+  fx.illumination = state.range(1) != 0 ? 0.1 : 1.0;
+  std::mt19937 rng(1);
+  const double d = M_PI / 180.0;
+  r.render(scene(), cam, hbvs::poseFromXyzRpy(0, 0, -0.8, 0, 0, 0), CV_8UC1, desired);
+  r.render(scene(), cam, hbvs::poseFromXyzRpy(0.02, -0.01, -0.78, 2 * d, -1 * d, 3 * d), CV_8UC1, current, fx, 0.0,
+           rng);
+  f->setDesired(desired);
+  hbvs::FeatureResult res;
+  f->compute(current, res);  // the relit desired image, once
+  for (auto _ : state)
+  {
+    f->compute(current, res);
+    benchmark::DoNotOptimize(res.cost);
+  }
+  state.SetLabel(std::string("hog 640x480 mono8, ") + (fp.relight == 0.0 ? "relight 0" : "relight 1/3") + ", " +
+                 (fx.illumination < 1.0 ? "10 % light" : "full light") + ", desired image at " +
+                 hbvs::showNumber(f->light()));
+}
+
 // The convergence rule's floor clause (ConvergenceParams::floor_factor) for hs at 640x480 with the
 // node's blur and the automatic level: confirmAtGoal on a frame whose verdict is not Converged (what
 // every frame pays: every 4th row kept for the camera's noise), and goalFloorResidual, formed once
@@ -96,10 +138,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
 void goalFloor(benchmark::State& state)
 {
   const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(640, 480, 60.0);
-  hbvs::FeatureParams fp;
-  fp.type = "hs";
-  fp.blur_sigma = defaultBlur640();
-  fp.cell_overlap = defaultOverlap();
+  const hbvs::FeatureParams fp = nodeFeature640("hs");
   auto f = hbvs::Feature::create(fp, cam);
   hbvs::Renderer r;
   cv::Mat desired, current;
@@ -192,6 +231,7 @@ BENCHMARK(pathStep)->Unit(benchmark::kMillisecond);
 BENCHMARK(keyframeYaw)->Unit(benchmark::kMillisecond);
 BENCHMARK(render)->Args({640, CV_8UC1})->Args({640, CV_8UC3})->Unit(benchmark::kMillisecond);
 BENCHMARK(goalFloor)->ArgName("probe")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(relight)->ArgNames({"on", "dim"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv)
 {

@@ -89,6 +89,39 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   }
 }
 
+// FeatureParams::relight: a light that moves reloads the desired image under it, in the loop; once
+// warm, that does not allocate either (hog, its default, with the node's level and overlap).
+TEST(NoAllocation, RelightingUnderAMovingLightDoesNotAllocate)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  std::mt19937 rng(1);
+  cv::Mat desired, dim[2];
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC1, desired);
+  ImageEffects fx;
+  for (int i = 0; i < 2; ++i)
+  {
+    fx.illumination = i ? 0.08 : 0.1;
+    r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC1, dim[i], fx, 0.0, rng);
+  }
+  FeatureParams p;
+  p.type = "hog";
+  p.blur_sigma = 2.0;
+  auto f = Feature::create(p, cam);
+  f->setDesired(desired);
+  FeatureResult res;
+  f->compute(dim[0], res);  // warm-up: the relit desired image and its terms get their size
+  f->compute(dim[1], res);
+  const long before = g_allocs.load();
+  for (int k = 0; k < 6; ++k)
+  {
+    f->compute(dim[k % 2], res);
+    ASSERT_NEAR(f->light(), k % 2 ? 0.08 : 0.1, 0.003) << "relit at every frame";
+  }
+  EXPECT_EQ(g_allocs.load() - before, 0) << "heap allocations in a warm iteration that relights";
+}
+
 TEST(NoAllocation, WarmRenderDoesNotAllocate)
 {
   const CameraIntrinsics cam = hbvs_test::camera();
