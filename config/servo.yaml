@@ -12,8 +12,8 @@ blur_scale: -1           # the feature smooths with blur_sigma x this; -1: the f
                          # of an 8-bit image want more smoothing; 1 for the others); or (0, 4]
 relight: -1              # below this light gain (the ratio of the images' means) compare with the desired image
                          # under the current light (scaled by the gain, rounded like the current image); 0: off;
-                         # -1: the feature's (1/3 for hog, whose dim 8-bit gradients are the rounding's; off for
-                         # the others); or [0, 1]
+                         # -1: the feature's (1/3 for hog, whose dim 8-bit gradients are the rounding's, and for
+                         # hs_synth; off for the others); or [0, 1]
 pyramid_level: -1        # work on the image reduced 2^level times, intrinsics scaled, the rest of the blur there
                          # (-1: the deepest level leaving >= 1 px of blur, 160x120 for 640x480 at 6 px; 0: full
                          # resolution; 1-4; needs blur_sigma^2 >= (4^level - 1) / 3). -1 is 10-20x faster at

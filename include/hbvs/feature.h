@@ -50,7 +50,7 @@ struct FeatureInfo
   /// large turns also bring starts home on the held-out textures)
   double trust_angular_deg;
   /// FeatureParams::relight when it is -1 (measured: 1/3 for hog, whose gradients of a dim 8-bit
-  /// image are the rounding's as much as the scene's; 0, off, for the others)
+  /// image are the rounding's as much as the scene's, and for hs_synth; 0, off, for the others)
   double relight;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
@@ -239,8 +239,8 @@ struct FeatureParams
   /// a gain of ~1/3 (the hard-rounded relit image lost at 40 % light: 15 of 40 runs called converged
   /// 0.10-0.14 deg from the goal). For intensity and photometric, whose features are not invariant to
   /// the light, it would also compensate the light change itself. 0: off (the paper's). -1 (default):
-  /// the registry's relight for the feature (1/3 for hog, off for the others: docs/results.md "the
-  /// desired image under the current light"). Range -1 or [0, 1].
+  /// the registry's relight for the feature (1/3 for hog and hs_synth, off for the others, hs losing
+  /// precision with it: docs/results.md "the desired image under the current light"). Range -1 or [0, 1].
   double relight = -1.0;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.

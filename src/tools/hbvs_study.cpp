@@ -176,7 +176,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        4/3 for hog, 1 for the others) (-1)
   --relight G          below a light gain G the desired image is seen under the current image's light (scaled
                        by the gain, rounded like it) (FeatureParams::relight; 0: off; -1: the feature's, 1/3
-                       for hog, off for the others) (-1)
+                       for hog and hs_synth, off for the others) (-1)
   --hs-synth-dark F    hs_synth: hue and saturation fade out below F x the image's mean value
                        (FeatureParams::hs_synth_dark; 0: the paper's) (0.2)
   --hue-fade DEG       hs_synth: the hue term fades out over this many degrees before the cut

@@ -1125,6 +1125,8 @@ TEST(Relight, TheDesiredImageIsSeenUnderTheCurrentLight)
     c->compute(dim, rc);
     EXPECT_EQ(c->light(), 1.0) << t;
   }
+  EXPECT_NEAR(paramsFor("hs_synth").effectiveRelight(), 1.0 / 3.0, 1e-12);
+  EXPECT_EQ(paramsFor("hs").effectiveRelight(), 0.0) << "hs loses precision with it";
   FeatureParams bad = on;
   bad.relight = 1.5;
   EXPECT_THROW(bad.validate(), std::invalid_argument);

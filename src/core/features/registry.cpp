@@ -28,11 +28,11 @@ const std::vector<FeatureInfo>& featureRegistry()
   // there; Huber's for hog from the start to 1 % of its first cost, far from the goal, where a few
   // cells that see other content turn its law away; docs/results.md), the law's trust region [deg]
   // (hs: its first steps from far starts turn tens of degrees; docs/results.md "a trust region on the
-  // step"), the light gain below which the desired image is relit (hog: docs/results.md "the desired image
+  // step"), the light gain below which the desired image is relit (hog and hs_synth: docs/results.md "the desired image
   // under the current light"), summary, factory
   static const std::vector<FeatureInfo> rows{
       {"intensity", false, true, 32, 0.5, true, false, 1.0, "none", 1.0, 0.0, 0.0, 0.0, "gray-level histogram, eqs. (7), (14)-(17)", features::createIntensity},
-      {"hs_synth", true, true, 32, 0.25, false, true, 1.0, "tukey", 1e-3, 0.0, 0.0, 0.0, "gray image synthesised from hue and saturation, then intensity (IV-A3)",
+      {"hs_synth", true, true, 32, 0.25, false, true, 1.0, "tukey", 1e-3, 0.0, 0.0, 1.0 / 3.0, "gray image synthesised from hue and saturation, then intensity (IV-A3)",
        features::createHsSynth},
       {"hs", true, true, 8, 0.5, true, false, 1.0, "none", 1.0, 0.0, 30.0, 0.0, "joint hue-saturation histogram, 8x8 bins, eqs. (18)-(23)", features::createHueSaturation},
       {"hog", false, true, 10, 0.5, true, true, 4.0 / 3.0, "huber", 1.0, 0.01, 0.0, 1.0 / 3.0, "histogram of oriented gradients weighted by |grad I|, eqs. (24)-(32)",
