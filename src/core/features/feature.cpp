@@ -366,7 +366,7 @@ void Feature::followLight(const cv::Mat& image)
   const double below = params_.effectiveRelight();
   if (!(below > 0.0) || !(desired_level_ > 0.0))
     return;
-  const double g = meanLevel(image) / desired_level_;  // lightGain(desired, image)
+  const double g = meanLevel(image) / desired_level_;  // lightGain(desired, image), the desired's mean kept
   // Relit below the gain `below` (and, once relit, up to kRelightHysteresis x it, so that a gain
   // about the threshold does not reload every frame); the desired image itself above.
   const double limit = light_ < 1.0 ? below * kRelightHysteresis : below;
@@ -422,8 +422,7 @@ void Feature::checkImage(const cv::Mat& image, const char* what) const
 
 double lightGain(const cv::Mat& desired, const cv::Mat& current)
 {
-  const cv::Scalar md = cv::mean(desired), mc = cv::mean(current);
-  const double sd = md[0] + md[1] + md[2], sc = mc[0] + mc[1] + mc[2];
+  const double sd = meanLevel(desired), sc = meanLevel(current);
   return sd > 0.0 ? sc / sd : 1.0;
 }
 
