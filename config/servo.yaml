@@ -30,7 +30,10 @@ hs_saturation_high: 0.2  # ... 1 above this
 hs_synth_hue_origin: 0.0 # hs_synth: where the hue circle is cut for (H + S) / 2 [deg]; 0: the paper's (HSV's
                          # origin); -1: the desired image's least populated hue (scene-dependent: docs/results.md)
 stall_regrid: -1         # after a stall, go on once with a grid one cell finer each way (6x6 -> 7x7) before reporting
-                         # it: 1 on, 0 off, -1 the feature's (on for hog and hs_synth, whose costs have false minima near the goal)
+                         # it: 1 on, 0 off, -1 the feature's (on for intensity, hog and hs_synth, whose costs have false minima near the goal)
+refine_rows: -1          # coarse to fine: once the rule's step says the goal, go on once with a grid of
+refine_cols: -1          # refine_rows x refine_cols cells, whose finer cells tell the goal more precisely; 0: off;
+                         # -1: the feature's (10 x 10 for hs_synth, hs and hog; off for intensity: docs/results.md)
 hs_dark: 0.2             # hs: pixel weights fade out below this x the image's mean value (1 above 3x); 0: the paper's
                          # (0.2 with hs_achromatic, the dark pixels then colourless mass: docs/results.md)
 hs_achromatic: true      # hs: a cell's colourless pixels (each pixel's 1 - saturation weight) are one more bin, so

@@ -130,6 +130,15 @@ public:
   }
   /// True when this frame's twist should come from r.H_near, r.g_near.
   bool update(const FeatureResult& r);
+  /// The loop goes on with another grid whose cost is `k` x this one's on the same image
+  /// (continueOnFinerGrid): the references scale with it, the state stays.
+  void rescale(double k)
+  {
+    if (first_ > 0.0)
+      first_ *= k;
+    if (best_ > 0.0)
+      best_ *= k;
+  }
 
 private:
   /// The per-bin terms' Gauss-Newton step within linear_ / angular_ (false when both are 0).
@@ -160,6 +169,15 @@ public:
   double update(double residual);
   double mu() const { return mu_; }
   const DampingParams& params() const { return params_; }
+  /// The loop goes on with another grid whose residual is `k` x this one's on the same image
+  /// (continueOnFinerGrid): the references scale with it, mu stays.
+  void rescale(double k)
+  {
+    if (first_ > 0.0)
+      first_ *= k;
+    if (previous_ > 0.0)
+      previous_ *= k;
+  }
 
 private:
   DampingParams params_;
@@ -377,6 +395,19 @@ public:
     reset();
     regridded_ = true;
   }
+  /// The loop goes on near the goal with a finer grid (FeatureParams::refine_rows, refine_cols), whose
+  /// residual on this frame's image is `k` x the coarser grid's: the run's start stays its start (its
+  /// residual scaled by k, so relativeResidual goes on measuring the fall since the start, and a start
+  /// at the goal stays one), while the window starts over: a verdict needs a window of the finer grid's
+  /// own frames.
+  void continueWithGrid(double k);
+  /// Whether a loop goes on with a finer grid now (FeatureParams::refine_rows, refine_cols): the
+  /// window's step says the goal, the feature refines (`feature_refines`: FeatureParams::refines) and
+  /// the loop has not refined yet (`refined`). The node and the in-process loop decide with it.
+  bool refineAtGoal(bool feature_refines, bool refined) const
+  {
+    return step_at_goal_ && feature_refines && !refined && outcome_ != ServoOutcome::Fault;
+  }
   /// One control iteration: the feature's result and the commanded camera twist [m/s, rad/s]
   /// over the servoed DoF. Allocation-free once it has seen an error vector of this size.
   ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask);
@@ -473,6 +504,7 @@ private:
   bool noise_candidate_ = false, noise_limited_ = false;  // noise_settle
   bool goal_hidden_ = false;   // noise_offset_factor's or light_offset_factor's Stalled
   bool regridded_ = false;      // restartAfterRegrid: this history did not begin at the run's start
+  bool continued_ = false;      // continueWithGrid: first_ and the start's step are the run's start, scaled
   bool step_at_goal_ = false;                             // the last update's window step says the goal (goal_gain)
   int noise_age_ = 64;                                    // updates since the last setNoiseTwist
   int limited_frames_ = 0;                                // consecutive updates noise-limited

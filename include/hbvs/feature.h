@@ -52,6 +52,11 @@ struct FeatureInfo
   /// FeatureParams::relight when it is -1 (measured: 1/3 for hog, whose gradients of a dim 8-bit
   /// image are the rounding's as much as the scene's, and for hs_synth; 0, off, for the others)
   double relight;
+  /// FeatureParams::refine_rows / refine_cols when they are -1: the finer grid's cells each way near
+  /// the goal (measured: 10 for hs_synth, hs and hog, whose 6x6 cells tell the goal 0.2-1 mm from it
+  /// on some scenes at 0.8 m; 0, off, for intensity, which stalls with them on a brick wall, and
+  /// photometric)
+  int refine;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -119,9 +124,20 @@ struct FeatureParams
   /// grid one cell finer each way (stallRegrid; 6x6 -> 7x7) and the same desired image, before it
   /// reports the stall: a false minimum of one grid's cost is seldom one of the other's (hog on
   /// chelsea stalls 1.0-1.1 mm / 0.56 deg from the goal with 6x6 and not with 7x7). 1: on, 0: off,
-  /// -1 (default): the registry's stall_regrid for the feature (on for hog and hs_synth; off for hs, which stalls
+  /// -1 (default): the registry's stall_regrid for the feature (on for intensity, hog and hs_synth; off for hs, which stalls
   /// at the rounding floor under falling light and then loses the goal: docs/results.md).
   int stall_regrid = -1;
+  /// Coarse to fine: once the convergence rule's step to the goal (the window's mean undamped
+  /// Gauss-Newton step, ConvergenceParams::goal_linear / goal_angular) says the goal, the loop goes on
+  /// from that frame, once, with a grid of refine_rows x refine_cols cells and the same desired image
+  /// (refineGrid, continueOnFinerGrid): the coarse grid's few large cells keep the basin far from the
+  /// goal, the finer grid's many small ones tell the goal more precisely near it (at 0.8 m and
+  /// 640x480, hog on retina.jpg ends 0.07-0.25 mm from the goal with 6x6 cells, 0.04-0.08 mm with
+  /// 10x10: docs/results.md). 0 (either): off; a grid no finer than grid_rows x grid_cols: off.
+  /// -1 (default): the registry's refine for the feature (10 for hs_synth, hs and hog; off for
+  /// intensity and photometric). Range -1, 0 or [1, 64].
+  int refine_rows = -1;
+  int refine_cols = -1;
   /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid
   /// level that blur_sigma chooses (every feature works at the same resolution; a scale below 1
   /// lowers the level so as not to blur more than asked). -1 (default): the registry's blur_scale
@@ -248,6 +264,12 @@ struct FeatureParams
   int effectiveBins() const;
   /// stall_regrid, or the registry's stall_regrid for the feature when it is -1.
   bool effectiveStallRegrid() const;
+  /// Whether the loop goes on with a finer grid near the goal (refine_rows x refine_cols finer than
+  /// grid_rows x grid_cols).
+  bool refines() const;
+  /// refine_rows / refine_cols, or the registry's refine for the feature where they are -1.
+  int effectiveRefineRows() const;
+  int effectiveRefineCols() const;
   /// near_bins, or the registry's near_terms for the feature when it is -1.
   bool effectiveNearBins() const;
   /// relight, or the registry's relight for the feature when it is -1.
@@ -288,6 +310,12 @@ int robustType(const std::string& name);
 /// The parameters a loop goes on with after a stall (FeatureParams::stall_regrid): one more row and
 /// column of cells, and no further regrid.
 FeatureParams stallRegrid(const FeatureParams& params);
+
+/// The parameters a loop goes on with near the goal (FeatureParams::refine_rows, refine_cols): that
+/// grid (never coarser than the current one) and no further refinement. The robust weights that
+/// release far from the goal (robust_release) are off; those that engage near it (robust_engage < 1)
+/// apply from the finer grid's first frame, which is near the goal.
+FeatureParams refineGrid(const FeatureParams& params);
 
 /// What a feature computes from one image (against the desired one).
 struct FeatureResult
@@ -473,6 +501,15 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
 /// (one feature computation on a probe, at most once a window) and hands both to the monitor.
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
                            const cv::Mat& current, GoalFloorScratch& scratch, const ControlParams* law = nullptr);
+
+/// FeatureParams::refine_rows, refine_cols: the loop goes on from this frame with `fine` (a feature of
+/// refineGrid's parameters with the same desired image), which it computes on `image` (into
+/// `scratch`), the image `coarse` was computed on: the rule's, the damping's and the near switch's
+/// references scale by the two grids' ratio on that image (their residuals and costs), so that the
+/// run's fall since its start carries over (ConvergenceMonitor::continueWithGrid). The node and the
+/// in-process loop call it when ConvergenceMonitor::refineAtGoal says so.
+void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
+                         ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near);
 
 /// Photometric baseline with access to the full N x 6 interaction matrix (for tests).
 /// Rows follow the valid pixels in row-major order.

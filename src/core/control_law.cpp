@@ -100,6 +100,7 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.hs_dark = 0.0;
   feature.hs_achromatic = false;
   feature.stall_regrid = 0;
+  feature.refine_rows = feature.refine_cols = 0;
   feature.blur_scale = 1.0;
   feature.hs_synth_dark = 0.0;
   feature.hs_synth_hue_fade = 0.0;
@@ -340,13 +341,25 @@ void ConvergenceMonitor::reset()
   r_sum_ = d_sum_ = 0.0;
   count_ = next_ = 0;
   outcome_ = ServoOutcome::Running;
-  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = goal_hidden_ = regridded_ = false;
+  floor_decides_ = noise_candidate_ = noise_limited_ = step_at_goal_ = goal_hidden_ = regridded_ = continued_ = false;
   noise_age_ = 64;  // at least a window: measure at the first chance
   noise_linear_ = noise_angular_ = 0.0;
   limited_frames_ = 0;
   reason_[0] = '\0';
   unexplained_ = noise_ratio_ = first_ = goal_linear_ = goal_angular_ = mean_residual_ = floor_ratio_ = 0.0;
   relative_ = 1.0;
+}
+
+void ConvergenceMonitor::continueWithGrid(double k)
+{
+  const double first = first_ * k, start_linear = start_linear_, start_angular = start_angular_;
+  const bool regridded = regridded_;
+  reset();
+  first_ = first;
+  start_linear_ = start_linear;
+  start_angular_ = start_angular;
+  regridded_ = regridded;
+  continued_ = true;
 }
 
 ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask)
@@ -369,7 +382,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
   if (count_ > 0 && previous_.size() == r.error.size())
     change = 0.5 * (r.error - previous_).squaredNorm();
   previous_ = r.error;  // allocates only when the size changes
-  if (count_ == 0)
+  if (count_ == 0 && !continued_)
     first_ = r.residual;
   // Running means of the last `window` frames (image noise makes single frames jitter).
   Vector6 step = gaussNewtonStep(r, mask);  // serves the explained fraction (and the goal test without per-bin terms)
@@ -381,7 +394,7 @@ ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, 
     step = gaussNewtonStep(r.H_near, r.g_near, mask);
   if (!step.allFinite())
     step.setConstant(1e9);  // unobservable: never at the goal, and the window stays finite
-  if (count_ == 0)
+  if (count_ == 0 && !continued_)
   {
     start_linear_ = step.head<3>().norm();  // a start at the goal says so itself (start_linear)
     start_angular_ = step.tail<3>().norm();

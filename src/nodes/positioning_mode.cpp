@@ -51,23 +51,48 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
   state_ = SERVOING;
   if (params_.pioneer)
     return true;  // heading only: the robot drives on, there is no goal pose to settle at
-  if (monitor_.regridAfterStall(fparams_.effectiveStallRegrid(), regridded_))
+  const hbvs::FeatureParams& live = feature_->params();
+  if (monitor_.refineAtGoal(live.refines(), refined_))
+  {
+    // FeatureParams::refine_rows, refine_cols: near the goal, once, go on from here with a finer grid.
+    refined_ = true;  // also when it fails: the run goes on with the grid it has
+    try
+    {
+      const hbvs::FeatureParams fine = hbvs::refineGrid(live);
+      auto f = hbvs::Feature::create(fine, intrinsics_);
+      f->setDesired(desired_);
+      hbvs::continueOnFinerGrid(*f, img, result_, fine_first_, monitor_, damping_, near_);
+      feature_ = std::move(f);
+      stage_params_ = fine;
+      ROS_INFO("hbvs_servo: near the goal after %u iterations; going on with a %dx%d grid", iteration_,
+               fine.grid_rows, fine.grid_cols);
+      return true;
+    }
+    catch (const std::exception& e)
+    {
+      ROS_WARN("hbvs_servo: cannot go on with a finer grid near the goal (%s)", e.what());
+    }
+  }
+  if (monitor_.regridAfterStall(live.effectiveStallRegrid(), regridded_))
   {
     // FeatureParams::stall_regrid: once, go on from here with a grid one cell finer each way.
     const std::string why = monitor_.reason();
+    const hbvs::FeatureParams before = stage_params_;
     regridded_ = true;
     try
     {
+      stage_params_ = hbvs::stallRegrid(live);
       rebuildFeature();
       monitor_.restartAfterRegrid();
       damping_.reset(cparams_.mu);
       ROS_INFO("hbvs_servo: stalled after %u iterations (%s); going on with a %dx%d grid", iteration_, why.c_str(),
-               fparams_.grid_rows + 1, fparams_.grid_cols + 1);
+               stage_params_.grid_rows, stage_params_.grid_cols);
       return true;
     }
     catch (const std::exception& e)
     {
       regridded_ = false;
+      stage_params_ = before;
       ROS_WARN("hbvs_servo: cannot go on with a finer grid after the stall (%s)", e.what());
     }
   }

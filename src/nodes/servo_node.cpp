@@ -153,6 +153,7 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
   if (cfg.depth != fparams_.depth)
   {
     fparams_.depth = cfg.depth;
+    stage_params_.depth = cfg.depth;  // a finer grid's too (refined_, regridded_)
     feature_dirty_ = true;
     try
     {
@@ -249,7 +250,7 @@ void ServoNode::rebuildFeature()
                                 std::to_string(desired_.rows) + " but camera_info now says " +
                                 std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
                                 ": set a desired image taken with this camera (~set_desired_image)");
-  auto f = hbvs::Feature::create(regridded_ ? hbvs::stallRegrid(fparams_) : fparams_, intrinsics_);
+  auto f = hbvs::Feature::create(refined_ || regridded_ ? stage_params_ : fparams_, intrinsics_);
   if (!desired_.empty())
     f->setDesired(desired_);
   feature_ = std::move(f);  // only once it is complete: a failure leaves it to be rebuilt next time
@@ -381,9 +382,9 @@ void ServoNode::restart()
   near_.reset();
   if (feature_)
     feature_->restart();  // the robust weights' engagement starts over (FeatureParams::robust_engage)
-  if (regridded_)
+  if (regridded_ || refined_)
   {
-    regridded_ = false;  // a new goal or a restart starts from the configured grid
+    regridded_ = refined_ = false;  // a new goal or a restart starts from the configured grid
     feature_dirty_ = true;
   }
   iteration_ = 0;

@@ -137,7 +137,11 @@ private:
   bool have_info_ = false;
   std::string info_error_ = "no camera_info received yet";
   bool feature_dirty_ = true;
-  bool regridded_ = false;  // positioning: going on with stallRegrid(fparams_) after a stall
+  // positioning: the loop went on with a finer grid near the goal (refineGrid, FeatureParams::refine_rows)
+  // and after a stall (stallRegrid), once each; stage_params_ are the feature's parameters since then
+  bool refined_ = false, regridded_ = false;
+  hbvs::FeatureParams stage_params_;
+  hbvs::FeatureResult fine_first_;  // the finer grid's first frame (continueOnFinerGrid)
 
   cv::Mat desired_;  // as the feature takes it
   bool take_next_frame_ = false;

@@ -36,6 +36,8 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.robust_engage = required<double>(pnh, "robust_engage");
   f.robust_release = required<double>(pnh, "robust_release");
   f.stall_regrid = required<int>(pnh, "stall_regrid");
+  f.refine_rows = required<int>(pnh, "refine_rows");
+  f.refine_cols = required<int>(pnh, "refine_cols");
   f.blur_scale = required<double>(pnh, "blur_scale");
   f.relight = required<double>(pnh, "relight");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");

@@ -42,6 +42,9 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   feature.setDesired(desired_img);
   // FeatureParams::stall_regrid: after a stall, once, the same loop with a finer grid
   std::unique_ptr<Feature> regridded;
+  // FeatureParams::refine_rows, refine_cols: near the goal, once, the loop goes on with a finer grid
+  std::unique_ptr<Feature> refined;
+  FeatureResult fine_first;
   Feature* active = &feature;
   GantryCamera camera(start);
   std::mt19937 rng(params.seed);
@@ -106,6 +109,17 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     if (res.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here
     camera.step(v, params.dt);
+    if (monitor.refineAtGoal(active->params().refines(), refined != nullptr))
+    {
+      // FeatureParams::refine_rows, refine_cols: near the goal, once, the same loop with a finer grid
+      refined = Feature::create(refineGrid(active->params()), cam);
+      refined->setDesired(desired_img);
+      continueOnFinerGrid(*refined, img, fr, fine_first, monitor, damping, near);
+      active = refined.get();
+      res.outcome = ServoOutcome::Running;
+      ++res.refines;
+      continue;
+    }
     if (monitor.regridAfterStall(active->params().effectiveStallRegrid(), regridded != nullptr))
     {
       regridded = Feature::create(stallRegrid(active->params()), cam);

@@ -68,6 +68,8 @@ struct Options
   double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
   double hue_fade = FeatureParams().hs_synth_hue_fade;      // FeatureParams::hs_synth_hue_fade
   int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
+  int refine_rows = FeatureParams().refine_rows;            // FeatureParams::refine_rows
+  int refine_cols = FeatureParams().refine_cols;            // FeatureParams::refine_cols
   int near_bins = FeatureParams().near_bins;                // FeatureParams::near_bins
   double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale
   double relight = FeatureParams().relight;                 // FeatureParams::relight
@@ -167,7 +169,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --hs-achromatic B    hs: a cell's colourless pixels are one more bin (1) or left out as in the paper (0)
                        (FeatureParams::hs_achromatic; config/servo.yaml) (1)
   --stall-regrid N     after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;
-                       1 on, 0 off, -1 the feature's: on for hog and hs_synth) (-1)
+                       1 on, 0 off, -1 the feature's: on for intensity, hog and hs_synth) (-1)
+  --refine RxC | N     near the goal go on once with a grid of RxC (NxN) cells (FeatureParams::refine_rows,
+                       refine_cols; 0: off; -1: the feature's, 10x10 for hs_synth, hs and hog) (-1)
   --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
                        1 on, 0 off, -1 the feature's: off for hs_synth) (-1)
   --hog-relative-gradient F  hog ignores pixels whose |grad I| is below F x the image's mean
@@ -430,6 +434,8 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.hs_synth_dark = o.hs_synth_dark;
   fp.hs_synth_hue_fade = o.hue_fade;
   fp.stall_regrid = o.stall_regrid;
+  fp.refine_rows = o.refine_rows;
+  fp.refine_cols = o.refine_cols;
   fp.near_bins = o.near_bins;
   fp.blur_scale = o.blur_scale;
   fp.relight = o.relight;
@@ -717,6 +723,20 @@ int main(int argc, char** argv)
           throw std::invalid_argument("--grid needs RxC, e.g. 6x6");
         o.grid_rows = static_cast<int>(num(g[0].c_str(), "--grid"));
         o.grid_cols = static_cast<int>(num(g[1].c_str(), "--grid"));
+      }
+      else if (a == "--refine")
+      {
+        const std::string v = next();
+        const std::vector<std::string> g = split(v, 'x');
+        if (g.size() == 1)
+          o.refine_rows = o.refine_cols = static_cast<int>(num(g[0].c_str(), "--refine"));  // N: NxN
+        else if (g.size() != 2)
+          throw std::invalid_argument("--refine needs RxC or N, e.g. 10x10 (0: off, -1: the feature's)");
+        else
+        {
+          o.refine_rows = static_cast<int>(num(g[0].c_str(), "--refine"));
+          o.refine_cols = static_cast<int>(num(g[1].c_str(), "--refine"));
+        }
       }
       else if (a == "--near-switch")
         o.near_switch = num(next(), "--near-switch");

@@ -155,6 +155,15 @@ FeatureParams paperHs(FeatureParams fp)
   return fp;
 }
 
+/// The configured grid to the end, without the finer grid near the goal (FeatureParams::refine_rows,
+/// refine_cols): the tests of the law's and the rule's mechanisms below were found on the 6x6 cost,
+/// where the finer grid (since) often reaches the goal without the mechanism, so they pin it.
+FeatureParams noRefine(FeatureParams fp)
+{
+  fp.refine_rows = fp.refine_cols = 0;
+  return fp;
+}
+
 /// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
 /// below 0.1 % of the first cost, until 1 %, or below 1 % where the cost stopped falling and the
 /// per-bin step says the goal is near, the feature's trust region) ...
@@ -219,7 +228,7 @@ TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
   PositioningResult r[3];
   for (int law = 0; law < 3; ++law)  // the paper's, desired_bins, the paper's switching to it (near_switch)
   {
-    FeatureParams fp = t == "hs" ? paperHs(studyFeature(t)) : studyFeature(t);
+    FeatureParams fp = noRefine(t == "hs" ? paperHs(studyFeature(t)) : studyFeature(t));
     fp.cell_overlap = 0.0;  // disjoint cells
     fp.desired_bins = law == 1;
     fp.near_bins = law == 2;
@@ -429,11 +438,15 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
       v.desired * poseFromXyzRpy(0.002818, -0.001096, 0.025412, -0.7992 * kDeg, -0.6117 * kDeg, 12.7834 * kDeg);
   // Runs 0 and 1 smooth with blur_sigma alone (blur_scale 1), where this start stalls at the 6x6
   // false minimum; run 2 with hog's own blur_scale (4/3, no regrid), which has no minimum there.
-  PositioningResult r[3];
-  for (int regrid = 0; regrid < 3; ++regrid)
+  // Run 3 as run 0 (blur_scale 1, no regrid) with the finer grid near the goal (refine_rows /
+  // refine_cols, the default since): it leaves the 6x6 false minimum before it stalls there.
+  PositioningResult r[4];
+  for (int regrid = 0; regrid < 4; ++regrid)
   {
     FeatureParams fp = studyFeature("hog");
-    fp.blur_scale = regrid < 2 ? 1.0 : -1.0;
+    if (regrid < 3)
+      fp = noRefine(fp);
+    fp.blur_scale = regrid < 2 || regrid == 3 ? 1.0 : -1.0;
     fp.stall_regrid = regrid == 1;
     auto f = Feature::create(fp, v.cam);
     r[regrid] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, studyRun());
@@ -443,6 +456,8 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   EXPECT_GT(r[0].final_error.translation, 0.5e-3);
   expectConvergedAtTheGoal(r[1], 1);
   expectConvergedAtTheGoal(r[2], 0);
+  expectConvergedAtTheGoal(r[3], 0);
+  EXPECT_EQ(r[3].refines, 1);
 }
 
 // ConvergenceMonitor::restartAfterRegrid, the default study's conditions on coffee.png under 40 % light
@@ -542,7 +557,7 @@ TEST(NearGoalSwitch, TheReleaseSettlesHsUnderDimLight)
     cp.near_release = release ? 10.0 : 1.0;
     cp.near_step_switch = 0.0;  // which also settles it here (NearGoalSwitch.WhereTheCostStoppedFalling)
     r[release] = hsUnderLight(v, start, 0.4, cp, release ? "near_release 10" : "near_release 1", ConvergenceParams(),
-                              paperHs(studyFeature("hs")));
+                              noRefine(paperHs(studyFeature("hs"))));
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Running) << "without the hysteresis it never settles here";
   EXPECT_GT(r[0].final_error.translation, 0.5e-3);
@@ -569,7 +584,7 @@ TEST(NearGoalSwitch, WhereTheCostStoppedFalling)
     ControlParams cp = studyLaw();
     cp.near_step_switch = on ? 0.01 : 0.0;
     r[on] = hsUnderLight(v, start, 0.2, cp, on ? "near_step_switch 0.01" : "near_step_switch 0", ConvergenceParams(),
-                         paperHs(studyFeature("hs")));
+                         noRefine(paperHs(studyFeature("hs"))));
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Running) << "without it the cells' terms never settle here";
   EXPECT_GT(r[0].final_error.translation, 1e-3);
@@ -755,6 +770,7 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
     fp.depth = 0.8;
     fp.blur_sigma = 2.0;
     fp.cell_overlap = -1.0;
+    fp = noRefine(fp);
     fp.robust = regrid < 2 ? "none" : "auto";
     fp.stall_regrid = regrid == 0 ? 0 : -1;  // -1: the registry's (on for hs_synth)
     auto f = Feature::create(fp, cam);
@@ -823,7 +839,7 @@ TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
     PositioningResult r[3];
     for (int clause = 0; clause < 3; ++clause)
     {
-      FeatureParams fp = farFeature(c.feature);
+      FeatureParams fp = noRefine(farFeature(c.feature));
       // the minima this clause exists for are the unweighted costs'; run 2 has the default weights
       fp.robust = clause < 2 ? "none" : "auto";
       auto f = Feature::create(fp, v.cam);
@@ -958,7 +974,7 @@ TEST(Relight, HogComesCloserToTheGoalUnderADimLight)
   PositioningResult r[2];
   for (int on = 0; on < 2; ++on)
   {
-    FeatureParams fp = studyFeature("hog");
+    FeatureParams fp = noRefine(studyFeature("hog"));
     fp.relight = on ? -1.0 : 0.0;
     auto f = Feature::create(fp, v.cam);
     r[on] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
@@ -1011,4 +1027,47 @@ TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
   EXPECT_LE(worst_mm[1], 1.0);
   EXPECT_LE(worst_deg[1], 0.5);
   EXPECT_GT(worst_mm[0], worst_mm[1]) << "without the rise the camera wanders farther";
+}
+
+// FeatureParams::refine_rows / refine_cols (the registry's 10 x 10 for hs_synth, hs and hog), the
+// precision protocol at 0.8 m (hbvs_study's, docs/results.md "coarse to fine"): with 6x6 cells to the
+// end, from these starts hog on retina.jpg converges 0.24 mm / 0.011 deg from the goal and hs on
+// hubble_deep_field.jpg 0.47 mm / 0.031 deg away (the protocol's own run from hs's start, unrounded,
+// was called converged 1.07 mm away: a false success): the cost is that flat there for few large
+// cells, and where in the flat the servo stops depends on the last digits of the start. Going on
+// near the goal with 10 x 10 cells, both must converge within 0.2 mm / 0.02 deg and say so.
+TEST(Refine, AFinerGridNearTheGoalIsPrecise)
+{
+  struct Case
+  {
+    const char* feature;
+    const char* texture;
+    double start[6];  // x y z [m], rx ry rz [deg]
+  };
+  const Case cases[] = {{"hog", "retina.jpg", {-0.031434, -0.004295, 0.010049, -0.7990, -0.6270, 0.0730}},
+                        {"hs", "hubble_deep_field.jpg", {0.025283, -0.012053, -0.010176, -3.2581, 4.1507, -6.2352}}};
+  for (const Case& c : cases)
+  {
+    const FarView v(c.texture);
+    PositioningResult r[2];
+    for (int refine = 0; refine < 2; ++refine)
+    {
+      FeatureParams fp = farFeature(c.feature);
+      if (!refine)
+        fp.refine_rows = fp.refine_cols = 0;
+      auto f = Feature::create(fp, v.cam);
+      r[refine] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, v.start(c.start), studyRun());
+      std::printf("[ %-11s ] %s, refine %d: %s after %d iterations (%d refines), %.4f mm %.4f deg\n", c.feature,
+                  c.texture, refine, toString(r[refine].outcome), r[refine].iterations, r[refine].refines,
+                  1e3 * r[refine].final_error.translation, r[refine].final_error.rotation / kDeg);
+    }
+    EXPECT_EQ(r[0].refines, 0) << c.feature;
+    EXPECT_EQ(r[0].outcome, ServoOutcome::Converged) << c.feature;
+    EXPECT_GT(r[0].final_error.translation, 0.2e-3) << c.feature << ": the 6x6 grid's end";
+    EXPECT_EQ(r[1].refines, 1) << c.feature;
+    EXPECT_EQ(r[1].regrids, 0) << c.feature;
+    EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << c.feature << ": " << r[1].reason;
+    EXPECT_LE(r[1].final_error.translation, 0.2e-3) << c.feature;
+    EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg) << c.feature;
+  }
 }

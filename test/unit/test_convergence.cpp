@@ -494,6 +494,57 @@ TEST(Convergence, ARegridIsNoStartAtTheGoal)
   }
 }
 
+TEST(Convergence, AFinerGridNearTheGoalKeepsTheRunsStart)
+{
+  // ConvergenceMonitor::continueWithGrid: a loop that goes on near the goal with a finer grid, whose
+  // residual is k x the coarser one's on the same image, keeps measuring the fall since the run's
+  // start (scaled by k), and needs a window of the finer grid's own frames for a verdict.
+  const Eigen::MatrixXd L = randomL(4);
+  Vector6 dr;
+  dr << 1e-5, -2e-5, 1e-5, 1e-5, 0, 2e-5;
+  const FeatureResult start = synthetic(L, 1000.0 * dr, Eigen::VectorXd::Zero(36));
+  const FeatureResult coarse = synthetic(L, 10.0 * dr, Eigen::VectorXd::Zero(36));  // 1e-4 of the start
+  const double k = 3.0;
+  FeatureResult fine = synthetic(std::sqrt(k) * L, 0.5 * dr, Eigen::VectorXd::Zero(36));  // the finer grid
+  Twist v0 = Twist::Zero();
+  v0[2] = 0.01;
+  for (const bool scaled : {true, false})
+  {
+    ConvergenceMonitor m;
+    m.update(start, v0, kAll6);
+    for (int k2 = 0; k2 < m.params().window; ++k2)
+      m.update(coarse, v0, kAll6);  // still moving: running
+    ASSERT_EQ(m.outcome(), ServoOutcome::Running);
+    EXPECT_TRUE(m.refineAtGoal(true, false)) << "the window's step says the goal";
+    EXPECT_FALSE(m.refineAtGoal(true, true)) << "once";
+    EXPECT_FALSE(m.refineAtGoal(false, false)) << "a feature that does not refine";
+    if (scaled)
+      m.continueWithGrid(k);
+    else
+      m.restartAfterRegrid();  // the stall's regrid: a new history at this point
+    EXPECT_FALSE(m.refineAtGoal(true, false)) << "a new window";
+    ServoOutcome o = ServoOutcome::Running;
+    int frames = 0;
+    while (o == ServoOutcome::Running && frames < 3 * m.params().window)
+    {
+      o = m.update(fine, Twist::Zero(), kAll6);
+      ++frames;
+    }
+    EXPECT_GE(frames, m.params().window) << "a verdict needs a window of the finer grid's frames";
+    if (scaled)
+    {
+      // the fall since the start: fine's residual over k x the start's
+      EXPECT_NEAR(m.relativeResidual(), fine.residual / (k * start.residual), 1e-12);
+      EXPECT_EQ(o, ServoOutcome::Converged) << m.reason();
+    }
+    else
+    {
+      EXPECT_NEAR(m.relativeResidual(), 1.0, 1e-12);
+      EXPECT_EQ(o, ServoOutcome::Stalled);
+    }
+  }
+}
+
 TEST(Convergence, ARunThatFellToTheGoalsFloorUnderItsLightIsConverged)
 {
   // ConvergenceParams::at_floor_factor: a run whose residual fell 3600x (not the 1e4x of

@@ -1164,3 +1164,51 @@ TEST(Relight, TheRelitImageIsTheCamerasExpectedRounding)
   EXPECT_FLOAT_EQ(relit.at<float>(0, 15), 1.5f);
   EXPECT_FLOAT_EQ(relit.at<float>(0, 14), 1.4f);
 }
+
+// FeatureParams::refine_rows / refine_cols and refineGrid: the registry's finer grid near the goal
+// (10 x 10 for hs_synth, hs and hog, none for intensity and photometric), never coarser than the
+// grid, once; the weights that release far from the goal are off on it, those that engage near it
+// apply from its first frame; bad values are refused naming the range.
+TEST(Refine, TheFinerGridNearTheGoal)
+{
+  for (const std::string& t : featureNames())
+  {
+    const FeatureParams p = paramsFor(t);
+    const bool refines = t == "hs_synth" || t == "hs" || t == "hog";
+    EXPECT_EQ(p.refines(), refines) << t;
+    if (!refines)
+      continue;
+    const FeatureParams f = refineGrid(p);
+    EXPECT_EQ(f.grid_rows, 10) << t;
+    EXPECT_EQ(f.grid_cols, 10) << t;
+    EXPECT_FALSE(f.refines()) << t << ": once";
+    EXPECT_NO_THROW(f.validate()) << t;
+  }
+  EXPECT_EQ(refineGrid(paramsFor("hog")).effectiveRobust(), "none");  // Huber's far from the goal only
+  const FeatureParams hs_synth = refineGrid(paramsFor("hs_synth"));
+  EXPECT_EQ(hs_synth.effectiveRobust(), "tukey");
+  EXPECT_DOUBLE_EQ(hs_synth.effectiveRobustEngage(), 1.0);  // near the goal from its first frame
+  FeatureParams p = paramsFor("hog");
+  p.grid_rows = p.grid_cols = 12;
+  EXPECT_FALSE(p.refines()) << "a grid finer than the refinement's";
+  p.grid_rows = p.grid_cols = 6;
+  p.refine_rows = 8;
+  p.refine_cols = 0;
+  EXPECT_FALSE(p.refines()) << "0: off";
+  p.refine_cols = 8;
+  EXPECT_EQ(refineGrid(p).grid_cols, 8);
+  for (const int bad : {-2, 65})
+  {
+    FeatureParams q = paramsFor("hog");
+    q.refine_rows = bad;
+    try
+    {
+      q.validate();
+      ADD_FAILURE() << "refine_rows " << bad << " accepted";
+    }
+    catch (const std::invalid_argument& e)
+    {
+      EXPECT_NE(std::string(e.what()).find("refine_rows"), std::string::npos) << e.what();
+    }
+  }
+}

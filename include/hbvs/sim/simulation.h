@@ -56,6 +56,7 @@ struct PositioningResult
   double camera_noise = -1.0;  ///< the camera noise measured on the still frames (GoalFloorScratch::still_noise; -1 unknown) [gray levels]
   double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
   double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
+  int refines = 0;                  ///< times the loop went on with a finer grid near the goal (refine_rows, refine_cols)
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)
   std::vector<double> costs;        ///< per iteration (record)
   std::vector<double> mus;          ///< the damping used, per iteration (record)

@@ -31,6 +31,10 @@ void FeatureParams::validate() const
   requireRange("grid_cols", grid_cols, 1, 64);
   require(stall_regrid >= -1 && stall_regrid <= 1,
           "stall_regrid = " + std::to_string(stall_regrid) + ": valid -1 (the feature's), 0, 1");
+  require(refine_rows >= -1 && refine_rows <= 64,
+          "refine_rows = " + std::to_string(refine_rows) + ": valid -1 (the feature's), 0 (off) or [1, 64]");
+  require(refine_cols >= -1 && refine_cols <= 64,
+          "refine_cols = " + std::to_string(refine_cols) + ": valid -1 (the feature's), 0 (off) or [1, 64]");
   require(near_bins >= -1 && near_bins <= 1, "near_bins = " + std::to_string(near_bins) + ": valid -1 (the feature's), 0, 1");
   if (cell_overlap != -1.0)
     requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
@@ -201,6 +205,38 @@ FeatureParams stallRegrid(const FeatureParams& params)
   p.stall_regrid = 0;
   if (params.effectiveRobustRelease() > 0.0)
     p.robust = "none";  // the run is past the weights' part of it (FeatureParams::robust_release)
+  return p;
+}
+
+int FeatureParams::effectiveRefineRows() const
+{
+  return refine_rows < 0 ? featureInfo(type).refine : refine_rows;
+}
+
+int FeatureParams::effectiveRefineCols() const
+{
+  return refine_cols < 0 ? featureInfo(type).refine : refine_cols;
+}
+
+bool FeatureParams::refines() const
+{
+  const int rows = effectiveRefineRows(), cols = effectiveRefineCols();
+  return rows > 0 && cols > 0 && (rows > grid_rows || cols > grid_cols);
+}
+
+FeatureParams refineGrid(const FeatureParams& params)
+{
+  FeatureParams p = params;
+  p.grid_rows = std::max(params.grid_rows, params.effectiveRefineRows());
+  p.grid_cols = std::max(params.grid_cols, params.effectiveRefineCols());
+  p.refine_rows = p.refine_cols = 0;
+  if (params.effectiveRobust() != "none")
+  {
+    if (params.effectiveRobustRelease() > 0.0)
+      p.robust = "none";  // the run is past the weights' part of it (FeatureParams::robust_release)
+    else
+      p.robust_engage = 1.0;  // near the goal from the first frame on
+  }
   return p;
 }
 
@@ -588,6 +624,18 @@ double startFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat
   return floorAtGain(feature, desired, current, 1.0, rule.floor_noise, s, false);
 }
 }  // namespace
+
+void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
+                         ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near)
+{
+  fine.compute(image, scratch);
+  // a ratio of 1 where either grid's term is 0 or not finite: the references then stay as they are
+  const auto ratio = [](double a, double b) { return b > 0.0 && a > 0.0 && std::isfinite(a / b) ? a / b : 1.0; };
+  const double k = ratio(scratch.residual, coarse.residual);
+  monitor.continueWithGrid(k);
+  damping.rescale(k);
+  near.rescale(ratio(scratch.cost, coarse.cost));
+}
 
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
                            const cv::Mat& current, GoalFloorScratch& s, const ControlParams* law)
