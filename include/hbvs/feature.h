@@ -57,6 +57,10 @@ struct FeatureInfo
   /// on some scenes at 0.8 m; 0, off, for intensity, which stalls with them on a brick wall, and
   /// photometric)
   int refine;
+  /// FeatureParams::refine_light when it is -1 (measured: any light, 1, for hs_synth; the desired
+  /// image's own, kSameLight, for hs and hog, whose 10x10 cells' 8-bit rounding under a dimmer light
+  /// moves their cost's minimum farther from the goal than the 6x6 cells': docs/results.md)
+  double refine_light;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -138,6 +142,12 @@ struct FeatureParams
   /// intensity and photometric). Range -1, 0 or [1, 64].
   int refine_rows = -1;
   int refine_cols = -1;
+  /// ... and only while the light gain of the current image against the desired one (lightGain)
+  /// is within this of 1: under another light the 8-bit rounding biases every cell's histogram, a
+  /// small cell's more (hog on astronaut.png at 40 % light stalls 1.8 mm / 0.96 deg from the goal
+  /// with 10x10 cells, 0.6 mm / 0.33 deg with 6x6). -1 (default): the registry's refine_light for
+  /// the feature (1 for hs_synth: under any light; kSameLight, 0.02, for hs and hog). Range -1 or [0, 10].
+  double refine_light = -1.0;
   /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid
   /// level that blur_sigma chooses (every feature works at the same resolution; a scale below 1
   /// lowers the level so as not to blur more than asked). -1 (default): the registry's blur_scale
@@ -270,6 +280,8 @@ struct FeatureParams
   /// refine_rows / refine_cols, or the registry's refine for the feature where they are -1.
   int effectiveRefineRows() const;
   int effectiveRefineCols() const;
+  /// refine_light, or the registry's where it is -1.
+  double effectiveRefineLight() const;
   /// near_bins, or the registry's near_terms for the feature when it is -1.
   bool effectiveNearBins() const;
   /// relight, or the registry's relight for the feature when it is -1.
@@ -508,6 +520,12 @@ ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const 
 /// references scale by the two grids' ratio on that image (their residuals and costs), so that the
 /// run's fall since its start carries over (ConvergenceMonitor::continueWithGrid). The node and the
 /// in-process loop call it when ConvergenceMonitor::refineAtGoal says so.
+/// Whether the loop goes on with the finer grid from this frame (FeatureParams::refine_rows,
+/// refine_cols): ConvergenceMonitor::refineAtGoal, and the light gain of `current` against `desired`
+/// within FeatureParams::refine_light of 1. The node and the in-process loop decide with it.
+bool refineNow(const ConvergenceMonitor& monitor, const FeatureParams& active, bool refined, const cv::Mat& desired,
+               const cv::Mat& current);
+
 void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
                          ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near);
 

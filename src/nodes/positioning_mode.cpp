@@ -52,7 +52,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
   if (params_.pioneer)
     return true;  // heading only: the robot drives on, there is no goal pose to settle at
   const hbvs::FeatureParams& live = feature_->params();
-  if (monitor_.refineAtGoal(live.refines(), refined_))
+  if (hbvs::refineNow(monitor_, live, refined_, desired_, img))
   {
     // FeatureParams::refine_rows, refine_cols: near the goal, once, go on from here with a finer grid.
     refined_ = true;  // also when it fails: the run goes on with the grid it has

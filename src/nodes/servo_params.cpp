@@ -38,6 +38,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.stall_regrid = required<int>(pnh, "stall_regrid");
   f.refine_rows = required<int>(pnh, "refine_rows");
   f.refine_cols = required<int>(pnh, "refine_cols");
+  f.refine_light = required<double>(pnh, "refine_light");
   f.blur_scale = required<double>(pnh, "blur_scale");
   f.relight = required<double>(pnh, "relight");
   f.hog_min_gradient = required<double>(pnh, "hog_min_gradient");

@@ -109,7 +109,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     if (res.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here
     camera.step(v, params.dt);
-    if (monitor.refineAtGoal(active->params().refines(), refined != nullptr))
+    if (refineNow(monitor, active->params(), refined != nullptr, desired_img, img))
     {
       // FeatureParams::refine_rows, refine_cols: near the goal, once, the same loop with a finer grid
       refined = Feature::create(refineGrid(active->params()), cam);

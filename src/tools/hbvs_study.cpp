@@ -70,6 +70,7 @@ struct Options
   int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
   int refine_rows = FeatureParams().refine_rows;            // FeatureParams::refine_rows
   int refine_cols = FeatureParams().refine_cols;            // FeatureParams::refine_cols
+  double refine_light = FeatureParams().refine_light;       // FeatureParams::refine_light
   int near_bins = FeatureParams().near_bins;                // FeatureParams::near_bins
   double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale
   double relight = FeatureParams().relight;                 // FeatureParams::relight
@@ -172,6 +173,8 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
                        1 on, 0 off, -1 the feature's: on for intensity, hog and hs_synth) (-1)
   --refine RxC | N     near the goal go on once with a grid of RxC (NxN) cells (FeatureParams::refine_rows,
                        refine_cols; 0: off; -1: the feature's, 10x10 for hs_synth, hs and hog) (-1)
+  --refine-light G     ... only while the light gain is within G of 1 (FeatureParams::refine_light; -1: the
+                       feature's, 1 for hs_synth, 0.02 for hs and hog) (-1)
   --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
                        1 on, 0 off, -1 the feature's: off for hs_synth) (-1)
   --hog-relative-gradient F  hog ignores pixels whose |grad I| is below F x the image's mean
@@ -436,6 +439,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   fp.stall_regrid = o.stall_regrid;
   fp.refine_rows = o.refine_rows;
   fp.refine_cols = o.refine_cols;
+  fp.refine_light = o.refine_light;
   fp.near_bins = o.near_bins;
   fp.blur_scale = o.blur_scale;
   fp.relight = o.relight;
@@ -724,6 +728,8 @@ int main(int argc, char** argv)
         o.grid_rows = static_cast<int>(num(g[0].c_str(), "--grid"));
         o.grid_cols = static_cast<int>(num(g[1].c_str(), "--grid"));
       }
+      else if (a == "--refine-light")
+        o.refine_light = num(next(), "--refine-light");
       else if (a == "--refine")
       {
         const std::string v = next();

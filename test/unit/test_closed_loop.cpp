@@ -1071,3 +1071,37 @@ TEST(Refine, AFinerGridNearTheGoalIsPrecise)
     EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg) << c.feature;
   }
 }
+
+// FeatureParams::refine_light (the registry's: the desired image's own light for hog): the default
+// study's conditions on astronaut.png under 40 % light (its falling light's step 6, run 0). There the
+// 8-bit rounding of the dimmer image moves hog's cost minimum off the goal, and a finer grid's small
+// cells more: after a 10x10 refinement the run stalls 1.8 mm / 0.96 deg from the goal, with the 6x6
+// grid to the end 0.6 mm / 0.33 deg. Under another light hog must not refine; both runs are stalls.
+TEST(Refine, HogKeepsItsGridUnderAnotherLight)
+{
+  StudyView v;
+  v.scene = studyScene(v.depth, "astronaut.png");
+  const Pose start =
+      v.desired * poseFromXyzRpy(-0.002304, 0.001345, 0.039243, -10.3882 * kDeg, 5.8029 * kDeg, -9.4412 * kDeg);
+  PositioningParams pp = studyRun();
+  pp.effects.illumination = 0.4;
+  PositioningResult r[2];
+  for (int any = 0; any < 2; ++any)
+  {
+    FeatureParams fp = studyFeature("hog");
+    EXPECT_DOUBLE_EQ(fp.effectiveRefineLight(), kSameLight);
+    if (any)
+      fp.refine_light = 1.0;
+    auto f = Feature::create(fp, v.cam);
+    r[any] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+    std::printf("[ hog         ] 40 %% light, refine_light %s: %s after %d iterations (%d refines), %.4f mm %.4f deg\n",
+                any ? "1" : "default", toString(r[any].outcome), r[any].iterations, r[any].refines,
+                1e3 * r[any].final_error.translation, r[any].final_error.rotation / kDeg);
+  }
+  EXPECT_EQ(r[0].refines, 0);
+  EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled) << r[0].reason;
+  EXPECT_LT(r[0].final_error.translation, 1e-3);
+  EXPECT_EQ(r[1].refines, 1);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << r[1].reason;
+  EXPECT_GT(r[1].final_error.translation, 1e-3);
+}

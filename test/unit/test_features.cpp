@@ -1184,6 +1184,9 @@ TEST(Refine, TheFinerGridNearTheGoal)
     EXPECT_FALSE(f.refines()) << t << ": once";
     EXPECT_NO_THROW(f.validate()) << t;
   }
+  EXPECT_DOUBLE_EQ(paramsFor("hs_synth").effectiveRefineLight(), 1.0);  // under any light
+  EXPECT_DOUBLE_EQ(paramsFor("hs").effectiveRefineLight(), kSameLight);  // the desired image's own
+  EXPECT_DOUBLE_EQ(paramsFor("hog").effectiveRefineLight(), kSameLight);
   EXPECT_EQ(refineGrid(paramsFor("hog")).effectiveRobust(), "none");  // Huber's far from the goal only
   const FeatureParams hs_synth = refineGrid(paramsFor("hs_synth"));
   EXPECT_EQ(hs_synth.effectiveRobust(), "tukey");
@@ -1197,6 +1200,9 @@ TEST(Refine, TheFinerGridNearTheGoal)
   EXPECT_FALSE(p.refines()) << "0: off";
   p.refine_cols = 8;
   EXPECT_EQ(refineGrid(p).grid_cols, 8);
+  FeatureParams light = paramsFor("hog");
+  light.refine_light = 11.0;
+  EXPECT_THROW(light.validate(), std::invalid_argument);
   for (const int bad : {-2, 65})
   {
     FeatureParams q = paramsFor("hog");

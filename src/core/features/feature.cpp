@@ -35,6 +35,8 @@ void FeatureParams::validate() const
           "refine_rows = " + std::to_string(refine_rows) + ": valid -1 (the feature's), 0 (off) or [1, 64]");
   require(refine_cols >= -1 && refine_cols <= 64,
           "refine_cols = " + std::to_string(refine_cols) + ": valid -1 (the feature's), 0 (off) or [1, 64]");
+  if (refine_light != -1.0)
+    requireRange("refine_light", refine_light, 0.0, 10.0, "(-1: the feature's)");
   require(near_bins >= -1 && near_bins <= 1, "near_bins = " + std::to_string(near_bins) + ": valid -1 (the feature's), 0, 1");
   if (cell_overlap != -1.0)
     requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
@@ -216,6 +218,11 @@ int FeatureParams::effectiveRefineRows() const
 int FeatureParams::effectiveRefineCols() const
 {
   return refine_cols < 0 ? featureInfo(type).refine : refine_cols;
+}
+
+double FeatureParams::effectiveRefineLight() const
+{
+  return refine_light < 0.0 ? featureInfo(type).refine_light : refine_light;
 }
 
 bool FeatureParams::refines() const
@@ -624,6 +631,13 @@ double startFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat
   return floorAtGain(feature, desired, current, 1.0, rule.floor_noise, s, false);
 }
 }  // namespace
+
+bool refineNow(const ConvergenceMonitor& monitor, const FeatureParams& active, bool refined, const cv::Mat& desired,
+               const cv::Mat& current)
+{
+  return monitor.refineAtGoal(active.refines(), refined) &&
+         std::abs(lightGain(desired, current) - 1.0) <= active.effectiveRefineLight();
+}
 
 void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
                          ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near)
