@@ -401,6 +401,13 @@ public:
   /// at the goal stays one), while the window starts over: a verdict needs a window of the finer grid's
   /// own frames.
   void continueWithGrid(double k);
+  /// A Converged verdict of a loop that went on with a finer grid (continueWithGrid) stands only
+  /// where the coarser grid's undamped Gauss-Newton step at this frame (`linear` [m], `angular`
+  /// [rad]) also says the goal: a false minimum of the finer grid's cost is seldom one of the
+  /// coarser one's (hog's 10x10 cost on a periodic brick wall holds runs 0.3-1.9 mm / 0.18-0.85 deg
+  /// from the goal, where its residual is within the goal's floor); else it becomes Stalled with the
+  /// reason. Returns the verdict.
+  ServoOutcome confirmCoarse(double linear, double angular);
   /// Whether a loop goes on with a finer grid now (FeatureParams::refine_rows, refine_cols): the
   /// window's step says the goal, the feature refines (`feature_refines`: FeatureParams::refines) and
   /// the loop has not refined yet (`refined`). The node and the in-process loop decide with it.

@@ -529,6 +529,15 @@ bool refineNow(const ConvergenceMonitor& monitor, const FeatureParams& active, b
 void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
                          ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near);
 
+/// ConvergenceMonitor::confirmCoarse for a loop that went on with a finer grid: at a Converged
+/// verdict, `coarse` (the feature the loop refined from) is computed on `image` (into `scratch`) and
+/// its per-bin step to the goal must say the goal too; a feature without per-bin terms (hs_synth) is
+/// not asked, since the cells' step misjudges what is left near the goal both ways (a run 0.013 mm
+/// from the goal was stalled that way). Returns the verdict. The node and the in-process loop call it after
+/// confirmAtGoal once they have refined.
+ServoOutcome confirmOnCoarserGrid(ConvergenceMonitor& monitor, Feature& coarse, const cv::Mat& image,
+                                  FeatureResult& scratch, const DofMask& mask);
+
 /// Photometric baseline with access to the full N x 6 interaction matrix (for tests).
 /// Rows follow the valid pixels in row-major order.
 void photometricFull(const FeatureParams& params, const CameraIntrinsics& camera, const cv::Mat& image,

@@ -362,6 +362,17 @@ void ConvergenceMonitor::continueWithGrid(double k)
   continued_ = true;
 }
 
+ServoOutcome ConvergenceMonitor::confirmCoarse(double linear, double angular)
+{
+  if (outcome_ != ServoOutcome::Converged || (linear <= params_.goal_linear && angular <= params_.goal_angular))
+    return outcome_;
+  std::snprintf(reason_, sizeof(reason_),
+                "the finer grid settled where the coarser grid's undamped Gauss-Newton step says %.3g mm and %.3g deg "
+                "remain (goal tolerance %.3g mm, %.3g deg): a local minimum of the finer grid's cost",
+                1e3 * linear, angular * 180.0 / M_PI, 1e3 * params_.goal_linear, params_.goal_angular * 180.0 / M_PI);
+  return outcome_ = ServoOutcome::Stalled;
+}
+
 ServoOutcome ConvergenceMonitor::update(const FeatureResult& r, const Twist& v, const DofMask& mask)
 {
   reason_[0] = '\0';

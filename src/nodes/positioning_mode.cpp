@@ -30,7 +30,9 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
     v = monitor_.gainFactor() *
         hbvs::computeVelocity(near ? result_.H_near : result_.H, near ? result_.g_near : result_.g, law, &solved);
     monitor_.update(result_, v, cparams_.dof_mask);
-    const hbvs::ServoOutcome outcome = hbvs::confirmAtGoal(monitor_, *feature_, desired_, img, floor_, &law);
+    hbvs::ServoOutcome outcome = hbvs::confirmAtGoal(monitor_, *feature_, desired_, img, floor_, &law);
+    if (coarse_)
+      outcome = hbvs::confirmOnCoarserGrid(monitor_, *coarse_, img, fine_first_, cparams_.dof_mask);
     if (outcome == hbvs::ServoOutcome::Fault)
       throw std::invalid_argument(std::string("feature ") + fparams_.type + ": " + monitor_.reason());
     if (!solved || !v.allFinite())
@@ -62,6 +64,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
       auto f = hbvs::Feature::create(fine, intrinsics_);
       f->setDesired(desired_);
       hbvs::continueOnFinerGrid(*f, img, result_, fine_first_, monitor_, damping_, near_);
+      coarse_ = std::move(feature_);  // its step confirms the finer grid's verdict (confirmOnCoarserGrid)
       feature_ = std::move(f);
       stage_params_ = fine;
       ROS_INFO("hbvs_servo: near the goal after %u iterations; going on with a %dx%d grid", iteration_,

@@ -253,6 +253,16 @@ void ServoNode::rebuildFeature()
   auto f = hbvs::Feature::create(refined_ || regridded_ ? stage_params_ : fparams_, intrinsics_);
   if (!desired_.empty())
     f->setDesired(desired_);
+  if (coarse_)
+  {
+    // the grid refined from, for the same camera (confirmOnCoarserGrid)
+    hbvs::FeatureParams cp = coarse_->params();
+    cp.depth = fparams_.depth;  // dynamic_reconfigure's
+    auto c = hbvs::Feature::create(cp, intrinsics_);
+    if (!desired_.empty())
+      c->setDesired(desired_);
+    coarse_ = std::move(c);
+  }
   feature_ = std::move(f);  // only once it is complete: a failure leaves it to be rebuilt next time
   feature_dirty_ = false;
 }
@@ -385,6 +395,7 @@ void ServoNode::restart()
   if (regridded_ || refined_)
   {
     regridded_ = refined_ = false;  // a new goal or a restart starts from the configured grid
+    coarse_.reset();
     feature_dirty_ = true;
   }
   iteration_ = 0;

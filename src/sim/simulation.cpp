@@ -46,6 +46,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   std::unique_ptr<Feature> refined;
   FeatureResult fine_first;
   Feature* active = &feature;
+  Feature* coarse = nullptr;  // the feature the loop refined from (confirmOnCoarserGrid)
   GantryCamera camera(start);
   std::mt19937 rng(params.seed);
   FeatureResult fr;
@@ -87,6 +88,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     }
     monitor.update(fr, v, control.dof_mask);
     res.outcome = confirmAtGoal(monitor, *active, desired_img, img, floor, &law);
+    if (coarse != nullptr)
+      res.outcome = confirmOnCoarserGrid(monitor, *coarse, img, fine_first, control.dof_mask);
     res.unexplained = monitor.unexplained();
     res.relative_residual = monitor.relativeResidual();
     res.noise_ratio = monitor.noiseRatio();
@@ -115,6 +118,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       refined = Feature::create(refineGrid(active->params()), cam);
       refined->setDesired(desired_img);
       continueOnFinerGrid(*refined, img, fr, fine_first, monitor, damping, near);
+      coarse = active;
       active = refined.get();
       res.outcome = ServoOutcome::Running;
       ++res.refines;

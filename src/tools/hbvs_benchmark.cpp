@@ -64,6 +64,8 @@ void servoIteration(benchmark::State& state, const std::string& type)
   fp.pyramid_level = static_cast<int>(state.range(1));  // 0: full resolution, -1: automatic
   fp.parallel_cells = state.range(2) != 0;               // 1: the cells on every core
   fp.esm = state.range(3) != 0;                          // 1: the ESM-like interaction matrix
+  if (state.range(4) != 0)
+    fp = hbvs::refineGrid(fp);  // 1: the finer grid near the goal (FeatureParams::refine_rows, refine_cols)
   cv::setNumThreads(fp.parallel_cells ? cv::getNumberOfCPUs() : 1);
   auto f = hbvs::Feature::create(fp, cam);
   hbvs::Renderer r;
@@ -238,13 +240,14 @@ int main(int argc, char** argv)
   cv::setNumThreads(1);  // single core, as the numbers in the README
   for (const std::string& name : hbvs::featureNames())
     benchmark::RegisterBenchmark(("servoIteration/" + name).c_str(), servoIteration, name)
-        ->ArgNames({"width", "pyramid", "parallel", "esm"})
-        ->Args({320, 0, 0, 0})
-        ->Args({320, 0, 0, 1})
-        ->Args({640, 0, 0, 0})
-        ->Args({640, -1, 0, 0})
-        ->Args({640, -1, 1, 0})
-        ->Args({1280, -1, 0, 0})
+        ->ArgNames({"width", "pyramid", "parallel", "esm", "refined"})
+        ->Args({320, 0, 0, 0, 0})
+        ->Args({320, 0, 0, 1, 0})
+        ->Args({640, 0, 0, 0, 0})
+        ->Args({640, -1, 0, 0, 0})
+        ->Args({640, -1, 0, 0, 1})
+        ->Args({640, -1, 1, 0, 0})
+        ->Args({1280, -1, 0, 0, 0})
         ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

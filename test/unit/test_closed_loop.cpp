@@ -1105,3 +1105,30 @@ TEST(Refine, HogKeepsItsGridUnderAnotherLight)
   EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << r[1].reason;
   EXPECT_GT(r[1].final_error.translation, 1e-3);
 }
+
+// confirmOnCoarserGrid (ConvergenceMonitor::confirmCoarse): the default study's conditions on
+// brick.png (a periodic wall), from a start 1 mm / 4 deg away (its spatial mode's step 1, run 0). hog's
+// 10x10 cost near the goal has a minimum 0.56 mm / 0.32 deg from it, with its residual within the
+// goal's floor and fallen 1e4x since the start: before the coarser grid's step was asked, the run was
+// called converged there. The 6x6 grid's per-bin step there says more than the tolerance: the verdict
+// must not be converged away from the goal.
+TEST(Refine, TheCoarserGridConfirmsTheFinerOnesVerdict)
+{
+  StudyView v;
+  v.scene = studyScene(v.depth, "brick.png");
+  const Pose start =
+      v.desired * poseFromXyzRpy(0.000807, -0.000194, 0.000790, 0.9437 * kDeg, -0.1635 * kDeg, -4.0662 * kDeg);
+  auto f = Feature::create(studyFeature("hog"), v.cam);
+  const PositioningResult r = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, studyRun());
+  std::printf("[ hog         ] brick.png: %s after %d iterations (%d refines, %d regrids), %.4f mm %.4f deg: %s\n",
+              toString(r.outcome), r.iterations, r.refines, r.regrids, 1e3 * r.final_error.translation,
+              r.final_error.rotation / kDeg, r.reason.c_str());
+  EXPECT_EQ(r.refines, 1);
+  if (r.outcome == ServoOutcome::Converged)
+  {
+    EXPECT_LE(r.final_error.translation, 1e-3);
+    EXPECT_LE(r.final_error.rotation, 0.1 * kDeg);
+  }
+  else
+    EXPECT_GT(r.final_error.rotation, 0.1 * kDeg) << "a stall away from the goal";
+}

@@ -651,6 +651,22 @@ void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResul
   near.rescale(ratio(scratch.cost, coarse.cost));
 }
 
+ServoOutcome confirmOnCoarserGrid(ConvergenceMonitor& monitor, Feature& coarse, const cv::Mat& image,
+                                  FeatureResult& scratch, const DofMask& mask)
+{
+  if (monitor.outcome() != ServoOutcome::Converged)
+    return monitor.outcome();
+  coarse.compute(image, scratch);
+  // only the per-bin step: the cells' one misjudges what is left near the goal both ways
+  // (ConvergenceParams::goal_near), and would stall runs at the goal (hs_synth, which has no per-bin terms)
+  if (!(monitor.params().goal_near && scratch.has_near))
+    return monitor.outcome();
+  Vector6 step = gaussNewtonStep(scratch.H_near, scratch.g_near, mask);
+  if (!step.allFinite())
+    step.setConstant(1e9);
+  return monitor.confirmCoarse(step.head<3>().norm(), step.tail<3>().norm());
+}
+
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
                            const cv::Mat& current, GoalFloorScratch& s, const ControlParams* law)
 {
