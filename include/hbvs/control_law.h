@@ -410,11 +410,9 @@ public:
   ServoOutcome confirmCoarse(double linear, double angular);
   /// Whether a loop goes on with a finer grid now (FeatureParams::refine_rows, refine_cols): the
   /// window's step says the goal, the feature refines (`feature_refines`: FeatureParams::refines) and
-  /// the loop has not refined yet (`refined`). The node and the in-process loop decide with it.
-  bool refineAtGoal(bool feature_refines, bool refined) const
-  {
-    return step_at_goal_ && feature_refines && !refined && outcome_ != ServoOutcome::Fault;
-  }
+  /// the loop has not refined yet (`refined`); refineNow (feature.h) adds the light's condition. (A
+  /// Fault resets the window, so its step never says the goal.)
+  bool refineAtGoal(bool feature_refines, bool refined) const { return step_at_goal_ && feature_refines && !refined; }
   /// One control iteration: the feature's result and the commanded camera twist [m/s, rad/s]
   /// over the servoed DoF. Allocation-free once it has seen an error vector of this size.
   ServoOutcome update(const FeatureResult& r, const Twist& v, const DofMask& mask);

@@ -514,18 +514,18 @@ double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat&
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
                            const cv::Mat& current, GoalFloorScratch& scratch, const ControlParams* law = nullptr);
 
-/// FeatureParams::refine_rows, refine_cols: the loop goes on from this frame with `fine` (a feature of
-/// refineGrid's parameters with the same desired image), which it computes on `image` (into
-/// `scratch`), the image `coarse` was computed on: the rule's, the damping's and the near switch's
-/// references scale by the two grids' ratio on that image (their residuals and costs), so that the
-/// run's fall since its start carries over (ConvergenceMonitor::continueWithGrid). The node and the
-/// in-process loop call it when ConvergenceMonitor::refineAtGoal says so.
 /// Whether the loop goes on with the finer grid from this frame (FeatureParams::refine_rows,
 /// refine_cols): ConvergenceMonitor::refineAtGoal, and the light gain of `current` against `desired`
 /// within FeatureParams::refine_light of 1. The node and the in-process loop decide with it.
 bool refineNow(const ConvergenceMonitor& monitor, const FeatureParams& active, bool refined, const cv::Mat& desired,
                const cv::Mat& current);
 
+/// FeatureParams::refine_rows, refine_cols: the loop goes on from this frame with `fine` (a feature of
+/// refineGrid's parameters with the same desired image), which it computes on `image` (into
+/// `scratch`), the image `coarse` was computed on: the rule's, the damping's and the near switch's
+/// references scale by the two grids' ratio on that image (their residuals and costs), so that the
+/// run's fall since its start carries over (ConvergenceMonitor::continueWithGrid). The node and the
+/// in-process loop call it when refineNow says so.
 void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
                          ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near);
 
