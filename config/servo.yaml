@@ -35,8 +35,8 @@ refine_rows: -1          # coarse to fine: once the rule's step says the goal, g
 refine_cols: -1          # refine_rows x refine_cols cells, whose finer cells tell the goal more precisely; 0: off;
                          # -1: the feature's (10 x 10 for hs_synth, hs and hog; off for intensity: docs/results.md)
 refine_light: -1         # ... and only while the current image's light is within this of the desired image's (the
-                         # ratio of their means, |gain - 1|), [0, 10]; -1: the feature's (any for hs_synth; 0.02 for
-                         # hs and hog, whose small cells' 8-bit rounding under another light moves their minimum)
+                         # ratio of their means, |gain - 1|), [0, 10]; -1: the feature's (any light, 1, for hs_synth,
+                         # hs and hog; 0.02: the desired image's own light only)
 hs_dark: 0.2             # hs: pixel weights fade out below this x the image's mean value (1 above 3x); 0: the paper's
                          # (0.2 with hs_achromatic, the dark pixels then colourless mass: docs/results.md)
 hs_achromatic: true      # hs: a cell's colourless pixels (each pixel's 1 - saturation weight) are one more bin, so

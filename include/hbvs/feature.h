@@ -57,9 +57,10 @@ struct FeatureInfo
   /// on some scenes at 0.8 m; 0, off, for intensity, which stalls with them on a brick wall, and
   /// photometric)
   int refine;
-  /// FeatureParams::refine_light when it is -1 (measured: any light, 1, for hs_synth; the desired
-  /// image's own, kSameLight, for hs and hog, whose 10x10 cells' 8-bit rounding under a dimmer light
-  /// moves their cost's minimum farther from the goal than the 6x6 cells': docs/results.md)
+  /// FeatureParams::refine_light when it is -1 (measured: any light, 1, for hs_synth, hs and hog: the
+  /// coarser grid's confirmation turns a finer minimum that the dimmer light's rounding moved off the
+  /// goal into a stall, and the finer cells find the goal more often than not: docs/results.md; the
+  /// rest kSameLight, unused: they do not refine)
   double refine_light;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
@@ -143,10 +144,12 @@ struct FeatureParams
   int refine_rows = -1;
   int refine_cols = -1;
   /// ... and only while the light gain of the current image against the desired one (lightGain)
-  /// is within this of 1: under another light the 8-bit rounding biases every cell's histogram, a
-  /// small cell's more (hog on astronaut.png at 40 % light stalls 1.8 mm / 0.96 deg from the goal
-  /// with 10x10 cells, 0.6 mm / 0.33 deg with 6x6). -1 (default): the registry's refine_light for
-  /// the feature (1 for hs_synth: under any light; kSameLight, 0.02, for hs and hog). Range -1 or [0, 10].
+  /// is within this of 1. Under another light the 8-bit rounding biases every cell's histogram and
+  /// moves the cost's minimum, each grid's differently: hs on astronaut.png at 60 % light settles
+  /// 0.2 mm / 0.11 deg from the goal with 6x6 cells, 0.07 mm / 0.04 deg with 10x10; hog there at
+  /// 40 % light 0.6 mm / 0.33 deg with 6x6, 1.8 mm / 0.96 deg with 10x10 (a stall: the coarser
+  /// grid's confirmation). -1 (default): the registry's refine_light for the feature (1, any light,
+  /// for hs_synth, hs and hog). Range -1 or [0, 10].
   double refine_light = -1.0;
   /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid
   /// level that blur_sigma chooses (every feature works at the same resolution; a scale below 1

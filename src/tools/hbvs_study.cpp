@@ -174,7 +174,7 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --refine RxC | N     near the goal go on once with a grid of RxC (NxN) cells (FeatureParams::refine_rows,
                        refine_cols; 0: off; -1: the feature's, 10x10 for hs_synth, hs and hog) (-1)
   --refine-light G     ... only while the light gain is within G of 1 (FeatureParams::refine_light; -1: the
-                       feature's, 1 for hs_synth, 0.02 for hs and hog) (-1)
+                       feature's, 1, any light, for hs_synth, hs and hog) (-1)
   --near-bins N        the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;
                        1 on, 0 off, -1 the feature's: off for hs_synth) (-1)
   --hog-relative-gradient F  hog ignores pixels whose |grad I| is below F x the image's mean

@@ -1072,32 +1072,61 @@ TEST(Refine, AFinerGridNearTheGoalIsPrecise)
   }
 }
 
-// FeatureParams::refine_light (the registry's: the desired image's own light for hog): the default
-// study's conditions on astronaut.png under 40 % light (its falling light's step 6, run 0). There the
-// 8-bit rounding of the dimmer image moves hog's cost minimum off the goal, and a finer grid's small
-// cells more: after a 10x10 refinement the run stalls 1.8 mm / 0.96 deg from the goal, with the 6x6
-// grid to the end 0.6 mm / 0.33 deg. Under another light hog must not refine; both runs are stalls.
-TEST(Refine, HogKeepsItsGridUnderAnotherLight)
+namespace
+{
+// The default study's run of `type` on astronaut.png from `start` (x y z [m], rx ry rz [deg]) under
+// `light`: r[0] refined only under the desired image's light (refine_light kSameLight), r[1] with the
+// registry's refine_light (1: any light).
+void runUnderLight(const char* type, const double (&start)[6], double light, PositioningResult (&r)[2])
 {
   StudyView v;
   v.scene = studyScene(v.depth, "astronaut.png");
-  const Pose start =
-      v.desired * poseFromXyzRpy(-0.002304, 0.001345, 0.039243, -10.3882 * kDeg, 5.8029 * kDeg, -9.4412 * kDeg);
+  const Pose s = v.desired * poseFromXyzRpy(start[0], start[1], start[2], start[3] * kDeg, start[4] * kDeg,
+                                            start[5] * kDeg);
   PositioningParams pp = studyRun();
-  pp.effects.illumination = 0.4;
-  PositioningResult r[2];
+  pp.effects.illumination = light;
   for (int any = 0; any < 2; ++any)
   {
-    FeatureParams fp = studyFeature("hog");
-    EXPECT_DOUBLE_EQ(fp.effectiveRefineLight(), kSameLight);
-    if (any)
-      fp.refine_light = 1.0;
+    FeatureParams fp = studyFeature(type);
+    EXPECT_DOUBLE_EQ(fp.effectiveRefineLight(), 1.0) << type;
+    if (!any)
+      fp.refine_light = kSameLight;
     auto f = Feature::create(fp, v.cam);
-    r[any] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
-    std::printf("[ hog         ] 40 %% light, refine_light %s: %s after %d iterations (%d refines), %.4f mm %.4f deg\n",
-                any ? "1" : "default", toString(r[any].outcome), r[any].iterations, r[any].refines,
-                1e3 * r[any].final_error.translation, r[any].final_error.rotation / kDeg);
+    r[any] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, s, pp);
+    std::printf("[ %-11s ] %.0f %% light, refine_light %s: %s after %d iterations (%d refines), %.4f mm %.4f deg\n",
+                type, 100.0 * light, any ? "default" : "0.02", toString(r[any].outcome), r[any].iterations,
+                r[any].refines, 1e3 * r[any].final_error.translation, r[any].final_error.rotation / kDeg);
   }
+}
+}  // namespace
+
+// FeatureParams::refine_light (the registry's 1 for hs_synth, hs and hog: under any light): the default
+// study's conditions on astronaut.png under 60 % light (its falling light's step 4, run 3). There the
+// 8-bit rounding of the dimmer image moves hs's 6x6 cost minimum 0.2 mm / 0.11 deg off the goal, with
+// its step saying the goal and the goal's probe an offset of 0.04 deg: refined only under the desired
+// image's own light (kSameLight) the run was called converged there, a false success. Refined under
+// this light, the 10x10 cells' minimum, confirmed by the 6x6 grid's step, is the goal's: the run must
+// be converged within the tolerance and nearer than the 6x6 grid's end.
+TEST(Refine, UnderAnotherLightTheFinerGridFindsTheGoal)
+{
+  PositioningResult r[2];
+  runUnderLight("hs", {0.000132, -0.006089, 0.016178, -2.2750, -2.0454, 20.3589}, 0.6, r);
+  EXPECT_EQ(r[0].refines, 0);
+  EXPECT_GT(r[0].final_error.rotation, 0.1 * kDeg) << "the 6x6 grid's minimum under this light";
+  EXPECT_EQ(r[1].refines, 1);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].final_error.translation, 1e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
+  EXPECT_LT(r[1].final_error.rotation, 0.5 * r[0].final_error.rotation);
+}
+
+// ... and where the finer grid's minimum under another light is farther (hog on astronaut.png under
+// 40 % light, its falling light's step 6, run 0: a 10x10 refinement stalls 1.8 mm / 0.96 deg from the
+// goal, the 6x6 grid to the end 0.6 mm / 0.33 deg): the refined run must say it stalled, not converged.
+TEST(Refine, UnderAnotherLightAFartherMinimumIsAStall)
+{
+  PositioningResult r[2];
+  runUnderLight("hog", {-0.002304, 0.001345, 0.039243, -10.3882, 5.8029, -9.4412}, 0.4, r);
   EXPECT_EQ(r[0].refines, 0);
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled) << r[0].reason;
   EXPECT_LT(r[0].final_error.translation, 1e-3);

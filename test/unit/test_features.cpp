@@ -1184,9 +1184,9 @@ TEST(Refine, TheFinerGridNearTheGoal)
     EXPECT_FALSE(f.refines()) << t << ": once";
     EXPECT_NO_THROW(f.validate()) << t;
   }
-  EXPECT_DOUBLE_EQ(paramsFor("hs_synth").effectiveRefineLight(), 1.0);  // under any light
-  EXPECT_DOUBLE_EQ(paramsFor("hs").effectiveRefineLight(), kSameLight);  // the desired image's own
-  EXPECT_DOUBLE_EQ(paramsFor("hog").effectiveRefineLight(), kSameLight);
+  EXPECT_DOUBLE_EQ(paramsFor("hs_synth").effectiveRefineLight(), 1.0);
+  EXPECT_DOUBLE_EQ(paramsFor("hs").effectiveRefineLight(), 1.0);
+  EXPECT_DOUBLE_EQ(paramsFor("hog").effectiveRefineLight(), 1.0);
   EXPECT_EQ(refineGrid(paramsFor("hog")).effectiveRobust(), "none");  // Huber's far from the goal only
   const FeatureParams hs_synth = refineGrid(paramsFor("hs_synth"));
   EXPECT_EQ(hs_synth.effectiveRobust(), "tukey");
