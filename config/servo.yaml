@@ -113,6 +113,8 @@ goal_linear: 0.001       # ... and the undamped Gauss-Newton step (window mean) 
 goal_angular: 0.00175    # ... and this rotation [rad] (0.1 deg) are left ...
 goal_near: true          # ... and the same step from the per-bin residual at the desired image says so (histograms:
                          # the cell distances' step underestimates what is left where the cost is flat); else: stalled
+confirm_grid: true       # ... and a second grid's per-bin step at that frame says so too (the coarser grid after a refinement,
+                         # else one cell finer each way: a false minimum of one grid is seldom another's); else: stalled
 floor_factor: 10.0       # ... and the residual is at most this x what the goal itself gives under the current light
                          # with the camera's rounding and noise (0: off); else: stalled (a local minimum near the goal)
 floor_noise: 0.29        # the 8-bit rounding part of that probe's noise [gray levels]; the camera's own noise is measured

@@ -239,6 +239,15 @@ struct ConvergenceParams
   /// cells, the hog rostest), 0.6-1.4 mm said 0.02-0.09 mm from it (hs, the near-goal law); the
   /// per-bin residual is linear in the pose error there, with the desired image's exact matrix.
   bool goal_near = true;
+  /// ... and, in a loop that can form it (confirmOnSecondGrid), a second grid's per-bin step at the
+  /// verdict's frame says the goal too: after a refinement (FeatureParams::refine_rows) the coarser grid
+  /// it refined from, else a grid one cell finer each way (confirmGrid). A false minimum of one grid's
+  /// cost is seldom one of another's: hog's 10x10 cost on a periodic brick wall holds runs 0.3-1.9 mm /
+  /// 0.18-0.85 deg from the goal within the goal's floor, and intensity's 6x6 one a run 1.84 mm /
+  /// 0.99 deg away (docs/results.md); there the verdict is Stalled with the reason (after which a stall
+  /// regrid may go on). Features without per-bin terms (hs_synth, photometric) are not asked.
+  /// false: off.
+  bool confirm_grid = true;
   /// ... and, in a loop that can form it (confirmAtGoal), only when that mean residual is at most
   /// floor_factor x the goal's own floor: the residual the desired image itself gives under the
   /// current image's light with floor_noise of camera noise and the camera's rounding
@@ -401,13 +410,11 @@ public:
   /// at the goal stays one), while the window starts over: a verdict needs a window of the finer grid's
   /// own frames.
   void continueWithGrid(double k);
-  /// A Converged verdict of a loop that went on with a finer grid (continueWithGrid) stands only
-  /// where the coarser grid's undamped Gauss-Newton step at this frame (`linear` [m], `angular`
-  /// [rad]) also says the goal: a false minimum of the finer grid's cost is seldom one of the
-  /// coarser one's (hog's 10x10 cost on a periodic brick wall holds runs 0.3-1.9 mm / 0.18-0.85 deg
-  /// from the goal, where its residual is within the goal's floor); else it becomes Stalled with the
-  /// reason. Returns the verdict.
-  ServoOutcome confirmCoarse(double linear, double angular);
+  /// ConvergenceParams::confirm_grid: a Converged verdict stands only where a second grid's undamped
+  /// Gauss-Newton step at this frame (`linear` [m], `angular` [rad]) also says the goal (the coarser
+  /// grid the loop refined from when `coarser`, else a grid one cell finer each way); else it becomes
+  /// Stalled with the reason. Returns the verdict.
+  ServoOutcome confirmOnGrid(double linear, double angular, bool coarser);
   /// Whether a loop goes on with a finer grid now (FeatureParams::refine_rows, refine_cols): the
   /// window's step says the goal, the feature refines (`feature_refines`: FeatureParams::refines) and
   /// the loop has not refined yet (`refined`); refineNow (feature.h) adds the light's condition. (A

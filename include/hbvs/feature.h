@@ -332,6 +332,19 @@ FeatureParams stallRegrid(const FeatureParams& params);
 /// apply from the finer grid's first frame, which is near the goal.
 FeatureParams refineGrid(const FeatureParams& params);
 
+/// The second grid that confirms a converged verdict of a loop that has not refined
+/// (ConvergenceParams::confirm_grid): one more row and column of cells, no refinement and no regrid;
+/// its robust weights as refineGrid's (the per-bin step is weighted too: the cells an occluder takes
+/// must not pull there either).
+FeatureParams confirmGrid(const FeatureParams& params);
+
+/// A feature of confirmGrid's parameters with `desired` set, for the loop's grid `active`; none
+/// (nullptr) where the rule does not confirm (confirm_grid or goal_near off) or the feature has no
+/// per-bin terms to ask (hs_synth, photometric). The node and the in-process loop make it at each
+/// start and regrid of a loop that has not refined; allocates.
+std::unique_ptr<Feature> finerConfirmation(const ConvergenceParams& rule, const FeatureParams& active,
+                                           const CameraIntrinsics& camera, const cv::Mat& desired);
+
 /// What a feature computes from one image (against the desired one).
 struct FeatureResult
 {
@@ -532,14 +545,14 @@ bool refineNow(const ConvergenceMonitor& monitor, const FeatureParams& active, b
 void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
                          ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near);
 
-/// ConvergenceMonitor::confirmCoarse for a loop that went on with a finer grid: at a Converged
-/// verdict, `coarse` (the feature the loop refined from) is computed on `image` (into `scratch`) and
-/// its per-bin step to the goal must say the goal too; a feature without per-bin terms (hs_synth) is
-/// not asked, since the cells' step misjudges what is left near the goal both ways (a run 0.013 mm
-/// from the goal was stalled that way). Returns the verdict. The node and the in-process loop call it after
-/// confirmAtGoal once they have refined.
-ServoOutcome confirmOnCoarserGrid(ConvergenceMonitor& monitor, Feature& coarse, const cv::Mat& image,
-                                  FeatureResult& scratch, const DofMask& mask);
+/// ConvergenceMonitor::confirmOnGrid (ConvergenceParams::confirm_grid): at a Converged verdict,
+/// `second` (the feature the loop refined from, `coarser`, or finerConfirmation's) is computed on
+/// `image` (into `scratch`) and its per-bin step to the goal must say the goal too; a feature without
+/// per-bin terms (hs_synth) is not asked, since the cells' step misjudges what is left near the goal
+/// both ways (a run 0.013 mm from the goal was stalled that way). Returns the verdict. The node and the
+/// in-process loop call it after confirmAtGoal.
+ServoOutcome confirmOnSecondGrid(ConvergenceMonitor& monitor, Feature& second, bool coarser, const cv::Mat& image,
+                                 FeatureResult& scratch, const DofMask& mask);
 
 /// Photometric baseline with access to the full N x 6 interaction matrix (for tests).
 /// Rows follow the valid pixels in row-major order.

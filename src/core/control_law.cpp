@@ -362,14 +362,15 @@ void ConvergenceMonitor::continueWithGrid(double k)
   continued_ = true;
 }
 
-ServoOutcome ConvergenceMonitor::confirmCoarse(double linear, double angular)
+ServoOutcome ConvergenceMonitor::confirmOnGrid(double linear, double angular, bool coarser)
 {
   if (outcome_ != ServoOutcome::Converged || (linear <= params_.goal_linear && angular <= params_.goal_angular))
     return outcome_;
   std::snprintf(reason_, sizeof(reason_),
-                "the finer grid settled where the coarser grid's undamped Gauss-Newton step says %.3g mm and %.3g deg "
-                "remain (goal tolerance %.3g mm, %.3g deg): a local minimum of the finer grid's cost",
-                1e3 * linear, angular * 180.0 / M_PI, 1e3 * params_.goal_linear, params_.goal_angular * 180.0 / M_PI);
+                "the grid settled where %s undamped Gauss-Newton step says %.3g mm and %.3g deg remain (goal "
+                "tolerance %.3g mm, %.3g deg): a local minimum of this grid's cost",
+                coarser ? "the coarser grid's" : "a grid one cell finer's", 1e3 * linear, angular * 180.0 / M_PI,
+                1e3 * params_.goal_linear, params_.goal_angular * 180.0 / M_PI);
   return outcome_ = ServoOutcome::Stalled;
 }
 

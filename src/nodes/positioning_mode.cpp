@@ -31,8 +31,9 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
         hbvs::computeVelocity(near ? result_.H_near : result_.H, near ? result_.g_near : result_.g, law, &solved);
     monitor_.update(result_, v, cparams_.dof_mask);
     hbvs::ServoOutcome outcome = hbvs::confirmAtGoal(monitor_, *feature_, desired_, img, floor_, &law);
-    if (coarse_)
-      outcome = hbvs::confirmOnCoarserGrid(monitor_, *coarse_, img, fine_first_, cparams_.dof_mask);
+    if (coarse_ || finer_)
+      outcome = hbvs::confirmOnSecondGrid(monitor_, coarse_ ? *coarse_ : *finer_, coarse_ != nullptr, img, fine_first_,
+                                          cparams_.dof_mask);
     if (outcome == hbvs::ServoOutcome::Fault)
       throw std::invalid_argument(std::string("feature ") + fparams_.type + ": " + monitor_.reason());
     if (!solved || !v.allFinite())
@@ -64,8 +65,9 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
       auto f = hbvs::Feature::create(fine, intrinsics_);
       f->setDesired(desired_);
       hbvs::continueOnFinerGrid(*f, img, result_, fine_first_, monitor_, damping_, near_);
-      coarse_ = std::move(feature_);  // its step confirms the finer grid's verdict (confirmOnCoarserGrid)
+      coarse_ = std::move(feature_);  // its step confirms the finer grid's verdict (confirmOnSecondGrid)
       feature_ = std::move(f);
+      finer_.reset();
       stage_params_ = fine;
       ROS_INFO("hbvs_servo: near the goal after %u iterations; going on with a %dx%d grid", iteration_,
                fine.grid_rows, fine.grid_cols);

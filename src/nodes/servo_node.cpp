@@ -250,12 +250,16 @@ void ServoNode::rebuildFeature()
                                 std::to_string(desired_.rows) + " but camera_info now says " +
                                 std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
                                 ": set a desired image taken with this camera (~set_desired_image)");
-  auto f = hbvs::Feature::create(refined_ || regridded_ ? stage_params_ : fparams_, intrinsics_);
+  const hbvs::FeatureParams& live = refined_ || regridded_ ? stage_params_ : fparams_;
+  auto f = hbvs::Feature::create(live, intrinsics_);
   if (!desired_.empty())
     f->setDesired(desired_);
+  // ConvergenceParams::confirm_grid: before a refinement, a grid one cell finer confirms a verdict
+  auto finer = coarse_ || desired_.empty() ? nullptr
+                                           : hbvs::finerConfirmation(params_.convergence, live, intrinsics_, desired_);
   if (coarse_)
   {
-    // the grid refined from, for the same camera (confirmOnCoarserGrid)
+    // the grid refined from, for the same camera (confirmOnSecondGrid)
     hbvs::FeatureParams cp = coarse_->params();
     cp.depth = fparams_.depth;  // dynamic_reconfigure's
     auto c = hbvs::Feature::create(cp, intrinsics_);
@@ -264,6 +268,7 @@ void ServoNode::rebuildFeature()
     coarse_ = std::move(c);
   }
   feature_ = std::move(f);  // only once it is complete: a failure leaves it to be rebuilt next time
+  finer_ = std::move(finer);
   feature_dirty_ = false;
 }
 

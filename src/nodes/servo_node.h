@@ -142,7 +142,8 @@ private:
   bool refined_ = false, regridded_ = false;
   hbvs::FeatureParams stage_params_;
   hbvs::FeatureResult fine_first_;  // the finer grid's first frame (continueOnFinerGrid)
-  std::unique_ptr<hbvs::Feature> coarse_;  // the feature the loop refined from (confirmOnCoarserGrid)
+  std::unique_ptr<hbvs::Feature> coarse_;  // the feature the loop refined from (confirmOnSecondGrid)
+  std::unique_ptr<hbvs::Feature> finer_;   // before a refinement, a grid one cell finer (finerConfirmation)
 
   cv::Mat desired_;  // as the feature takes it
   bool take_next_frame_ = false;

@@ -94,6 +94,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.goal_linear = required<double>(pnh, "goal_linear");
   m.goal_angular = required<double>(pnh, "goal_angular");
   m.goal_near = required<bool>(pnh, "goal_near");
+  m.confirm_grid = required<bool>(pnh, "confirm_grid");
   m.floor_factor = required<double>(pnh, "floor_factor");
   m.floor_noise = required<double>(pnh, "floor_noise");
   m.start_floor_factor = required<double>(pnh, "start_floor_factor");

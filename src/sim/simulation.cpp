@@ -46,7 +46,9 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   std::unique_ptr<Feature> refined;
   FeatureResult fine_first;
   Feature* active = &feature;
-  Feature* coarse = nullptr;  // the feature the loop refined from (confirmOnCoarserGrid)
+  Feature* coarse = nullptr;  // the feature the loop refined from (confirmOnSecondGrid)
+  // ConvergenceParams::confirm_grid: before a refinement, a grid one cell finer confirms a verdict
+  std::unique_ptr<Feature> finer = finerConfirmation(params.convergence, feature.params(), cam, desired_img);
   GantryCamera camera(start);
   std::mt19937 rng(params.seed);
   FeatureResult fr;
@@ -88,8 +90,9 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     }
     monitor.update(fr, v, control.dof_mask);
     res.outcome = confirmAtGoal(monitor, *active, desired_img, img, floor, &law);
-    if (coarse != nullptr)
-      res.outcome = confirmOnCoarserGrid(monitor, *coarse, img, fine_first, control.dof_mask);
+    if (coarse != nullptr || finer)
+      res.outcome = confirmOnSecondGrid(monitor, coarse != nullptr ? *coarse : *finer, coarse != nullptr, img, fine_first,
+                                        control.dof_mask);
     res.unexplained = monitor.unexplained();
     res.relative_residual = monitor.relativeResidual();
     res.noise_ratio = monitor.noiseRatio();
@@ -120,6 +123,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       continueOnFinerGrid(*refined, img, fr, fine_first, monitor, damping, near);
       coarse = active;
       active = refined.get();
+      finer.reset();
       res.outcome = ServoOutcome::Running;
       ++res.refines;
       continue;
@@ -129,6 +133,8 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       regridded = Feature::create(stallRegrid(active->params()), cam);
       regridded->setDesired(desired_img);
       active = regridded.get();
+      if (coarse == nullptr)
+        finer = finerConfirmation(params.convergence, active->params(), cam, desired_img);
       monitor.restartAfterRegrid();
       damping.reset(control.mu);
       res.outcome = ServoOutcome::Running;

@@ -93,6 +93,7 @@ struct Options
   double noise_offset_factor = ConvergenceParams().noise_offset_factor;
   double light_offset_factor = ConvergenceParams().light_offset_factor;
   double at_floor_factor = ConvergenceParams().at_floor_factor;
+  bool confirm_grid = ConvergenceParams().confirm_grid;  // ConvergenceParams::confirm_grid
   double goal_gain = ConvergenceParams().goal_gain;    // ConvergenceParams::goal_gain
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
@@ -225,6 +226,9 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --at-floor-factor F  a settled run at the goal's step whose residual fell >= 1000x is converged within F x the
                        goal's floor, under the desired image's light and a quiet camera
                        (ConvergenceParams::at_floor_factor; 0: off) (2)
+  --confirm-grid B     1: a converged verdict also needs a second grid's per-bin step to say the goal (the
+                       coarser grid after a refinement, else one cell finer each way; ConvergenceParams::confirm_grid,
+                       config/servo.yaml); 0: off (1)
   --noise-settle F --noise-min N  with a camera noise of at least N gray levels (measured on the still
                        frames of the start), settled also means a window mean twist within F x the twist
                        that noise commands at the goal, and the goal's floor under it judges the residual
@@ -487,6 +491,7 @@ ConvergenceParams ruleParams(const Options& o)
   rule.noise_offset_factor = o.noise_offset_factor;
   rule.light_offset_factor = o.light_offset_factor;
   rule.at_floor_factor = o.at_floor_factor;
+  rule.confirm_grid = o.confirm_grid;
   rule.goal_gain = o.goal_gain;
   return rule;
 }
@@ -821,6 +826,8 @@ int main(int argc, char** argv)
         o.camera_noise = num(next(), "--camera-noise");
       else if (a == "--at-floor-factor")
         o.at_floor_factor = num(next(), "--at-floor-factor");
+      else if (a == "--confirm-grid")
+        o.confirm_grid = num(next(), "--confirm-grid") != 0.0;
       else if (a == "--noise-offset-factor")
         o.noise_offset_factor = num(next(), "--noise-offset-factor");
       else if (a == "--light-offset-factor")

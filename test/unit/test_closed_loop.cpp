@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
+#include <random>
 
 using namespace hbvs;
 using hbvs_test::kDeg;
@@ -1135,7 +1136,7 @@ TEST(Refine, UnderAnotherLightAFartherMinimumIsAStall)
   EXPECT_GT(r[1].final_error.translation, 1e-3);
 }
 
-// confirmOnCoarserGrid (ConvergenceMonitor::confirmCoarse): the default study's conditions on
+// confirmOnSecondGrid (ConvergenceParams::confirm_grid) after a refinement: the default study's conditions on
 // brick.png (a periodic wall), from a start 1 mm / 4 deg away (its spatial mode's step 1, run 0). hog's
 // 10x10 cost near the goal has a minimum 0.56 mm / 0.32 deg from it, with its residual within the
 // goal's floor and fallen 1e4x since the start: before the coarser grid's step was asked, the run was
@@ -1160,4 +1161,46 @@ TEST(Refine, TheCoarserGridConfirmsTheFinerOnesVerdict)
   }
   else
     EXPECT_GT(r.final_error.rotation, 0.1 * kDeg) << "a stall away from the goal";
+}
+
+// ConvergenceParams::confirm_grid before a refinement (intensity, which does not refine): the default
+// study's conditions on brick.png (a periodic wall), from its spatial mode's step 4, run 1. intensity's
+// 6x6 cost has a minimum 1.84 mm / 0.99 deg from the goal along the x-translation / y-rotation valley,
+// at 0.77x the goal's floor with the residual fallen 1e3x and the per-bin step saying the goal: without
+// a second grid's opinion the run was called converged there (the at-floor clause). A grid one cell
+// finer disagrees there; the run must not be called converged away from the goal (here its stall
+// regrid then reaches the goal).
+TEST(ConfirmGrid, AFinerGridDisagreesWithAFalseMinimum)
+{
+  StudyView v;
+  v.scene = studyScene(v.depth, "brick.png");
+  // hbvs_study's draw (sampleOffset, seed 1, its first attempt), unrounded: the CSV's start rounded to
+  // its digits (-0.007299, -0.001462, 0.040165 m, 4.4355, 2.9397, -4.5439 deg) reaches the goal instead
+  std::seed_seq seq{1u, 4u, 1u, 0u};
+  std::mt19937 rng(seq);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double sigma[6] = {0.01, 0.01, 0.05, 10.0 * kDeg, 10.0 * kDeg, 20.0 * kDeg};
+  double off[6];
+  for (int k = 0; k < 6; ++k)
+    off[k] = 4.0 / 9.0 * sigma[k] * n(rng);
+  ASSERT_NEAR(off[0], -0.007299, 1e-6);
+  ASSERT_NEAR(off[5], -4.5439 * kDeg, 1e-4 * kDeg);
+  const Pose start = v.desired * poseFromXyzRpy(off[0], off[1], off[2], off[3], off[4], off[5]);
+  PositioningResult r[2];
+  for (int confirm = 0; confirm < 2; ++confirm)
+  {
+    PositioningParams pp = studyRun();
+    EXPECT_TRUE(pp.convergence.confirm_grid);
+    pp.convergence.confirm_grid = confirm == 1;
+    auto f = Feature::create(studyFeature("intensity"), v.cam);
+    r[confirm] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+    std::printf("[ intensity   ] brick.png, confirm_grid %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n",
+                confirm, toString(r[confirm].outcome), r[confirm].iterations, r[confirm].regrids,
+                1e3 * r[confirm].final_error.translation, r[confirm].final_error.rotation / kDeg);
+  }
+  EXPECT_GT(r[0].final_error.translation, 1e-3) << "the 6x6 cost's minimum away from the goal";
+  EXPECT_EQ(r[1].regrids, 1);
+  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
+  EXPECT_LE(r[1].final_error.translation, 1e-3);
+  EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
 }

@@ -231,19 +231,50 @@ bool FeatureParams::refines() const
   return rows > 0 && cols > 0 && (rows > grid_rows || cols > grid_cols);
 }
 
+namespace
+{
+/// The robust weights of a grid that starts near the goal (refineGrid, confirmGrid): those that
+/// release far from the goal (robust_release) are off; those that engage near it apply from its first
+/// frame on.
+void weightsNearTheGoal(const FeatureParams& from, FeatureParams& p)
+{
+  if (from.effectiveRobust() == "none")
+    return;
+  if (from.effectiveRobustRelease() > 0.0)
+    p.robust = "none";  // the run is past the weights' part of it (FeatureParams::robust_release)
+  else
+    p.robust_engage = 1.0;
+}
+}  // namespace
+
+FeatureParams confirmGrid(const FeatureParams& params)
+{
+  FeatureParams p = params;
+  ++p.grid_rows;
+  ++p.grid_cols;
+  p.refine_rows = p.refine_cols = 0;
+  p.stall_regrid = 0;
+  weightsNearTheGoal(params, p);
+  return p;
+}
+
+std::unique_ptr<Feature> finerConfirmation(const ConvergenceParams& rule, const FeatureParams& active,
+                                           const CameraIntrinsics& camera, const cv::Mat& desired)
+{
+  if (!rule.confirm_grid || !rule.goal_near || !featureInfo(active.type).histogram || !active.effectiveNearBins())
+    return nullptr;
+  auto f = Feature::create(confirmGrid(active), camera);
+  f->setDesired(desired);
+  return f;
+}
+
 FeatureParams refineGrid(const FeatureParams& params)
 {
   FeatureParams p = params;
   p.grid_rows = std::max(params.grid_rows, params.effectiveRefineRows());
   p.grid_cols = std::max(params.grid_cols, params.effectiveRefineCols());
   p.refine_rows = p.refine_cols = 0;
-  if (params.effectiveRobust() != "none")
-  {
-    if (params.effectiveRobustRelease() > 0.0)
-      p.robust = "none";  // the run is past the weights' part of it (FeatureParams::robust_release)
-    else
-      p.robust_engage = 1.0;  // near the goal from the first frame on
-  }
+  weightsNearTheGoal(params, p);
   return p;
 }
 
@@ -651,12 +682,12 @@ void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResul
   near.rescale(ratio(scratch.cost, coarse.cost));
 }
 
-ServoOutcome confirmOnCoarserGrid(ConvergenceMonitor& monitor, Feature& coarse, const cv::Mat& image,
-                                  FeatureResult& scratch, const DofMask& mask)
+ServoOutcome confirmOnSecondGrid(ConvergenceMonitor& monitor, Feature& second, bool coarser, const cv::Mat& image,
+                                 FeatureResult& scratch, const DofMask& mask)
 {
-  if (monitor.outcome() != ServoOutcome::Converged)
+  if (monitor.outcome() != ServoOutcome::Converged || !monitor.params().confirm_grid)
     return monitor.outcome();
-  coarse.compute(image, scratch);
+  second.compute(image, scratch);
   // only the per-bin step: the cells' one misjudges what is left near the goal both ways
   // (ConvergenceParams::goal_near), and would stall runs at the goal (hs_synth, which has no per-bin terms)
   if (!(monitor.params().goal_near && scratch.has_near))
@@ -664,7 +695,7 @@ ServoOutcome confirmOnCoarserGrid(ConvergenceMonitor& monitor, Feature& coarse, 
   Vector6 step = gaussNewtonStep(scratch.H_near, scratch.g_near, mask);
   if (!step.allFinite())
     step.setConstant(1e9);
-  return monitor.confirmCoarse(step.head<3>().norm(), step.tail<3>().norm());
+  return monitor.confirmOnGrid(step.head<3>().norm(), step.tail<3>().norm(), coarser);
 }
 
 ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
