@@ -630,6 +630,21 @@ double num(const char* s, const char* name)
     throw std::invalid_argument(std::string(name) + ": not a number: '" + s + "'");
   return v;
 }
+
+/// A grid option's RxC (`square`: also N for NxN) into rows and cols; else `usage` is the error.
+void gridOption(const std::string& v, const char* name, bool square, const char* usage, int& rows, int& cols)
+{
+  const std::vector<std::string> g = split(v, 'x');
+  if (square && g.size() == 1)
+  {
+    rows = cols = static_cast<int>(num(g[0].c_str(), name));
+    return;
+  }
+  if (g.size() != 2)
+    throw std::invalid_argument(usage);
+  rows = static_cast<int>(num(g[0].c_str(), name));
+  cols = static_cast<int>(num(g[1].c_str(), name));
+}
 }  // namespace
 
 int main(int argc, char** argv)
@@ -726,29 +741,12 @@ int main(int argc, char** argv)
         o.hellinger = e == "hellinger";
       }
       else if (a == "--grid")
-      {
-        const std::vector<std::string> g = split(next(), 'x');
-        if (g.size() != 2)
-          throw std::invalid_argument("--grid needs RxC, e.g. 6x6");
-        o.grid_rows = static_cast<int>(num(g[0].c_str(), "--grid"));
-        o.grid_cols = static_cast<int>(num(g[1].c_str(), "--grid"));
-      }
+        gridOption(next(), "--grid", false, "--grid needs RxC, e.g. 6x6", o.grid_rows, o.grid_cols);
       else if (a == "--refine-light")
         o.refine_light = num(next(), "--refine-light");
       else if (a == "--refine")
-      {
-        const std::string v = next();
-        const std::vector<std::string> g = split(v, 'x');
-        if (g.size() == 1)
-          o.refine_rows = o.refine_cols = static_cast<int>(num(g[0].c_str(), "--refine"));  // N: NxN
-        else if (g.size() != 2)
-          throw std::invalid_argument("--refine needs RxC or N, e.g. 10x10 (0: off, -1: the feature's)");
-        else
-        {
-          o.refine_rows = static_cast<int>(num(g[0].c_str(), "--refine"));
-          o.refine_cols = static_cast<int>(num(g[1].c_str(), "--refine"));
-        }
-      }
+        gridOption(next(), "--refine", true, "--refine needs RxC or N, e.g. 10x10 (0: off, -1: the feature's)",
+                   o.refine_rows, o.refine_cols);
       else if (a == "--near-switch")
         o.near_switch = num(next(), "--near-switch");
       else if (a == "--near-release")
