@@ -40,6 +40,8 @@ add_library(hbvs_core
   src/core/features/hog.cpp
   src/core/features/photometric.cpp
   src/core/control_law.cpp
+  src/core/convergence.cpp
+  src/core/positioning_loop.cpp
   src/core/se3.cpp
   src/core/path_follower.cpp
   src/core/keyframes.cpp)

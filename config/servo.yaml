@@ -101,45 +101,16 @@ output_frame: ""         # gantry: "" publishes the camera twist; a frame name (
 base_frame: base_link    # pioneer: the robot's base frame (tf2 camera -> base)
 forward_speed: 0.2       # pioneer: constant linear.x while servoing [m/s]
 image_timeout: 1.0       # watchdog: no image for this long -> zero twist, fault [s]
-converged_linear: 0.00005 # settled when the mean |v| over the last converged_frames frames <= this [m/s] ...
-converged_angular: 0.0001 # ... and the mean |w| likewise <= this [rad/s] ...
-converged_decrease: 0.05 # ... and the residual fell by less than this fraction over the window (still falling: on its way)
-converged_frames: 10     # the averaging window [frames], 1..64
-converged_falling: true  # a settled motion whose residual still falls is converged when the rest holds with the per-bin step (false: wait for the floor)
-max_relative_residual: 0.0001 # settled is converged when the residual has fallen to this fraction of its start ...
-noise_factor: 0.0        # ... or is below this x its frame-to-frame noise (histograms; 0: off, the default:
-                         # a residual still shrinking fast passes it too) ...
-goal_linear: 0.001       # ... and the undamped Gauss-Newton step (window mean) says at most this translation [m] ...
-goal_angular: 0.00175    # ... and this rotation [rad] (0.1 deg) are left ...
-goal_near: true          # ... and the same step from the per-bin residual at the desired image says so (histograms:
-                         # the cell distances' step underestimates what is left where the cost is flat); else: stalled
-confirm_grid: true       # ... and a second grid's per-bin step at that frame says so too (the coarser grid after a refinement,
-                         # else one cell finer each way: a false minimum of one grid is seldom another's); else: stalled
-floor_factor: 10.0       # ... and the residual is at most this x what the goal itself gives under the current light
-                         # with the camera's rounding and noise (0: off); else: stalled (a local minimum near the goal)
-floor_noise: 0.29        # the 8-bit rounding part of that probe's noise [gray levels]; the camera's own noise is measured
-start_floor_factor: 100.0 # a run whose first residual was within this x that floor started at the goal: its residual
-                         # cannot fall to max_relative_residual of its start, so the floor decides (0: off)
-start_linear: 0.004      # ... and whose first step to the goal (as goal_linear's) said at most this [m] ...
-start_angular: 0.01745   # ... and this [rad] (1 deg): a far start is never a start at the goal
-at_floor_factor: 2.0     # a settled run whose step says the goal and whose residual fell >= 1000x to within this x the
-                         # goal's own floor, under the desired image's light with a quiet camera, is converged (0: off)
-noise_settle: 0.25       # a camera with noise (>= noise_min, measured on still frames: camera_noise) is
-                         # settled within this x the twist its noise commands at the goal, and the floor judges its
-                         # residual (0: off, the converged_linear / converged_angular velocity alone)
-noise_min: 0.2           # [gray levels] the camera noise from which that applies
-noise_floor_factor: 3.0  # ... and such a residual is the goal's within this x the goal's floor under that noise
-noise_offset_factor: 1.0 # ... and with such a camera converged only where the goal's apparent offset under its noise (the step the goal
-                         # itself gives) is within this x goal_linear / goal_angular; beyond it: stalled (0: off)
-light_offset_factor: 1.0 # under another light than the desired image's, converged only where the goal's apparent offset
-                         # (the goal itself rounded like the current image) is within this x goal_linear / goal_angular:
-                         # the 8-bit rounding moves the cost's minimum; beyond it: stalled (0: off)
-camera_noise: -1.0       # [gray levels] the camera's noise if known; -1: measured on the idle frames before a start
-                         # (the camera must be still then; the smallest of the last 8 frame pairs)
-goal_gain: 1.0           # the law's gain x this while the window's step says the goal (0, 1]; 1: off (a lower gain
-                         # settles hs_synth sooner but is called converged where the step cannot tell the goal:
-                         # docs/results.md "a lower gain at the goal")
-min_valid_fraction: 0.5  # fewer cells with a defined histogram than this fraction of the grid is a fault
+# The verdict (docs/method.md "The verdict"): converged when the twist has settled and, in every one of the
+# last verdict_frames frames, the witness (a direct alignment of the image to the desired one) puts the
+# camera within the tolerance; stalled when it puts it beyond in every one; at_goal (within delta) between.
+tolerance_linear: 0.001   # the goal's tolerance on translation [m] (0, 1]
+tolerance_angular: 0.00175 # ... and on rotation [rad] (0.1 deg) (0, pi]
+verdict_frames: 10        # frames judged together [2, 64]
+settled_linear: 0.00005   # settled: the window's mean twist <= this [m/s] (or within twice its standard error) ...
+settled_angular: 0.0001   # ... and <= this [rad/s]
+min_valid_fraction: 0.5   # fewer cells with a defined histogram than this fraction of the grid is a fault [0, 1]
+hold: true                # after converged / at_goal, a view that leaves the goal is servoed back (false: left_goal, zero twist)
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)
 desired_frames: 8        # a desired image taken from the camera (~set_desired_image with an empty image) is the

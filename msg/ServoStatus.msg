@@ -3,22 +3,22 @@ uint8 IDLE=0       # no desired image, or servoing stopped
 uint8 SERVOING=1
 uint8 CONVERGED=2
 uint8 FAULT=3      # bad input or parameters, or the feature sees too little; zero twist is commanded
-uint8 STALLED=4    # the motion settled away from the goal (a local minimum); zero twist until ~start or a new goal
+uint8 STALLED=4    # settled, and the witness puts the camera beyond the tolerance (a minimum elsewhere); zero twist until ~start or a new goal
+uint8 AT_GOAL=5    # settled at the goal as far as the images can tell, to within delta_linear / delta_angular (> the tolerance); zero twist
+uint8 LEFT_GOAL=6  # a verdict held, then the view left the goal (hold: false); zero twist until ~start
 
 Header header
 uint8 state
 string state_name
 string feature               # a name of the feature registry (hbvs_study --list-methods)
-string message               # what is wrong in FAULT, why STALLED, empty otherwise
+string message               # the verdict's sentence (CONVERGED, AT_GOAL, STALLED, LEFT_GOAL), what is wrong in FAULT, empty while servoing
 float64 cost                 # sum of cell distances (histograms) / mean squared difference (photometric)
 float64[] cell_errors        # per-cell Matusita distances (histograms) / mean squared differences
 int32 valid_cells
-float64 unexplained_residual # fraction of the residual no camera motion explains (hbvs::unexplainedFraction)
-float64 relative_residual    # mean residual over the convergence window / the first frame's
-float64 noise_ratio          # mean residual / its frame-to-frame noise over the convergence window
-float64 goal_linear          # translation the undamped Gauss-Newton step says is left to the goal [m] (hbvs::gaussNewtonStep)
-float64 goal_angular         # ... and rotation [rad]
-float64 floor_ratio          # residual / what the goal itself gives under this light and noise, at the last converged verdict (0 before one)
+float64 offset_linear        # the witness's estimate of the camera's distance to the goal, last frame it was asked [m] (hbvs::GoalWitness)
+float64 offset_angular       # ... and of its rotation from the goal [rad]
+float64 delta_linear         # the largest offset of the verdict's window [m]: within it of the goal (0 before a verdict)
+float64 delta_angular        # ... [rad]
 uint32 iteration             # images processed since servoing started
 float64 computation_time     # image received -> twist published, this image [s]
 float64 latency_median       # ... median over the last 256 twists published while servoing [s]

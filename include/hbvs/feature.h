@@ -3,7 +3,6 @@
 // interaction matrix; no ROS.
 #pragma once
 
-#include "hbvs/control_law.h"
 #include "hbvs/types.h"
 
 #include <opencv2/core.hpp>
@@ -60,7 +59,7 @@ struct FeatureInfo
   /// FeatureParams::refine_light when it is -1 (measured: any light, 1, for hs_synth, hs and hog: the
   /// coarser grid's confirmation turns a finer minimum that the dimmer light's rounding moved off the
   /// goal into a stall, and the finer cells find the goal more often than not: docs/results.md; the
-  /// rest kSameLight, unused: they do not refine)
+  /// rest 0.02, unused: they do not refine)
   double refine_light;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
@@ -332,19 +331,6 @@ FeatureParams stallRegrid(const FeatureParams& params);
 /// apply from the finer grid's first frame, which is near the goal.
 FeatureParams refineGrid(const FeatureParams& params);
 
-/// The second grid that confirms a converged verdict of a loop that has not refined
-/// (ConvergenceParams::confirm_grid): one more row and column of cells, no refinement and no regrid;
-/// its robust weights as refineGrid's (the per-bin step is weighted too: the cells an occluder takes
-/// must not pull there either).
-FeatureParams confirmGrid(const FeatureParams& params);
-
-/// A feature of confirmGrid's parameters with `desired` set, for the loop's grid `active`; none
-/// (nullptr) where the rule does not confirm (confirm_grid or goal_near off) or the feature has no
-/// per-bin terms to ask (hs_synth, photometric). The node and the in-process loop make it at each
-/// start and regrid of a loop that has not refined; allocates.
-std::unique_ptr<Feature> finerConfirmation(const ConvergenceParams& rule, const FeatureParams& active,
-                                           const CameraIntrinsics& camera, const cv::Mat& desired);
-
 /// What a feature computes from one image (against the desired one).
 struct FeatureResult
 {
@@ -458,101 +444,8 @@ private:
 /// image is scaled and rounded. Without rounding, the desired image scaled. Allocation-free once warm.
 void relightImage(const cv::Mat& desired, double gain, bool rounds, cv::Mat& out);
 
-/// Scratch of goalFloorResidual (allocation-free once warm).
-struct GoalFloorScratch
-{
-  cv::Mat probe, frame, rounded;
-  cv::Mat unit_noise;         ///< the probe's noise pattern at 1 gray level (drawn once per image size)
-  FeatureResult result;
-  cv::Mat sampled, previous;  ///< every 4th row of this frame and of the previous one (confirmAtGoal)
-  std::vector<float> values;  ///< temporalNoise's scratch
-  double camera_noise = 0.0;  ///< the camera noise of confirmAtGoal's last verdict, as probeNoise [gray levels before the light's gain]
-  /// The camera's noise [gray levels] measured on frames of a still camera (temporalNoise of two
-  /// frames before the servo moves it: the in-process loop's first pose, the node's idle frames),
-  /// -1 when unknown. Known, the rule uses it (noise_settle, the floor); unknown, the floor measures
-  /// it against the previous frame at a verdict and no run is noise-limited. The frames of a moving
-  /// camera differ by the motion too (a noiseless 640x480 run near the goal read 0.2-0.3).
-  double still_noise = -1.0;
-  /// The goal's apparent offset under this light: the larger translation [m] and rotation [rad] of
-  /// the two probes' Gauss-Newton steps (the rule's step: per-bin where the feature has it). The
-  /// probes are the goal itself, so this is how far from the goal the rounding and the noise move
-  /// the cost's minimum, to first order (the perturbation's step), for one draw: at full light near
-  /// where runs end, under falling light up to 12x more (docs/results.md). The rule judges by it only
-  /// to refuse a verdict: a noise-limited one (ConvergenceParams::noise_offset_factor) and one at the
-  /// goal's floor (at_floor_factor).
-  double offset_linear = 0.0, offset_angular = 0.0;
-  double gain = 1.0;  ///< the light gain (lightGain) of goalFloor's last floor
-};
-
 /// The global illumination gain of `current` against `desired`: the ratio of their mean values.
 double lightGain(const cv::Mat& desired, const cv::Mat& current);
-
-/// The per-frame noise [gray levels] of two frames of a still camera, before an 8-bit camera's
-/// rounding: the second moment of the central 90 % of their difference, as a Gaussian's variance
-/// (robust to the few pixels that a residual motion changes; an 8-bit difference is an integer, so
-/// a median absolute deviation cannot tell 0.3 from 0.7 gray levels), less the two frames' rounding,
-/// over 2. 0 for images that do not match (or an empty one).
-double temporalNoise(const cv::Mat& a, const cv::Mat& b, GoalFloorScratch& scratch);
-
-/// The residual e^T e that `feature` gives at the goal under the light of `current`: the larger of
-/// the residuals of two probes made of the desired image scaled by lightGain (a global
-/// illumination gain): scaled and rounded like the current image (the 8-bit camera's rounding at
-/// this light, a bias the histograms see; nothing at full light), and with Gaussian noise of
-/// `noise` gray levels added before the scaling (the current image's own rounding, and the
-/// camera's noise: ConvergenceParams::floor_noise), then rounded. Computes `feature` on both
-/// (its last result is then a probe's).
-double goalFloorResidual(Feature& feature, const cv::Mat& desired, const cv::Mat& current, double noise,
-                         GoalFloorScratch& scratch);
-
-/// The probe's noise [gray levels, before the light's gain] for a camera noise of `noise` gray levels
-/// under the light gain `gain`: the current image's noise (noise / gain before the gain) and the
-/// desired image's, a frame of the same camera at its own light (noise), in quadrature: the probe
-/// is the desired image itself with this added, and the two frames' noises are independent.
-double probeNoise(double noise, double gain);
-
-/// goalFloorResidual with the rule's noise: floor_noise and the camera's own noise (scratch's
-/// still_noise, or when unknown temporalNoise of its `sampled` rows against its `previous` ones; left
-/// in camera_noise) in quadrature.
-double goalFloor(const ConvergenceParams& rule, Feature& feature, const cv::Mat& desired, const cv::Mat& current,
-                 GoalFloorScratch& scratch);
-
-/// The convergence rule's last clause (ConvergenceParams::floor_factor) for the frame `current`
-/// that `monitor` has just judged, called after every ConvergenceMonitor::update: when its verdict
-/// is Converged, the goal's floor is formed (goalFloor: two feature computations) with floor_noise
-/// and the camera's own noise (temporalNoise against every 4th row of the previous frame, which it
-/// keeps: a quarter of a copy per frame) in quadrature, and
-/// ConvergenceMonitor::confirmFloor keeps or overturns the verdict. Returns the verdict. The node
-/// and the in-process loops call it. Allocation-free once warm.
-/// With `law` (the control law of this frame, its damping included) it also measures, when the
-/// monitor asks (ConvergenceMonitor::wantsNoise, ConvergenceParams::noise_settle), the camera's noise
-/// and the twist the law commands at the goal under it, at ConvergenceParams::goal_gain x its gain
-/// (one feature computation on a probe, at most once a window) and hands both to the monitor.
-ServoOutcome confirmAtGoal(ConvergenceMonitor& monitor, Feature& feature, const cv::Mat& desired,
-                           const cv::Mat& current, GoalFloorScratch& scratch, const ControlParams* law = nullptr);
-
-/// Whether the loop goes on with the finer grid from this frame (FeatureParams::refine_rows,
-/// refine_cols): ConvergenceMonitor::refineAtGoal, and the light gain of `current` against `desired`
-/// within FeatureParams::refine_light of 1. The node and the in-process loop decide with it.
-bool refineNow(const ConvergenceMonitor& monitor, const FeatureParams& active, bool refined, const cv::Mat& desired,
-               const cv::Mat& current);
-
-/// FeatureParams::refine_rows, refine_cols: the loop goes on from this frame with `fine` (a feature of
-/// refineGrid's parameters with the same desired image), which it computes on `image` (into
-/// `scratch`), the image `coarse` was computed on: the rule's, the damping's and the near switch's
-/// references scale by the two grids' ratio on that image (their residuals and costs), so that the
-/// run's fall since its start carries over (ConvergenceMonitor::continueWithGrid). The node and the
-/// in-process loop call it when refineNow says so.
-void continueOnFinerGrid(Feature& fine, const cv::Mat& image, const FeatureResult& coarse, FeatureResult& scratch,
-                         ConvergenceMonitor& monitor, AdaptiveDamping& damping, NearGoalSwitch& near);
-
-/// ConvergenceMonitor::confirmOnGrid (ConvergenceParams::confirm_grid): at a Converged verdict,
-/// `second` (the feature the loop refined from, `coarser`, or finerConfirmation's) is computed on
-/// `image` (into `scratch`) and its per-bin step to the goal must say the goal too; a feature without
-/// per-bin terms (hs_synth) is not asked, since the cells' step misjudges what is left near the goal
-/// both ways (a run 0.013 mm from the goal was stalled that way). Returns the verdict. The node and the
-/// in-process loop call it after confirmAtGoal.
-ServoOutcome confirmOnSecondGrid(ConvergenceMonitor& monitor, Feature& second, bool coarser, const cv::Mat& image,
-                                 FeatureResult& scratch, const DofMask& mask);
 
 /// Photometric baseline with access to the full N x 6 interaction matrix (for tests).
 /// Rows follow the valid pixels in row-major order.

@@ -76,11 +76,9 @@ cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
 }
 
 ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-  : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_), params_(readServoParams(pnh)), monitor_(params_.convergence),
-    damping_(params_.control.damping), near_(params_.control)
+  : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_), params_(readServoParams(pnh))
 {
   colour_input_ = hbvs::needsColour(fparams_.type);
-  damping_.reset(cparams_.mu);
   servo_requested_ = params_.autostart;
   if (!params_.desired_image.empty())
     loadDesiredFile(params_.desired_image);  // throws: a goal that cannot be read must not start silently
@@ -147,16 +145,17 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
   }
   cparams_.lambda = cfg.gain;
   cparams_.mu = cfg.mu;
-  damping_.reset(cfg.mu);
+  if (loop_)
+    loop_->setGain(cfg.gain, cfg.mu);
   if (follower_)
     follower_->setControl(cparams_);
   if (cfg.depth != fparams_.depth)
   {
     fparams_.depth = cfg.depth;
-    stage_params_.depth = cfg.depth;  // a finer grid's too (refined_, regridded_)
-    feature_dirty_ = true;
     try
     {
+      if (loop_)
+        loop_->setDepth(cfg.depth);  // the run goes on, with the grid it has
       if (follower_)
         follower_->setFeatureParams(fparams_);  // keeps its place on the path
     }
@@ -243,32 +242,17 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
   have_info_ = true;
 }
 
-void ServoNode::rebuildFeature()
+void ServoNode::rebuildLoop()
 {
   if (!desired_.empty() && (desired_.cols != intrinsics_.width || desired_.rows != intrinsics_.height))
     throw std::invalid_argument("the desired image is " + std::to_string(desired_.cols) + "x" +
                                 std::to_string(desired_.rows) + " but camera_info now says " +
                                 std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
                                 ": set a desired image taken with this camera (~set_desired_image)");
-  const hbvs::FeatureParams& live = refined_ || regridded_ ? stage_params_ : fparams_;
-  auto f = hbvs::Feature::create(live, intrinsics_);
+  auto loop = std::make_unique<hbvs::PositioningLoop>(fparams_, cparams_, params_.convergence, intrinsics_);
   if (!desired_.empty())
-    f->setDesired(desired_);
-  // ConvergenceParams::confirm_grid: before a refinement, a grid one cell finer confirms a verdict
-  auto finer = coarse_ || desired_.empty() ? nullptr
-                                           : hbvs::finerConfirmation(params_.convergence, live, intrinsics_, desired_);
-  if (coarse_)
-  {
-    // the grid refined from, for the same camera (confirmOnSecondGrid)
-    hbvs::FeatureParams cp = coarse_->params();
-    cp.depth = fparams_.depth;  // dynamic_reconfigure's
-    auto c = hbvs::Feature::create(cp, intrinsics_);
-    if (!desired_.empty())
-      c->setDesired(desired_);
-    coarse_ = std::move(c);
-  }
-  feature_ = std::move(f);  // only once it is complete: a failure leaves it to be rebuilt next time
-  finer_ = std::move(finer);
+    loop->setDesired(desired_);
+  loop_ = std::move(loop);  // only once it is complete: a failure leaves it to be rebuilt next time
   feature_dirty_ = false;
 }
 
@@ -283,7 +267,7 @@ void ServoNode::setDesired(const cv::Mat& image)
   desired_ = image.clone();
   feature_dirty_ = true;
   restart();
-  if (state_ == CONVERGED || state_ == STALLED)
+  if (state_ == CONVERGED || state_ == STALLED || state_ == AT_GOAL || state_ == LEFT_GOAL)
     state_ = SERVOING;
 }
 
@@ -392,17 +376,8 @@ bool ServoNode::onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Resp
 
 void ServoNode::restart()
 {
-  monitor_.reset();
-  damping_.reset(cparams_.mu);
-  near_.reset();
-  if (feature_)
-    feature_->restart();  // the robust weights' engagement starts over (FeatureParams::robust_engage)
-  if (regridded_ || refined_)
-  {
-    regridded_ = refined_ = false;  // a new goal or a restart starts from the configured grid
-    coarse_.reset();
-    feature_dirty_ = true;
-  }
+  if (loop_)
+    loop_->restart();  // the configured grid, the law's state and the verdict start over
   iteration_ = 0;
   state_message_.clear();
 }
@@ -433,7 +408,8 @@ void ServoNode::fault(const std::string& why, const std_msgs::Header& header)
 {
   ROS_ERROR_THROTTLE(2.0, "hbvs_servo: %s", why.c_str());
   state_ = FAULT;
-  monitor_.reset();
+  if (loop_)
+    loop_->restart();  // good input again: the run starts over from wherever the camera is
   publishZero();
   result_.error.resize(0);
   result_.cost = 0.0;
@@ -520,8 +496,8 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
       ROS_INFO("hbvs_servo: desired image taken from the camera (the mean of %d frames; frame %s, stamp %.3f)",
                params_.desired_frames, msg->header.frame_id.c_str(), msg->header.stamp.toSec());
     }
-    if (!path_mode_ && (feature_dirty_ || !feature_))
-      rebuildFeature();  // path mode has its own features, in follower_
+    if (!path_mode_ && (feature_dirty_ || !loop_))
+      rebuildLoop();  // path mode has its own features, in follower_
   }
   catch (const std::exception& e)
   {
@@ -531,7 +507,6 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   if (take_next_frame_)
   {
     // the desired image's mean under way: no servoing on a goal that is being taken
-    noteStillFrame(img);
     state_ = IDLE;
     publishZero();
     return publishStatus(msg->header, "taking the desired image: " + std::to_string(desired_count_) + " of " +
@@ -539,15 +514,13 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   }
   if (desired_.empty() || !servo_requested_)
   {
-    noteStillFrame(img);
     state_ = IDLE;
     publishZero();
     return publishStatus(msg->header, desired_.empty() ? "no desired image: call ~set_desired_image" : "stopped");
   }
-  if (state_ == CONVERGED || state_ == STALLED)
+  if (state_ == STALLED || state_ == LEFT_GOAL || (path_mode_ && state_ == CONVERGED))
   {
-    noteStillFrame(img);
-    publishZero();
+    publishZero();  // final until ~start or a new goal (a converged or at_goal verdict is judged every frame)
     return publishStatus(msg->header, state_message_);
   }
   hbvs::Twist v = hbvs::Twist::Zero();  // camera twist (path mode commands the base directly)
@@ -578,22 +551,6 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     publishErrorImage(msg->header, img);
 }
 
-void ServoNode::noteStillFrame(const cv::Mat& img)
-{
-  if (!still_previous_.empty() && still_previous_.size() == img.size() && still_previous_.type() == img.type())
-    still_noises_[still_count_++ % kStillPairs] = hbvs::temporalNoise(img, still_previous_, floor_);
-  img.copyTo(still_previous_);
-}
-
-double ServoNode::stillNoise() const
-{
-  if (params_.convergence.camera_noise >= 0.0)
-    return params_.convergence.camera_noise;
-  if (still_count_ == 0)
-    return -1.0;  // unknown: no two still frames yet
-  return *std::min_element(still_noises_, still_noises_ + std::min(still_count_, kStillPairs));
-}
-
 void ServoNode::publishErrorImage(const std_msgs::Header& header, const cv::Mat& current)
 {
   cv::Mat a, b, d;
@@ -612,7 +569,7 @@ void ServoNode::publishErrorImage(const std_msgs::Header& header, const cv::Mat&
 
 void ServoNode::publishStatus(const std_msgs::Header& header, const std::string& message)
 {
-  static const char* names[] = {"idle", "servoing", "converged", "fault", "stalled"};
+  static const char* names[] = {"idle", "servoing", "converged", "fault", "stalled", "at_goal", "left_goal"};
   hbvs::ServoStatus s;
   s.header = header;
   s.state = state_;
@@ -622,12 +579,14 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.cost = result_.cost;
   s.cell_errors.assign(result_.error.data(), result_.error.data() + result_.error.size());
   s.valid_cells = result_.valid_cells;
-  s.unexplained_residual = monitor_.unexplained();
-  s.noise_ratio = monitor_.noiseRatio();
-  s.relative_residual = monitor_.relativeResidual();
-  s.goal_linear = monitor_.goalLinear();
-  s.goal_angular = monitor_.goalAngular();
-  s.floor_ratio = monitor_.floorRatio();
+  if (loop_ && !path_mode_)
+  {
+    const hbvs::ConvergenceMonitor& m = loop_->monitor();
+    s.offset_linear = m.offsetLinear();
+    s.offset_angular = m.offsetAngular();
+    s.delta_linear = m.deltaLinear();
+    s.delta_angular = m.deltaAngular();
+  }
   s.iteration = iteration_;
   s.computation_time = last_time_;
   const size_t n = std::min(latency_count_, latencies_.size());
@@ -652,8 +611,8 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
 
 void ServoNode::onWatchdog(const ros::TimerEvent&)
 {
-  if (!servo_requested_ || state_ == CONVERGED)
-    return;
+  if (!servo_requested_)
+    return;  // the camera's watchdog speaks in every state of a started servo, a verdict's too
   const ros::Time now = ros::Time::now();
   if (last_image_.isZero())
     last_image_ = now;  // start counting from the first tick

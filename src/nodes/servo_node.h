@@ -1,14 +1,13 @@
 // hbvs_servo: histogram-based visual servoing node, a thin wrapper of the core.
 //   servo_node.cpp       plumbing: input, camera_info, services, status, fault, watchdog
-//   positioning_mode.cpp one image -> feature, control law, convergence monitor -> camera twist
+//   positioning_mode.cpp one image -> hbvs::PositioningLoop (feature, law, verdict) -> camera twist
 //   path_mode.cpp        key-frame navigation over hbvs::PathFollower
 //   servo_params.cpp     the parameters (config/servo.yaml; no defaults in code)
 #pragma once
 
 #include "servo_params.h"
 
-#include "hbvs/control_law.h"
-#include "hbvs/feature.h"
+#include "hbvs/positioning_loop.h"
 #include "hbvs/keyframes.h"
 #include "hbvs/path_follower.h"
 
@@ -56,7 +55,9 @@ private:
     SERVOING = hbvs::ServoStatus::SERVOING,
     CONVERGED = hbvs::ServoStatus::CONVERGED,
     FAULT = hbvs::ServoStatus::FAULT,
-    STALLED = hbvs::ServoStatus::STALLED
+    STALLED = hbvs::ServoStatus::STALLED,
+    AT_GOAL = hbvs::ServoStatus::AT_GOAL,
+    LEFT_GOAL = hbvs::ServoStatus::LEFT_GOAL
   };
   void onImage(const sensor_msgs::ImageConstPtr& msg);
   void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg);
@@ -71,8 +72,8 @@ private:
   /// Installs a desired image (already converted); throws std::invalid_argument.
   void setDesired(const cv::Mat& image);
   void loadDesiredFile(const std::string& path);
-  /// (Re)builds the feature for the current intrinsics and parameters; re-applies the desired image.
-  void rebuildFeature();
+  /// (Re)builds the positioning loop for the current intrinsics and parameters; re-applies the desired image.
+  void rebuildLoop();
   /// T_target_source from tf2 (latest); false (and `why`, naming both frames) when it is missing.
   bool lookupPose(const std::string& target, const std::string& source, hbvs::Pose& T_target_source,
                   std::string& why);
@@ -93,9 +94,9 @@ private:
   bool keyframesReady(const std_msgs::Header& header);
   /// The image's stamp [s]; the time of arrival (warned once) when the driver leaves it at 0.
   double stampOf(const std_msgs::Header& header);
-  /// Positioning mode, one image: the camera twist `v` and the robot command `cmd`, the monitor
-  /// updated. Returns false when nothing is to be published (a fault was reported, or the servo
-  /// converged or stalled: the zero twist and status are published here).
+  /// Positioning mode, one image: the camera twist `v` and the robot command `cmd` from the loop.
+  /// Returns false when nothing is to be published (a fault was reported, or a verdict holds: the
+  /// zero twist and status are published here).
   bool positioningStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v, geometry_msgs::Twist& cmd);
   /// Restarts the convergence history (new goal, start).
   void restart();
@@ -119,39 +120,19 @@ private:
   ServoParams params_;
   hbvs::FeatureParams& fparams_ = params_.feature;  // live-tuned: depth
   hbvs::ControlParams& cparams_ = params_.control;  // live-tuned: gain, mu
-  hbvs::ConvergenceMonitor monitor_;
-  hbvs::AdaptiveDamping damping_;
-  hbvs::NearGoalSwitch near_;
-  std::unique_ptr<hbvs::Feature> feature_;
-  hbvs::FeatureResult result_;
-  hbvs::GoalFloorScratch floor_;  // the convergence rule's floor_factor clause (confirmAtGoal)
-  // The camera's noise on frames of the still camera (idle, or stopped at a verdict): the smallest of
-  // the last kStillPairs frame-pair measurements (a frame of a camera still settling reads more)
-  static constexpr int kStillPairs = 8;
-  cv::Mat still_previous_;
-  double still_noises_[kStillPairs] = {0};
-  int still_count_ = 0;
-  void noteStillFrame(const cv::Mat& img);
-  double stillNoise() const;
+  std::unique_ptr<hbvs::PositioningLoop> loop_;  // positioning mode: feature, law and verdict
+  hbvs::FeatureResult result_;  // the last frame's, for ~status
   hbvs::CameraIntrinsics intrinsics_;
   bool have_info_ = false;
   std::string info_error_ = "no camera_info received yet";
   bool feature_dirty_ = true;
-  // positioning: the loop went on with a finer grid near the goal (refineGrid, FeatureParams::refine_rows)
-  // and after a stall (stallRegrid), once each; stage_params_ are the feature's parameters since then
-  bool refined_ = false, regridded_ = false;
-  hbvs::FeatureParams stage_params_;
-  hbvs::FeatureResult fine_first_;  // the finer grid's first frame (continueOnFinerGrid)
-  std::unique_ptr<hbvs::Feature> coarse_;  // the feature the loop refined from (confirmOnSecondGrid)
-  std::unique_ptr<hbvs::Feature> finer_;   // before a refinement, a grid one cell finer (finerConfirmation)
-
   cv::Mat desired_;  // as the feature takes it
   bool take_next_frame_ = false;
   int desired_count_ = 0;           // frames of the desired image's mean so far (desired_frames)
   cv::Mat desired_sum_, desired_mean_;
 
   State state_ = IDLE;
-  std::string state_message_;  // why STALLED (shown on ~status until the next start or goal)
+  std::string state_message_;  // the verdict's sentence (shown on ~status until the next start or goal)
   bool servo_requested_ = false;
   uint32_t iteration_ = 0;
   ros::Time last_image_;   // arrival of the last image

@@ -84,31 +84,13 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   c.validate();
 
   hbvs::ConvergenceParams& m = p.convergence;
-  m.window = required<int>(pnh, "converged_frames");
-  m.settled_linear = required<double>(pnh, "converged_linear");
-  m.settled_angular = required<double>(pnh, "converged_angular");
-  m.settled_decrease = required<double>(pnh, "converged_decrease");
-  m.converge_falling = required<bool>(pnh, "converged_falling");
-  m.max_relative_residual = required<double>(pnh, "max_relative_residual");
-  m.noise_factor = required<double>(pnh, "noise_factor");
-  m.goal_linear = required<double>(pnh, "goal_linear");
-  m.goal_angular = required<double>(pnh, "goal_angular");
-  m.goal_near = required<bool>(pnh, "goal_near");
-  m.confirm_grid = required<bool>(pnh, "confirm_grid");
-  m.floor_factor = required<double>(pnh, "floor_factor");
-  m.floor_noise = required<double>(pnh, "floor_noise");
-  m.start_floor_factor = required<double>(pnh, "start_floor_factor");
-  m.start_linear = required<double>(pnh, "start_linear");
-  m.start_angular = required<double>(pnh, "start_angular");
-  m.noise_settle = required<double>(pnh, "noise_settle");
-  m.noise_min = required<double>(pnh, "noise_min");
-  m.noise_floor_factor = required<double>(pnh, "noise_floor_factor");
-  m.noise_offset_factor = required<double>(pnh, "noise_offset_factor");
-  m.light_offset_factor = required<double>(pnh, "light_offset_factor");
-  m.at_floor_factor = required<double>(pnh, "at_floor_factor");
-  m.camera_noise = required<double>(pnh, "camera_noise");
-  m.goal_gain = required<double>(pnh, "goal_gain");
+  m.tolerance_linear = required<double>(pnh, "tolerance_linear");
+  m.tolerance_angular = required<double>(pnh, "tolerance_angular");
+  m.window = required<int>(pnh, "verdict_frames");
+  m.settled_linear = required<double>(pnh, "settled_linear");
+  m.settled_angular = required<double>(pnh, "settled_angular");
   m.min_valid_fraction = required<double>(pnh, "min_valid_fraction");
+  m.hold = required<bool>(pnh, "hold");
   m.validate();
 
   p.output_frame = required<std::string>(pnh, "output_frame");

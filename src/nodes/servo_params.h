@@ -3,6 +3,7 @@
 #pragma once
 
 #include "hbvs/control_law.h"
+#include "hbvs/convergence.h"
 #include "hbvs/feature.h"
 #include "hbvs/path_follower.h"
 

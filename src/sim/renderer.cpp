@@ -204,6 +204,77 @@ void Renderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, c
   }
 }
 
+void WarpRenderer::renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam)
+{
+  const int W = cam.width, H = cam.height;
+  rad_.create(H, W, CV_32FC3);
+  rad_.setTo(cv::Scalar(scene.background[0], scene.background[1], scene.background[2]));
+  zbuf_.create(H, W, CV_32FC1);
+  zbuf_.setTo(0.f);
+  const Eigen::Matrix3d K = cam.K();
+  const Pose T_cam_world = T_world_cam.inverse();
+  for (const Plane& pl : scene.planes)
+  {
+    if (pl.texture.type() != CV_32FC3 || pl.texture.cols < 2 || pl.texture.rows < 2)
+      throw std::invalid_argument("render: plane textures must be CV_32FC3, at least 2x2 texels");
+    const cv::Mat* tex = &pl.texture;
+    if (pl.repeat_x > 1 || pl.repeat_y > 1)
+    {
+      cv::repeat(pl.texture, pl.repeat_y, pl.repeat_x, tiled_);
+      tex = &tiled_;
+    }
+    const Pose T = T_cam_world * pl.T_world_plane;
+    const Eigen::Matrix3d R = T.linear();
+    const Eigen::Vector3d t = T.translation();
+    // texel centre (s, q) -> the plane's point (x, y) = ((s + 0.5) w / TW - w / 2, ...) -> camera
+    const double ku = pl.width / tex->cols, kv = pl.height / tex->rows;
+    Eigen::Matrix3d A;
+    A.col(0) = R.col(0) * ku;
+    A.col(1) = R.col(1) * kv;
+    A.col(2) = t + R.col(0) * (0.5 * ku - 0.5 * pl.width) + R.col(1) * (0.5 * kv - 0.5 * pl.height);
+    const Eigen::Matrix3d KA = K * A;
+    if (std::fabs(KA.determinant()) < 1e-12 || std::fabs(R.col(2).dot(t)) < 1e-12)
+      continue;  // seen edge-on
+    const Eigen::Matrix3d G = KA.inverse();  // image pixel -> texel (homogeneous); its 3rd row: 1 / depth
+    cv::Mat M(3, 3, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        M.at<double>(r, c) = G(r, c);
+    cv::warpPerspective(*tex, warped_, M, cv::Size(W, H), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                        cv::BORDER_REPLICATE);
+    const double smax = tex->cols - 0.5, qmax = tex->rows - 0.5;
+    for (int v = 0; v < H; ++v)
+    {
+      float* zb = zbuf_.ptr<float>(v);
+      cv::Vec3f* out = rad_.ptr<cv::Vec3f>(v);
+      const cv::Vec3f* in = warped_.ptr<cv::Vec3f>(v);
+      for (int u = 0; u < W; ++u)
+      {
+        const double w = G(2, 0) * u + G(2, 1) * v + G(2, 2);
+        if (!(w > 0.0))
+          continue;  // behind the camera
+        const double s = (G(0, 0) * u + G(0, 1) * v + G(0, 2)) / w, q = (G(1, 0) * u + G(1, 1) * v + G(1, 2)) / w;
+        if (!(s >= -0.5 && s <= smax && q >= -0.5 && q <= qmax))
+          continue;
+        const float z = static_cast<float>(1.0 / w);
+        if (zb[u] != 0.f && zb[u] <= z)
+          continue;  // a nearer plane was drawn here
+        zb[u] = z;
+        out[u] = in[u];
+      }
+    }
+  }
+}
+
+std::unique_ptr<Renderer> makeRenderer(const std::string& name)
+{
+  if (name == "raster")
+    return std::make_unique<Renderer>();
+  if (name == "warp")
+    return std::make_unique<WarpRenderer>();
+  throw std::invalid_argument("renderer '" + name + "': valid are raster (hbvs's own) and warp (OpenCV's warpPerspective)");
+}
+
 void Renderer::convert(int type, cv::Mat& out) const
 {
   switch (type)

@@ -1,7 +1,6 @@
 #include "hbvs/sim/simulation.h"
 #include "hbvs/image_ops.h"
 
-#include <Eigen/Eigenvalues>
 #include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
 
@@ -12,159 +11,80 @@
 
 namespace hbvs
 {
-PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam, Feature& feature,
+PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam, const FeatureParams& feature,
                                  const ControlParams& control, const Pose& desired, const Pose& start,
                                  const PositioningParams& params)
 {
-  const int type = params.image_type >= 0 ? params.image_type
-                                          : (needsColour(feature.params().type) ? CV_8UC3 : CV_8UC1);
-  ConvergenceMonitor monitor(params.convergence);
-  AdaptiveDamping damping(control.damping);
-  damping.reset(control.mu);
-  NearGoalSwitch near(control);
-  ControlParams law = control.forFeature(feature.params().type);
-  Renderer renderer;
+  const int type = params.image_type >= 0 ? params.image_type : (needsColour(feature.type) ? CV_8UC3 : CV_8UC1);
+  if (params.desired_frames < 1)
+    throw std::invalid_argument("desired_frames must be >= 1");
+  PositioningLoop loop(feature, control, params.convergence, cam);
+  std::unique_ptr<Renderer> renderer = makeRenderer(params.renderer);
   cv::Mat img, desired_img;
   {
     // the desired image is a frame of the same camera: its noise, not the current light or occluder
     ImageEffects camera;
     camera.noise_sigma = params.effects.noise_sigma;
     std::mt19937 desired_rng(params.seed ^ 0x27d4eb2fu);
-    if (params.desired_frames < 1)
-      throw std::invalid_argument("desired_frames must be >= 1");
     cv::Mat sum, frame;
     for (int k = 0; k < params.desired_frames; ++k)
     {
-      renderer.render(scene, cam, desired, type, frame, camera, 0.0, desired_rng);
+      renderer->render(scene, cam, desired, type, frame, camera, 0.0, desired_rng);
       meanOfFrames(frame, k, sum, desired_img, params.desired_frames);  // one frame: that frame
     }
   }
-  feature.setDesired(desired_img);
-  // FeatureParams::stall_regrid: after a stall, once, the same loop with a finer grid
-  std::unique_ptr<Feature> regridded;
-  // FeatureParams::refine_rows, refine_cols: near the goal, once, the loop goes on with a finer grid
-  std::unique_ptr<Feature> refined;
-  FeatureResult fine_first;
-  Feature* active = &feature;
-  Feature* coarse = nullptr;  // the feature the loop refined from (confirmOnSecondGrid)
-  // ConvergenceParams::confirm_grid: before a refinement, a grid one cell finer confirms a verdict
-  std::unique_ptr<Feature> finer = finerConfirmation(params.convergence, feature.params(), cam, desired_img);
+  loop.setDesired(desired_img);
   GantryCamera camera(start);
   std::mt19937 rng(params.seed);
-  FeatureResult fr;
   PositioningResult res;
-  GoalFloorScratch floor;
   res.initial_error = poseError(desired, start);
-  if (params.convergence.camera_noise >= 0.0)
-    floor.still_noise = params.convergence.camera_noise;
-  else if (params.still_noise)
-  {
-    // two frames of the still camera before it moves: the camera's noise (ConvergenceParams::noise_settle)
-    std::mt19937 still_rng(params.seed ^ 0x5bd1e995u);
-    cv::Mat a, b;
-    renderer.render(scene, cam, start, type, a, params.effects, 0.0, still_rng);
-    renderer.render(scene, cam, start, type, b, params.effects, 0.0, still_rng);
-    floor.still_noise = temporalNoise(a, b, floor);
-  }
   for (int k = 0; k < params.max_iterations; ++k)
   {
-    renderer.render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
-    active->compute(img, fr);
-    bool ok = false;
-    law.mu = damping.update(fr.residual);
-    const bool n = near.update(fr);
-    // ConvergenceParams::goal_gain: the gain's factor while the window's step says the goal
-    const Twist v = monitor.gainFactor() * computeVelocity(n ? fr.H_near : fr.H, n ? fr.g_near : fr.g, law, &ok);
-    if (!v.allFinite() || (!ok && fr.g.squaredNorm() > 0.0))
+    renderer->render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
+    const LoopStep& s = loop.step(img);
+    const PoseError e = poseError(desired, camera.pose());
+    if (params.record)
+    {
+      res.mus.push_back(s.mu);
+      res.costs.push_back(loop.result().cost);
+      res.residuals.push_back(loop.result().residual);
+      res.valid_cells.push_back(loop.result().valid_cells);
+      res.velocities.push_back(s.v);
+      res.errors.push_back(e);
+      res.witness_linears.push_back(s.witness ? loop.monitor().offsetLinear() : -1.0);
+      res.witness_angulars.push_back(s.witness ? loop.monitor().offsetAngular() : -1.0);
+      res.outcomes.push_back(s.outcome);
+    }
+    res.iterations = k + 1;
+    res.outcome = s.outcome;
+    res.refines += s.refined;
+    res.regrids += s.regridded;
+    if (!s.solved && s.outcome == ServoOutcome::Running)
     {
       res.diverged = true;
       break;
     }
-    if (params.record)
-    {
-      res.mus.push_back(law.mu);
-      res.costs.push_back(fr.cost);
-      res.valid_cells.push_back(fr.valid_cells);
-      res.velocities.push_back(v);
-      res.errors.push_back(poseError(desired, camera.pose()));
-    }
-    monitor.update(fr, v, control.dof_mask);
-    res.outcome = confirmAtGoal(monitor, *active, desired_img, img, floor, &law);
-    if (coarse != nullptr || finer)
-      res.outcome = confirmOnSecondGrid(monitor, coarse != nullptr ? *coarse : *finer, coarse != nullptr, img, fine_first,
-                                        control.dof_mask);
-    res.unexplained = monitor.unexplained();
-    res.relative_residual = monitor.relativeResidual();
-    res.noise_ratio = monitor.noiseRatio();
-    res.goal_linear = monitor.goalLinear();
-    res.goal_angular = monitor.goalAngular();
-    if (params.record)
-    {
-      res.residuals.push_back(fr.residual);
-      res.goal_linears.push_back(res.goal_linear);
-      res.goal_angulars.push_back(res.goal_angular);
-      // Eigenvalues of H with rotations counted at the depth (S^-1 H S^-1): its conditioning.
-      Matrix6 Hs = fr.H;
-      const double z = feature.params().depth;
-      Hs.bottomRows<3>() /= z;
-      Hs.rightCols<3>() /= z;
-      const Eigen::SelfAdjointEigenSolver<Matrix6> es(Hs, Eigen::EigenvaluesOnly);
-      res.h_eigen.push_back(es.eigenvalues());
-    }
-    res.iterations = k + 1;
-    if (res.outcome == ServoOutcome::Fault)
+    if (s.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here
-    camera.step(v, params.dt);
-    if (refineNow(monitor, active->params(), refined != nullptr, desired_img, img))
-    {
-      // FeatureParams::refine_rows, refine_cols: near the goal, once, the same loop with a finer grid
-      refined = Feature::create(refineGrid(active->params()), cam);
-      refined->setDesired(desired_img);
-      continueOnFinerGrid(*refined, img, fr, fine_first, monitor, damping, near);
-      coarse = active;
-      active = refined.get();
-      finer.reset();
-      res.outcome = ServoOutcome::Running;
-      ++res.refines;
-      continue;
-    }
-    if (monitor.regridAfterStall(active->params().effectiveStallRegrid(), regridded != nullptr))
-    {
-      regridded = Feature::create(stallRegrid(active->params()), cam);
-      regridded->setDesired(desired_img);
-      active = regridded.get();
-      if (coarse == nullptr)
-        finer = finerConfirmation(params.convergence, active->params(), cam, desired_img);
-      monitor.restartAfterRegrid();
-      damping.reset(control.mu);
-      res.outcome = ServoOutcome::Running;
-      ++res.regrids;
-      continue;
-    }
-    if (params.stop_when_settled && res.outcome != ServoOutcome::Running)
+    if (params.stop_when_settled && s.outcome != ServoOutcome::Running)
       break;
+    camera.step(s.v, params.dt);
     // The plane must stay in view: more than half of the image seeing the background means lost.
-    if (cv::countNonZero(renderer.depth() > 0.f) < cam.width * cam.height / 2)
+    if (cv::countNonZero(renderer->depth() > 0.f) < cam.width * cam.height / 2)
     {
       res.diverged = true;
       break;
     }
   }
   res.final_error = poseError(desired, camera.pose());
-  res.reason = monitor.reason();
-  res.camera_noise = floor.still_noise;
-  if (!img.empty() && res.outcome != ServoOutcome::Fault && !res.diverged)
-  {
-    // reported for every run (the rule forms it only for a Converged verdict); the camera's noise
-    // from the last two frames, as the rule measures it
-    cv::swap(floor.sampled, floor.previous);
-    const double f = goalFloor(monitor.params(), *active, desired_img, img, floor);
-    res.floor_ratio = f > 0.0 ? monitor.meanResidual() / f : 0.0;
-    res.floor_offset_linear = floor.offset_linear;
-    res.floor_offset_angular = floor.offset_angular;
-  }
+  res.reason = loop.monitor().reason();
+  res.witness_linear = loop.monitor().offsetLinear();
+  res.witness_angular = loop.monitor().offsetAngular();
+  res.delta_linear = loop.monitor().deltaLinear();
+  res.delta_angular = loop.monitor().deltaAngular();
   return res;
 }
+
 namespace
 {
 BasePose2 basePose(const UnicycleRobot& r)

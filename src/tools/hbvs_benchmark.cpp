@@ -4,6 +4,7 @@
 //   hbvs_benchmark [--benchmark_filter=...]
 #include "hbvs/check.h"
 #include "hbvs/control_law.h"
+#include "hbvs/convergence.h"
 #include "hbvs/feature.h"
 #include "hbvs/path_follower.h"
 #include "hbvs/sim/kinematics.h"
@@ -133,32 +134,24 @@ void relight(benchmark::State& state)
                  hbvs::showNumber(f->light()));
 }
 
-// The convergence rule's floor clause (ConvergenceParams::floor_factor) for hs at 640x480 with the
-// node's blur and the automatic level: confirmAtGoal on a frame whose verdict is not Converged (what
-// every frame pays: every 4th row kept for the camera's noise), and goalFloorResidual, formed once
-// at a Converged verdict.
-void goalFloor(benchmark::State& state)
+// The verdict's witness (GoalWitness::estimate: the image's alignment to the desired one, coarse to
+// fine, at <= 160 px wide), asked on the frames where the twist has nearly settled and every frame a
+// verdict holds; 640x480 bgr8, a camera 0.1 mm from the goal.
+void witness(benchmark::State& state)
 {
-  const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(640, 480, 60.0);
-  const hbvs::FeatureParams fp = nodeFeature640("hs");
-  auto f = hbvs::Feature::create(fp, cam);
+  const int w = static_cast<int>(state.range(0)), h = w * 3 / 4;
+  const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(w, h, 60.0);
   hbvs::Renderer r;
   cv::Mat desired, current;
   r.render(scene(), cam, hbvs::poseFromXyzRpy(0, 0, -0.8, 0, 0, 0), CV_8UC3, desired);
   r.render(scene(), cam, hbvs::poseFromXyzRpy(0.0001, 0, -0.8, 0, 0, 0), CV_8UC3, current);
-  f->setDesired(desired);
-  hbvs::ConvergenceMonitor monitor;
-  hbvs::GoalFloorScratch scratch;
-  const bool probe = state.range(0) != 0;
+  hbvs::GoalWitness g(cam, 0.8);
+  g.setDesired(desired);
+  hbvs::Vector6 offset;
+  const hbvs::DofMask all{{true, true, true, true, true, true}};
   for (auto _ : state)
-  {
-    if (probe)
-      benchmark::DoNotOptimize(hbvs::goalFloorResidual(*f, desired, current, 0.29, scratch));
-    else
-      benchmark::DoNotOptimize(hbvs::confirmAtGoal(monitor, *f, desired, current, scratch));
-  }
-  state.SetLabel(probe ? "hs 640x480 bgr8: goalFloorResidual (once, at a Converged verdict)"
-                       : "hs 640x480 bgr8: confirmAtGoal, every frame");
+    benchmark::DoNotOptimize(g.estimate(current, all, offset));
+  state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + " bgr8: GoalWitness::estimate");
 }
 
 void render(benchmark::State& state)
@@ -232,7 +225,7 @@ void keyframeYaw(benchmark::State& state)
 BENCHMARK(pathStep)->Unit(benchmark::kMillisecond);
 BENCHMARK(keyframeYaw)->Unit(benchmark::kMillisecond);
 BENCHMARK(render)->Args({640, CV_8UC1})->Args({640, CV_8UC3})->Unit(benchmark::kMillisecond);
-BENCHMARK(goalFloor)->ArgName("probe")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(witness)->ArgName("width")->Arg(200)->Arg(640)->Unit(benchmark::kMillisecond);
 BENCHMARK(relight)->ArgNames({"on", "dim"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv)

@@ -83,18 +83,6 @@ struct Options
   double near_step_switch = 0.01;                           // ControlParams::near_step_switch, as config/servo.yaml
   double trust_angular_deg = -1.0;                          // ControlParams::trust_angular, as config/servo.yaml (-1: the feature's)
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
-  double start_floor_factor = ConvergenceParams().start_floor_factor;
-  double start_linear = ConvergenceParams().start_linear;  // ConvergenceParams::start_linear [m]
-  double start_angular_deg = ConvergenceParams().start_angular * 180.0 / M_PI;  // ConvergenceParams::start_angular [deg]
-  double noise_settle = ConvergenceParams().noise_settle;   // ConvergenceParams::noise_settle
-  double noise_min = ConvergenceParams().noise_min;         // ConvergenceParams::noise_min
-  double camera_noise = ConvergenceParams().camera_noise;   // ConvergenceParams::camera_noise
-  double noise_floor_factor = ConvergenceParams().noise_floor_factor;
-  double noise_offset_factor = ConvergenceParams().noise_offset_factor;
-  double light_offset_factor = ConvergenceParams().light_offset_factor;
-  double at_floor_factor = ConvergenceParams().at_floor_factor;
-  bool confirm_grid = ConvergenceParams().confirm_grid;  // ConvergenceParams::confirm_grid
-  double goal_gain = ConvergenceParams().goal_gain;    // ConvergenceParams::goal_gain
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
@@ -103,9 +91,11 @@ struct Options
   int max_iterations = 400;
   double settled_linear = ConvergenceParams().settled_linear;    // [m/s]
   double settled_angular = ConvergenceParams().settled_angular;  // [rad/s]
-  bool converge_falling = ConvergenceParams().converge_falling;
-  double floor_factor = ConvergenceParams().floor_factor;
-  double floor_noise = ConvergenceParams().floor_noise;  // [gray levels]
+  double tolerance_linear = ConvergenceParams().tolerance_linear;  // the verdict's [m]
+  double tolerance_angular_deg = ConvergenceParams().tolerance_angular * 180.0 / M_PI;  // [deg]
+  int verdict_frames = ConvergenceParams().window;
+  std::string renderer = "raster";                          // PositioningParams::renderer
+  std::vector<double> intrinsics;                           // fx, fy, cx, cy [px] instead of --hfov's
   double gain = 10.0, mu = 1e-3, blur = 1.5;
   unsigned seed = 1;
   int threads = 0;
@@ -212,39 +202,16 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --success-t M        success threshold on the final translation error [m] (0.001)
   --success-r DEG      ... and rotation error [deg] (0.5)
   --max-iterations N   (400; a run also stops when its mean velocity settles)
-  --settled-linear V --settled-angular W  the rule's settled velocity (ConvergenceParams::settled_linear,
-                       settled_angular; config/servo.yaml converged_linear, converged_angular) [m/s], [rad/s]
-  --converged-falling N  1: a settled run whose residual still falls is converged when the rest of the rule
-                       holds; 0: it waits for the residual's floor (ConvergenceParams::converge_falling) (1)
-  --floor-factor F --floor-noise N  converged needs the residual <= F x the goal's own floor under the
-                       current light with N gray levels of noise (ConvergenceParams::floor_factor,
-                       floor_noise; config/servo.yaml; F 0: off) (10, 0.29)
-  --start-floor-factor F  a start within F x the goal's floor is at the goal: there the floor, not the
-                       residual's fall, decides (ConvergenceParams::start_floor_factor; 0: off) (100)
-  --start-linear M --start-angular DEG  ... when its first step to the goal also said at most M [m] and DEG
-                       (ConvergenceParams::start_linear, start_angular) (0.004, 1)
-  --at-floor-factor F  a settled run at the goal's step whose residual fell >= 1000x is converged within F x the
-                       goal's floor, under the desired image's light and a quiet camera
-                       (ConvergenceParams::at_floor_factor; 0: off) (2)
-  --confirm-grid B     1: a converged verdict also needs a second grid's per-bin step to say the goal (the
-                       coarser grid after a refinement, else one cell finer each way; ConvergenceParams::confirm_grid,
-                       config/servo.yaml); 0: off (1)
-  --noise-settle F --noise-min N  with a camera noise of at least N gray levels (measured on the still
-                       frames of the start), settled also means a window mean twist within F x the twist
-                       that noise commands at the goal, and the goal's floor under it judges the residual
-                       (ConvergenceParams::noise_settle, noise_min; F 0: off) (0.25, 0.2)
-  --noise-floor-factor F  ... within F x that floor (ConvergenceParams::noise_floor_factor) (3)
-  --noise-offset-factor F  ... and converged only where the goal's apparent offset under that noise is within
-                       F x the tolerance (ConvergenceParams::noise_offset_factor; 0: off) (1)
-  --light-offset-factor F  under another light, converged only where the goal's apparent offset (the goal
-                       rounded like the current image) is within F x the tolerance
-                       (ConvergenceParams::light_offset_factor; 0: off) (1)
-  --goal-gain F        the law's gain x F while the window's step says the goal
-                       (ConvergenceParams::goal_gain; 1: off) (1)
+  --settled-linear V --settled-angular W  the verdict's settled twist (ConvergenceParams::settled_linear,
+                       settled_angular; config/servo.yaml) [m/s], [rad/s] (5e-05, 0.0001)
+  --tolerance M,DEG    the verdict's tolerance (ConvergenceParams::tolerance_linear, tolerance_angular;
+                       config/servo.yaml) [m], [deg] (0.001,0.1)
+  --verdict-frames N   frames the verdict judges together (ConvergenceParams::window) (10)
+  --renderer raster|warp  the image path: hbvs's own renderer, or OpenCV's warpPerspective of each plane's
+                       homography (an independent renderer, for measuring what was not tuned on) (raster)
+  --camera FX,FY,CX,CY intrinsics [px] instead of --hfov's (e.g. fx != fy, an off-centre principal point)
   --desired-frames N   the desired image is the mean of N frames of the still camera at the goal (its
                        noise / sqrt(N); PositioningParams::desired_frames, the node's desired_frames) (8)
-  --camera-noise N     the camera's noise as known [gray levels] (ConvergenceParams::camera_noise; -1: measured
-                       on two frames of the still camera at the start, the run's own draws unchanged) (-1)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
   --seed S             (1)
   --threads N          (0: all cores)
@@ -282,35 +249,31 @@ struct Result
   double final_t = 0, final_r = 0;  // [mm], [deg]
   double seconds = 0;
   double visible = 0;  // fraction of the initial image that sees the plane
-  std::string outcome = "running";  // the ConvergenceMonitor's verdict at the end
-  double unexplained = 0;  // its unexplainedFraction at the end
-  double relative = 1;     // its relativeResidual at the end
-  double noise_ratio = 0;  // its noiseRatio at the end
-  double gn_mm = 0, gn_deg = 0;  // its goalLinear [mm], goalAngular [deg] at the end
-  double floor_ratio = 0;  // PositioningResult::floor_ratio
-  double offset_mm = 0, offset_deg = 0;  // PositioningResult::floor_offset_* [mm], [deg]
-  double camera_noise = 0;  // PositioningResult::camera_noise [gray levels]
+  std::string outcome = "running";  // the verdict at the end (or "diverged")
+  double witness_mm = 0, witness_deg = 0;  // PositioningResult::witness_linear [mm], witness_angular [deg]
+  double delta_mm = 0, delta_deg = 0;      // PositioningResult::delta_* [mm], [deg]
+  int refines = 0, regrids = 0;
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,unexplained,relative_residual,noise_ratio,gauss_newton_mm,gauss_newton_deg,floor_ratio,goal_offset_mm,goal_offset_deg,camera_noise";
+    "final_translation_mm,final_rotation_deg,time_s,outcome,witness_mm,witness_deg,delta_mm,delta_deg,refines,regrids";
+constexpr size_t kColumns = 23;
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.5g,%.4g",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%d,%d",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds, r.outcome.c_str(), r.unexplained, r.relative, r.noise_ratio, r.gn_mm, r.gn_deg, r.floor_ratio,
-                r.offset_mm, r.offset_deg, r.camera_noise);
+                r.seconds, r.outcome.c_str(), r.witness_mm, r.witness_deg, r.delta_mm, r.delta_deg, r.refines, r.regrids);
   return buf;
 }
 
 bool fromCsv(const std::string& line, Result& r)
 {
   const std::vector<std::string> f = split(line, ',');
-  if (f.size() != 26 || f[0] == "method")
+  if (f.size() != kColumns || f[0] == "method")
     return false;
   r.method = f[0];
   r.step = std::stoi(f[1]);
@@ -325,15 +288,12 @@ bool fromCsv(const std::string& line, Result& r)
   r.final_r = std::stod(f[14]);
   r.seconds = std::stod(f[15]);
   r.outcome = f[16];
-  r.unexplained = std::stod(f[17]);
-  r.relative = std::stod(f[18]);
-  r.noise_ratio = std::stod(f[19]);
-  r.gn_mm = std::stod(f[20]);
-  r.gn_deg = std::stod(f[21]);
-  r.floor_ratio = std::stod(f[22]);
-  r.offset_mm = std::stod(f[23]);
-  r.offset_deg = std::stod(f[24]);
-  r.camera_noise = std::stod(f[25]);
+  r.witness_mm = std::stod(f[17]);
+  r.witness_deg = std::stod(f[18]);
+  r.delta_mm = std::stod(f[19]);
+  r.delta_deg = std::stod(f[20]);
+  r.refines = std::stoi(f[21]);
+  r.regrids = std::stoi(f[22]);
   return true;
 }
 
@@ -369,23 +329,26 @@ void summary(const std::vector<Result>& results, std::ostream& os)
     }
     os << "\n";
   }
-  // Per method over all steps: speed and precision of the converged runs, and the monitor's
-  // verdicts and honesty: `called` runs it called converged, a false success one of them more than
-  // 1 mm / 0.1 deg from the goal.
-  os << "method       converged  median_iterations  median_final_mm  median_final_deg  stalled  called  "
-        "false_successes\n";
+  // Per method over all steps: speed and precision of the converged runs, and the verdict's honesty
+  // against the ground truth at the end (within 1 mm / 0.1 deg: "at the goal").
+  os << "method       converged  median_iterations  median_final_mm  median_final_deg  at_goal  called  "
+        "recall  false_successes\n";
   for (const auto& m : table)
   {
     std::vector<double> it, ft, fr;
-    int ok = 0, n = 0, stalled = 0, called = 0, false_ok = 0;
+    int ok = 0, n = 0, at = 0, called = 0, hit = 0, false_ok = 0;
     for (const Result& r : results)
     {
       if (r.method != m.first)
         continue;
       ++n;
-      stalled += r.outcome == "stalled";
-      called += r.outcome == "converged";
-      false_ok += r.outcome == "converged" && (r.final_t > 1.0 || r.final_r > 0.1);
+      const bool within = r.outcome != "diverged" && r.final_t <= 1.0 && r.final_r <= 0.1;
+      const bool says = r.outcome == "converged" || (r.outcome == "at_goal" && r.delta_mm <= 1.0 && r.delta_deg <= 0.1);
+      at += within;
+      called += says;
+      hit += within && says;
+      false_ok += (says && !within) ||
+                  (r.outcome == "at_goal" && (r.final_t > std::max(1.0, r.delta_mm) || r.final_r > std::max(0.1, r.delta_deg)));
       if (!r.converged)
         continue;
       ++ok;
@@ -399,11 +362,33 @@ void summary(const std::vector<Result>& results, std::ostream& os)
       std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
       return v[v.size() / 2];
     };
-    char line[200];
-    std::snprintf(line, sizeof(line), "%-12s %5.1f %%  %17.0f  %15.4f  %16.4f  %7d  %6d  %15d\n", m.first.c_str(),
-                  100.0 * ok / std::max(n, 1), median(it), median(ft), median(fr), stalled, called, false_ok);
+    char line[240];
+    std::snprintf(line, sizeof(line), "%-12s %5.1f %%  %17.0f  %15.4f  %16.4f  %7d  %6d  %5.1f%%  %15d\n", m.first.c_str(),
+                  100.0 * ok / std::max(n, 1), median(it), median(ft), median(fr), at, called,
+                  at > 0 ? 100.0 * hit / at : 100.0, false_ok);
     os << line;
   }
+  // The confusion matrix: the verdict at the end against the ground truth.
+  os << "verdict vs ground truth (at the goal: within 1 mm / 0.1 deg at the end)\n"
+        "method       verdict     at_goal  elsewhere\n";
+  const char* verdicts[] = {"converged", "at_goal", "stalled", "left_goal", "running", "fault", "diverged"};
+  for (const auto& m : table)
+    for (const char* v : verdicts)
+    {
+      int in = 0, out = 0;
+      for (const Result& r : results)
+        if (r.method == m.first && r.outcome == v)
+        {
+          const bool within = r.outcome != std::string("diverged") && r.final_t <= 1.0 && r.final_r <= 0.1;
+          in += within;
+          out += !within;
+        }
+      if (in + out == 0)
+        continue;
+      char line[120];
+      std::snprintf(line, sizeof(line), "%-12s %-10s %8d %10d\n", m.first.c_str(), v, in, out);
+      os << line;
+    }
 }
 
 /// The initial offset of a run: N(0, sigma_k) on each DoF, sigma_k = k / (steps - 1) * sigma_max.
@@ -472,27 +457,15 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
     usePaperLaw(fp, cp);
 }
 
-/// The convergence rule of the options (ConvergenceParams; the rest its defaults, the node's).
+/// The verdict of the options (ConvergenceParams; the rest its defaults, the node's).
 ConvergenceParams ruleParams(const Options& o)
 {
   ConvergenceParams rule;
   rule.settled_linear = o.settled_linear;
   rule.settled_angular = o.settled_angular;
-  rule.converge_falling = o.converge_falling;
-  rule.floor_factor = o.floor_factor;
-  rule.floor_noise = o.floor_noise;
-  rule.start_floor_factor = o.start_floor_factor;
-  rule.start_linear = o.start_linear;
-  rule.start_angular = o.start_angular_deg * M_PI / 180.0;
-  rule.noise_settle = o.noise_settle;
-  rule.noise_min = o.noise_min;
-  rule.camera_noise = o.camera_noise;
-  rule.noise_floor_factor = o.noise_floor_factor;
-  rule.noise_offset_factor = o.noise_offset_factor;
-  rule.light_offset_factor = o.light_offset_factor;
-  rule.at_floor_factor = o.at_floor_factor;
-  rule.confirm_grid = o.confirm_grid;
-  rule.goal_gain = o.goal_gain;
+  rule.tolerance_linear = o.tolerance_linear;
+  rule.tolerance_angular = o.tolerance_angular_deg * M_PI / 180.0;
+  rule.window = o.verdict_frames;
   return rule;
 }
 
@@ -525,8 +498,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   FeatureParams fp;
   ControlParams cp;
   lawParams(o, r.method, fp, cp);
-  auto feature = Feature::create(fp, cam);
   PositioningParams pp;
+  pp.renderer = o.renderer;
   pp.max_iterations = o.max_iterations;
   pp.stop_when_settled = true;
   pp.convergence = ruleParams(o);
@@ -551,21 +524,19 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   }
   const bool trace = !o.trace.empty() && j.method == 0 && j.step == o.steps - 1 && j.run == 0;
   pp.record = trace;
-  const PositioningResult res = runPositioning(scene, cam, *feature, cp, desired, start, pp);
+  const PositioningResult res = runPositioning(scene, cam, fp, cp, desired, start, pp);
   if (trace)
   {
     std::ofstream t(o.trace);
-    t << "iteration,cost,residual,mu,v_linear,v_angular,translation_mm,rotation_deg,gauss_newton_mm,gauss_newton_deg,"
-         "h_eig0,h_eig1,h_eig2,h_eig3,h_eig4,h_eig5,valid_cells\n";
+    t << "iteration,cost,residual,mu,v_linear,v_angular,translation_mm,rotation_deg,witness_mm,witness_deg,outcome,"
+         "valid_cells\n";
     for (size_t k = 0; k < res.costs.size(); ++k)
     {
       char line[512];
-      const Vector6& ev = res.h_eigen[k];
-      std::snprintf(line, sizeof(line), "%zu,%.9g,%.9g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.4g,%.4g,%.4g,%d\n",
-                    k, res.costs[k], res.residuals[k], res.mus[k], res.velocities[k].head<3>().norm(),
-                    res.velocities[k].tail<3>().norm(), 1e3 * res.errors[k].translation, res.errors[k].rotation / d,
-                    1e3 * res.goal_linears[k], res.goal_angulars[k] / d, ev[0], ev[1], ev[2], ev[3], ev[4], ev[5],
-                    res.valid_cells[k]);
+      std::snprintf(line, sizeof(line), "%zu,%.9g,%.9g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,%d\n", k, res.costs[k],
+                    res.residuals[k], res.mus[k], res.velocities[k].head<3>().norm(), res.velocities[k].tail<3>().norm(),
+                    1e3 * res.errors[k].translation, res.errors[k].rotation / d, 1e3 * res.witness_linears[k],
+                    res.witness_angulars[k] / d, toString(res.outcomes[k]), res.valid_cells[k]);
       t << line;
     }
   }
@@ -574,15 +545,12 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.final_r = res.final_error.rotation / d;
   r.converged = !res.diverged && res.final_error.translation <= o.success_t && r.final_r <= o.success_r;
   r.outcome = res.diverged ? "diverged" : toString(res.outcome);
-  r.unexplained = res.unexplained;
-  r.relative = res.relative_residual;
-  r.noise_ratio = res.noise_ratio;
-  r.floor_ratio = res.floor_ratio;
-  r.offset_mm = 1e3 * res.floor_offset_linear;
-  r.offset_deg = res.floor_offset_angular / d;
-  r.camera_noise = res.camera_noise;
-  r.gn_mm = 1e3 * res.goal_linear;
-  r.gn_deg = res.goal_angular / d;
+  r.witness_mm = 1e3 * res.witness_linear;
+  r.witness_deg = res.witness_angular / d;
+  r.delta_mm = 1e3 * res.delta_linear;
+  r.delta_deg = res.delta_angular / d;
+  r.refines = res.refines;
+  r.regrids = res.regrids;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -804,36 +772,25 @@ int main(int argc, char** argv)
         o.settled_linear = num(next(), "--settled-linear");
       else if (a == "--settled-angular")
         o.settled_angular = num(next(), "--settled-angular");
-      else if (a == "--converged-falling")
-        o.converge_falling = num(next(), "--converged-falling") != 0.0;
-      else if (a == "--floor-factor")
-        o.floor_factor = num(next(), "--floor-factor");
-      else if (a == "--floor-noise")
-        o.floor_noise = num(next(), "--floor-noise");
-      else if (a == "--start-floor-factor")
-        o.start_floor_factor = num(next(), "--start-floor-factor");
-      else if (a == "--start-linear")
-        o.start_linear = num(next(), "--start-linear");
-      else if (a == "--start-angular")
-        o.start_angular_deg = num(next(), "--start-angular");
-      else if (a == "--noise-settle")
-        o.noise_settle = num(next(), "--noise-settle");
-      else if (a == "--noise-min")
-        o.noise_min = num(next(), "--noise-min");
-      else if (a == "--camera-noise")
-        o.camera_noise = num(next(), "--camera-noise");
-      else if (a == "--at-floor-factor")
-        o.at_floor_factor = num(next(), "--at-floor-factor");
-      else if (a == "--confirm-grid")
-        o.confirm_grid = num(next(), "--confirm-grid") != 0.0;
-      else if (a == "--noise-offset-factor")
-        o.noise_offset_factor = num(next(), "--noise-offset-factor");
-      else if (a == "--light-offset-factor")
-        o.light_offset_factor = num(next(), "--light-offset-factor");
-      else if (a == "--noise-floor-factor")
-        o.noise_floor_factor = num(next(), "--noise-floor-factor");
-      else if (a == "--goal-gain")
-        o.goal_gain = num(next(), "--goal-gain");
+      else if (a == "--tolerance")
+      {
+        const std::vector<std::string> t = split(next(), ',');
+        if (t.size() != 2)
+          throw std::invalid_argument("--tolerance needs M,DEG, e.g. 0.001,0.1");
+        o.tolerance_linear = num(t[0].c_str(), "--tolerance");
+        o.tolerance_angular_deg = num(t[1].c_str(), "--tolerance");
+      }
+      else if (a == "--verdict-frames")
+        o.verdict_frames = static_cast<int>(num(next(), "--verdict-frames"));
+      else if (a == "--renderer")
+        o.renderer = next();
+      else if (a == "--camera")
+      {
+        for (const auto& x : split(next(), ','))
+          o.intrinsics.push_back(num(x.c_str(), "--camera"));
+        if (o.intrinsics.size() != 4)
+          throw std::invalid_argument("--camera needs 4 numbers fx,fy,cx,cy [px]");
+      }
       else if (a == "--desired-frames")
         o.desired_frames = static_cast<int>(num(next(), "--desired-frames"));
       else if (a == "--near-linear")
@@ -937,9 +894,19 @@ int main(int argc, char** argv)
     {
       scene.background = cv::Vec3f(0, 0, 0);
       scene.planes.push_back(makePlane(o.texture, o.plane_width, 0.0, Pose::Identity(),
-                                       o.width / (2.0 * o.depth * std::tan(0.5 * o.hfov * M_PI / 180.0)), 1.0));
+                                       (o.intrinsics.empty() ? o.width / (2.0 * std::tan(0.5 * o.hfov * M_PI / 180.0))
+                                                             : o.intrinsics[0]) / o.depth, 1.0));
     }
-    const CameraIntrinsics cam = CameraIntrinsics::fromFov(o.width, o.height, o.hfov);
+    CameraIntrinsics cam = CameraIntrinsics::fromFov(o.width, o.height, o.hfov);
+    if (!o.intrinsics.empty())
+    {
+      cam.fx = o.intrinsics[0];
+      cam.fy = o.intrinsics[1];
+      cam.cx = o.intrinsics[2];
+      cam.cy = o.intrinsics[3];
+      cam.validate();
+    }
+    makeRenderer(o.renderer);  // an unknown renderer stops here, not in a worker thread
 
     std::vector<Job> jobs;
     int index = 0;

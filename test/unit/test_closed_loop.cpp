@@ -31,7 +31,7 @@ TEST_P(ClosedLoop, ConvergesFromModerateOffset)
   cp.lambda = 10.0;
   PositioningParams pp;
   pp.max_iterations = 600;
-  const PositioningResult r = runPositioning(s, cam, *f, cp, desired, start, pp);
+  const PositioningResult r = runPositioning(s, cam, f->params(), cp, desired, start, pp);
   std::printf("[ %-11s ] start %.1f mm %.2f deg -> final %.4f mm %.4f deg after %d iterations\n", t.c_str(),
               1e3 * r.initial_error.translation, r.initial_error.rotation / kDeg, 1e3 * r.final_error.translation,
               r.final_error.rotation / kDeg, r.iterations);
@@ -95,7 +95,7 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
     PositioningParams pp;
     pp.max_iterations = 300;
     pp.stop_when_settled = true;
-    r[overlap] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    r[overlap] = runPositioning(s, cam, f->params(), cp, desired, start, pp);
     std::printf("[ %-11s ] paper's start %.1f mm %.2f deg, overlap %.2f -> %s, %.4f mm %.5f deg after %d iterations\n",
                 t.c_str(), 1e3 * r[overlap].initial_error.translation, r[overlap].initial_error.rotation / kDeg,
                 fp.effectiveOverlap(), toString(r[overlap].outcome), 1e3 * r[overlap].final_error.translation,
@@ -241,7 +241,7 @@ TEST_P(DesiredBins, SettlesAtTheGoalFromASmallStart)
     PositioningParams pp;
     pp.max_iterations = 400;
     pp.stop_when_settled = true;
-    r[law] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    r[law] = runPositioning(s, cam, f->params(), cp, desired, start, pp);
     std::printf("[ %-11s ] %s: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
                 law == 0 ? "cell distances" : law == 1 ? "desired_bins" : "near_switch 1e-3", toString(r[law].outcome), r[law].iterations,
                 1e3 * r[law].final_error.translation, r[law].final_error.rotation / kDeg);
@@ -450,7 +450,7 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
     fp.blur_scale = regrid < 2 || regrid == 3 ? 1.0 : -1.0;
     fp.stall_regrid = regrid == 1;
     auto f = Feature::create(fp, v.cam);
-    r[regrid] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, studyRun());
+    r[regrid] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, start, studyRun());
     printRegridRun("hog", regrid, r[regrid]);
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
@@ -459,28 +459,6 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
   expectConvergedAtTheGoal(r[2], 0);
   expectConvergedAtTheGoal(r[3], 0);
   EXPECT_EQ(r[3].refines, 1);
-}
-
-// ConvergenceMonitor::restartAfterRegrid, the default study's conditions on coffee.png under 40 % light
-// (its falling light's step 6, run 0): hog's 6x6 cost stops falling where the 8-bit rounding of the
-// dim image puts its minimum, ~0.3 mm / 0.18 deg from the goal, and the rule says stalled; the loop
-// goes on with 7x7 cells from there, whose residual starts within the goal's floor. Taken as a start at
-// the goal, that was called converged after 96 iterations 0.33 mm / 0.18 deg away. The regrid's verdict
-// must be what it is: a stall away from the goal.
-TEST(StallRegrid, IsNoStartAtTheGoalUnderDimLight)
-{
-  const StudyView v;
-  const Scene coffee = studyScene(v.depth, "coffee.png");
-  const Pose start =
-      v.desired * poseFromXyzRpy(-0.002304, 0.001345, 0.039243, -10.3882 * kDeg, 5.8029 * kDeg, -9.4412 * kDeg);
-  PositioningParams pp = studyRun();
-  pp.effects.illumination = 0.4;
-  auto f = Feature::create(studyFeature("hog"), v.cam);
-  const PositioningResult r = runPositioning(coffee, v.cam, *f, studyLaw(), v.desired, start, pp);
-  printRegridRun("hog", 0, r);
-  EXPECT_EQ(r.regrids, 1);
-  ASSERT_GT(r.final_error.rotation, 0.1 * kDeg) << "the rounding's minimum is beyond the goal's tolerance";
-  EXPECT_EQ(r.outcome, ServoOutcome::Stalled) << r.reason;
 }
 
 // ControlParams::trust_angular (-1 by default: the feature's, 30 deg for hs), the default study's
@@ -500,7 +478,7 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
     auto f = Feature::create(paperHs(studyFeature("hs")), v.cam);
     ControlParams cp = studyLaw();
     cp.trust_angular = trust ? -1.0 : 0.0;
-    r[trust] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, studyRun());
+    r[trust] = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, studyRun());
     std::printf("[ hs         ] trust region %d: %s after %d iterations, %.4f mm %.4f deg\n", trust,
                 toString(r[trust].outcome), r[trust].iterations, 1e3 * r[trust].final_error.translation,
                 r[trust].final_error.rotation / kDeg);
@@ -514,7 +492,7 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   auto f = Feature::create(studyFeature("hs"), v.cam);
   ControlParams cp = studyLaw();
   cp.trust_angular = 0.0;
-  const PositioningResult d = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, studyRun());
+  const PositioningResult d = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, studyRun());
   std::printf("[ hs         ] default histogram, trust region 0: %s after %d iterations, %.4f mm %.4f deg\n",
               toString(d.outcome), d.iterations, 1e3 * d.final_error.translation, d.final_error.rotation / kDeg);
   EXPECT_EQ(d.outcome, ServoOutcome::Converged) << d.reason;
@@ -534,7 +512,7 @@ PositioningResult hsUnderLight(const StudyView& v, const Pose& start, double lig
   PositioningParams pp = studyRun();
   pp.convergence = rule;
   pp.effects.illumination = light;
-  const PositioningResult r = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
+  const PositioningResult r = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, pp);
   std::printf("[ hs         ] %.0f %% light, %s: %s after %d iterations, %.4f mm %.4f deg\n", 100.0 * light, label,
               toString(r.outcome), r.iterations, 1e3 * r.final_error.translation, r.final_error.rotation / kDeg);
   return r;
@@ -595,42 +573,14 @@ TEST(NearGoalSwitch, WhereTheCostStoppedFalling)
   EXPECT_GT(r[1].final_error.rotation, 0.1 * kDeg) << "the rounding's minimum: not the goal, and not called so";
 }
 
-// ConvergenceParams::light_offset_factor, the default study's conditions on retina.jpg at 70 % light
-// (step 3 of its falling light, run 3): the dimmer image's 8-bit rounding moves hs's cost minimum
-// 0.15 deg from the goal, and the run settles there with its residual fallen 1e4x and its step saying
-// the goal. Without the clause it was called converged there; with it (the default) it is stalled,
-// the reason naming the rounding, where the goal itself, rounded like the image, says more than 0.1 deg.
-TEST(LightOffset, TheRoundingUnderAnotherLightHidesTheGoal)
-{
-  StudyView v;
-  v.scene = studyScene(v.depth, "retina.jpg");
-  const Pose start =
-      v.desired * poseFromXyzRpy(0.003720, 0.001639, 0.014611, 1.7236 * kDeg, -0.0123 * kDeg, -2.4235 * kDeg);
-  PositioningResult r[2];
-  for (int on = 0; on < 2; ++on)
-  {
-    ConvergenceParams rule;
-    rule.light_offset_factor = on ? 1.0 : 0.0;
-    r[on] = hsUnderLight(v, start, 0.7, studyLaw(), on ? "light_offset_factor 1" : "light_offset_factor 0", rule);
-  }
-  EXPECT_EQ(r[0].outcome, ServoOutcome::Converged) << "the false success the clause exists for";
-  EXPECT_GT(r[0].final_error.rotation, 0.1 * kDeg);
-  EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << r[1].reason;
-  EXPECT_NE(r[1].reason.find("rounding under this light"), std::string::npos) << r[1].reason;
-  EXPECT_GT(r[1].floor_offset_angular, 0.1 * kDeg);
-  EXPECT_GT(r[1].final_error.rotation, 0.1 * kDeg);
-  EXPECT_LT(r[1].final_error.rotation, 0.5 * kDeg) << "at the rounding's minimum, near the goal";
-}
-
 class NearStart : public ::testing::TestWithParam<std::string>
 {
 };
 
 // A start 0.1 mm / 0.01 deg from the goal (the default study's conditions): its cost cannot fall by
 // near_switch, so without near_linear / near_angular the cells' terms, flat at the goal, jitter (hs
-// 0.3 mm / 0.15 deg away after 400 iterations), and its residual cannot fall to
-// max_relative_residual of its start, so without start_floor_factor no verdict can be converged.
-// With both the loop must converge at the goal and say so.
+// 0.3 mm / 0.15 deg away after 400 iterations), and that must not be called converged. With them the
+// loop must converge at the goal and say so.
 TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
 {
   const std::string t = GetParam();
@@ -645,11 +595,10 @@ TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
     if (!on)
     {
       cp.near_linear = cp.near_angular = 0.0;
-      pp.convergence.start_floor_factor = 0.0;
     }
-    r[on] = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
+    r[on] = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, pp);
     std::printf("[ %-11s ] near start, %s: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
-                on ? "default" : "without near_linear/start_floor_factor", toString(r[on].outcome), r[on].iterations,
+                on ? "default" : "without near_linear", toString(r[on].outcome), r[on].iterations,
                 1e3 * r[on].final_error.translation, r[on].final_error.rotation / kDeg);
   }
   EXPECT_NE(r[0].outcome, ServoOutcome::Converged);
@@ -661,97 +610,6 @@ TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
 
 INSTANTIATE_TEST_SUITE_P(PerBinFeatures, NearStart, ::testing::Values("hs", "hog"),
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
-
-// A camera with 0.5 gray levels of noise, the desired image one of its frames (the default study's
-// view and law, a start of 3 mm / 2 deg). The law's response to the noise keeps the twist at the goal
-// above the settled velocity: intensity is called converged only when a quiet stretch of noise lets
-// the window's mean twist under it (182 iterations); noise-limited (the default) the rule measures
-// the camera's noise on the two still frames of the start and calls it converged once the mean twist
-// is within a quarter of what that noise commands at the goal. hs: without the near switch's
-// hysteresis (near_release 1) the law flips back to the cells' terms, whose minimum the desired
-// frame's own noise moves 0.35 deg away, and it must not be called converged there; with it (the
-// default) the per-bin law stays in force, settles within 0.1 deg and is called converged.
-TEST(NoisyCamera, IsCalledConvergedAtTheGoalAndOnlyThere)
-{
-  const StudyView v;
-  const Pose start = v.desired * poseFromXyzRpy(0.003, -0.002, 0.002, 1 * kDeg, -1 * kDeg, 2 * kDeg);
-  for (const std::string t : {"intensity", "hs"})
-  {
-    PositioningResult r[2];
-    for (int on = 0; on < 2; ++on)
-    {
-      auto f = Feature::create(studyFeature(t), v.cam);
-      PositioningParams pp = studyRun();
-      pp.effects.noise_sigma = 0.5;
-      pp.desired_frames = 1;  // one noisy frame: hs's minimum 0.35 deg away
-      if (!on)
-        pp.convergence.noise_settle = 0.0;
-      r[on] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
-      std::printf("[ %-11s ] noise 0.5, %s: %s after %d iterations, %.4f mm %.4f deg (camera noise %.3f)\n",
-                  t.c_str(), on ? "default" : "noise_settle 0", toString(r[on].outcome), r[on].iterations,
-                  1e3 * r[on].final_error.translation, r[on].final_error.rotation / kDeg, r[on].camera_noise);
-      const bool at_goal = r[on].final_error.translation <= 1e-3 && r[on].final_error.rotation <= 0.1 * kDeg;
-      EXPECT_TRUE(r[on].outcome != ServoOutcome::Converged || at_goal) << t << ": a false success";
-    }
-    // the renderer's gray image is the weighted sum of three noisy channels: 0.67 x their noise
-    const double noise = needsColour(t) ? 0.5 : 0.5 * std::sqrt(0.299 * 0.299 + 0.587 * 0.587 + 0.114 * 0.114);
-    EXPECT_NEAR(r[1].camera_noise, noise, 0.1) << t << ": measured on the start's still frames";
-    if (t == "intensity")
-    {
-      ASSERT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
-      EXPECT_LE(r[1].iterations, 60);
-      EXPECT_GT(r[0].iterations, 2 * r[1].iterations) << "the settled velocity alone waits for a quiet stretch";
-      EXPECT_LE(r[1].final_error.translation, 0.2e-3);
-      EXPECT_LE(r[1].final_error.rotation, 0.05 * kDeg);
-    }
-    else
-    {
-      ASSERT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
-      EXPECT_LE(r[1].final_error.translation, 0.2e-3);
-      EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
-      auto f = Feature::create(paperHs(studyFeature(t)), v.cam);  // (the default hs settles at the goal here)
-      PositioningParams pp = studyRun();
-      pp.effects.noise_sigma = 0.5;
-      pp.desired_frames = 1;
-      ControlParams cp = studyLaw();
-      cp.near_release = 1.0;
-      cp.near_step_switch = 0.0;  // which hands the per-bin terms back once the cost stops falling
-      const PositioningResult flip = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
-      std::printf("[ %-11s ] noise 0.5, near_release 1: %s after %d iterations, %.4f mm %.4f deg\n", t.c_str(),
-                  toString(flip.outcome), flip.iterations, 1e3 * flip.final_error.translation,
-                  flip.final_error.rotation / kDeg);
-      EXPECT_GT(flip.final_error.rotation, 0.1 * kDeg) << "the cells' minimum is away from the goal here";
-      EXPECT_NE(flip.outcome, ServoOutcome::Converged);
-    }
-  }
-}
-
-// ConvergenceParams::goal_gain (off by default): the loop lowers the law's gain while the window's
-// step says the goal. hs_synth at the default study's view from 2 mm / 2 deg without its robust
-// weights jitters about the goal at the whole gain and settles sooner at a quarter of it (82 -> 52
-// iterations), both at the goal.
-TEST(GoalGain, TheLoopLowersTheGainAtTheGoal)
-{
-  const StudyView v;
-  const Pose start = v.desired * poseFromXyzRpy(0.002, -0.001, 0.002, 1 * kDeg, -1 * kDeg, 2 * kDeg);
-  PositioningResult r[2];
-  for (int low = 0; low < 2; ++low)
-  {
-    FeatureParams fp = studyFeature("hs_synth");
-    fp.robust = "none";  // the jitter at the goal that the default weights settle (47 iterations)
-    auto f = Feature::create(fp, v.cam);
-    PositioningParams pp = studyRun();
-    pp.convergence.goal_gain = low ? 0.25 : 1.0;
-    r[low] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
-    std::printf("[ hs_synth    ] goal_gain %.2f: %s after %d iterations, %.4f mm %.4f deg\n", pp.convergence.goal_gain,
-                toString(r[low].outcome), r[low].iterations, 1e3 * r[low].final_error.translation,
-                r[low].final_error.rotation / kDeg);
-    EXPECT_EQ(r[low].outcome, ServoOutcome::Converged) << r[low].reason;
-    EXPECT_LE(r[low].final_error.translation, 0.1e-3);
-    EXPECT_LE(r[low].final_error.rotation, 0.05 * kDeg);
-  }
-  EXPECT_LT(r[1].iterations, r[0].iterations - 10);
-}
 
 TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
 {
@@ -779,7 +637,7 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
     PositioningParams pp;
     pp.max_iterations = 600;
     pp.stop_when_settled = true;
-    r[regrid] = runPositioning(s, cam, *f, cp, desired, start, pp);
+    r[regrid] = runPositioning(s, cam, f->params(), cp, desired, start, pp);
     printRegridRun("hs_synth", regrid, r[regrid]);
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
@@ -787,15 +645,6 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
   expectConvergedAtTheGoal(r[1], 1);
   expectConvergedAtTheGoal(r[2], 0);
 }
-
-// ConvergenceParams::floor_factor: local minima near the goal that the rest of the rule took for it
-// (hbvs_study's protocol at 0.8 m: 640x480, a 1.4 m plane, the study's law, starts of 2-5 cm /
-// 2-5 deg; docs/results.md "the goal's own floor"). Without the clause hog on chelsea is called
-// converged 3.4 mm / 0.23 deg from the goal and hs_synth on coffee 2.6 mm / 0.17 deg away, their
-// residual 150-370x what the goal itself gives; with it hog's verdict is a stall, which its regrid
-// carries to the goal, and hs_synth ends stalled (its 7x7 grid stops there too): never converged
-// away from the goal. Those are the unweighted costs' minima (robust none); with its default robust
-// weights hs_synth converges at the goal from that start (0.014 mm in 46 iterations).
 namespace
 {
 /// hbvs_study's precision protocol at 0.8 m (docs/results.md "the goal's own floor"): a 640x480,
@@ -822,103 +671,6 @@ FeatureParams farFeature(const std::string& type)
   return fp;
 }
 }  // namespace
-
-TEST(GoalFloor, LocalMinimaNearTheGoalAreNotCalledConverged)
-{
-  struct Case
-  {
-    const char* feature;
-    const char* texture;
-    double start[6];  // x y z [m], rx ry rz [deg]
-    bool reaches_goal;  // with the clause: the stall's regrid goes on to the goal
-  };
-  const Case cases[] = {{"hog", "chelsea.png", {-0.034, 0.013, -0.016, -0.0918, -0.0426, -3.3327}, true},
-                        {"hs_synth", "coffee.png", {0.025, -0.012, -0.010, -3.2581, 4.1507, -6.2352}, false}};
-  for (const Case& c : cases)
-  {
-    const FarView v(c.texture);
-    PositioningResult r[3];
-    for (int clause = 0; clause < 3; ++clause)
-    {
-      FeatureParams fp = noRefine(farFeature(c.feature));
-      // the minima this clause exists for are the unweighted costs'; run 2 has the default weights
-      fp.robust = clause < 2 ? "none" : "auto";
-      auto f = Feature::create(fp, v.cam);
-      PositioningParams pp = studyRun();
-      pp.convergence.floor_factor = clause ? ConvergenceParams().floor_factor : 0.0;
-      r[clause] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, v.start(c.start), pp);
-      std::printf("[ %-11s ] %s, floor_factor %g: %s after %d iterations (%d regrids), %.4f mm %.4f deg, residual %.0f x "
-                  "the goal's floor\n",
-                  c.feature, c.texture, pp.convergence.floor_factor, toString(r[clause].outcome), r[clause].iterations,
-                  r[clause].regrids, 1e3 * r[clause].final_error.translation, r[clause].final_error.rotation / kDeg,
-                  r[clause].floor_ratio);
-    }
-    // without the clause: the false success it exists for
-    EXPECT_EQ(r[0].outcome, ServoOutcome::Converged) << c.feature;
-    EXPECT_GT(r[0].final_error.translation, 2e-3) << c.feature;
-    EXPECT_GT(r[0].floor_ratio, 10.0 * ConvergenceParams().floor_factor) << c.feature;
-    // with it: converged only at the goal
-    EXPECT_EQ(r[1].regrids, 1) << c.feature;
-    EXPECT_EQ(r[1].outcome == ServoOutcome::Converged, c.reaches_goal) << c.feature;
-    if (r[1].outcome == ServoOutcome::Converged)
-    {
-      EXPECT_LE(r[1].final_error.translation, 0.2e-3) << c.feature;
-      EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg) << c.feature;
-    }
-    else
-    {
-      EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << c.feature;
-      EXPECT_GT(r[1].final_error.translation, 1e-3) << c.feature;
-    }
-    // with the feature's robust weights (Tukey's near the goal for hs_synth, none for hog) hs_synth
-    // does not stop at that minimum: converged at the goal without a regrid
-    if (std::string(c.feature) == "hs_synth")
-    {
-      EXPECT_EQ(r[2].regrids, 0);
-      EXPECT_EQ(r[2].outcome, ServoOutcome::Converged) << r[2].reason;
-      EXPECT_LE(r[2].final_error.translation, 0.2e-3);
-      EXPECT_LE(r[2].final_error.rotation, 0.02 * kDeg);
-    }
-  }
-}
-
-// The start-at-the-goal clause (start_floor_factor) asks the goal itself too: where the floor's
-// probes, at the goal, give a step beyond the tolerance, the feature cannot tell a start near the
-// goal from a point that far away. hs on astronaut.png at 0.8 m (its orange suit and grey background
-// give few hue edges): at the goal the probes' step says 5.6 mm / 0.37 deg, and from a start 2 mm
-// away, whose residual is within 100x the floor, the servo settles 4.7 mm / 0.34 deg from the goal
-// at a residual within the floor. Without the question it was called converged there; it must be
-// stalled, saying why. hog, whose probes' step there says 0.26 mm, converges at the goal from the same
-// start and says so.
-TEST(GoalFloor, AStartNearTheGoalIsNotConvergedWhereTheFeatureCannotTell)
-{
-  const FarView v("astronaut.png");
-  const double start[6] = {0.002, 0, 0, 0, 0, 0};
-  for (const std::string t : {"hs", "hog"})
-  {
-    // paperHs: the default hs, with its colourless share's bin, resolves this scene (0.05 mm)
-    auto f = Feature::create(t == "hs" ? paperHs(farFeature(t)) : farFeature(t), v.cam);
-    const PositioningResult r = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, v.start(start), studyRun());
-    std::printf("[ %-11s ] astronaut at 0.8 m from 2 mm: %s after %d iterations, %.4f mm %.4f deg, the goal's "
-                "own step %.3f mm %.4f deg\n",
-                t.c_str(), toString(r.outcome), r.iterations, 1e3 * r.final_error.translation,
-                r.final_error.rotation / kDeg, 1e3 * r.floor_offset_linear, r.floor_offset_angular / kDeg);
-    const ConvergenceParams rule;
-    if (t == "hs")
-    {
-      EXPECT_GT(r.floor_offset_linear, 2.0 * rule.goal_linear) << "the feature cannot tell the goal here";
-      EXPECT_EQ(r.outcome, ServoOutcome::Stalled) << r.reason;
-      EXPECT_NE(r.reason.find("cannot tell the goal"), std::string::npos) << r.reason;
-      EXPECT_GT(r.final_error.translation, 1e-3) << "the case is the one the clause exists for";
-    }
-    else
-    {
-      EXPECT_LE(r.floor_offset_linear, rule.goal_linear);
-      expectConvergedAtTheGoal(r, 0);
-    }
-  }
-}
-
 // FeatureParams::robust under occlusion: the default study's view with a static patch of another
 // texture over a tenth of every current image (not in the desired one; `hbvs_study --occlusion 0.1`),
 // from a start of 5 mm / 5 deg. Without weights the patch's cells hold the camera away from the goal;
@@ -946,7 +698,7 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
       fp.robust_engage = 1.0;  // an occluder pulls from the first frame
       fp.hs_dark = 0.0;  // hs_dark's threshold follows the image's mean value, which the occluder moves
       auto f = Feature::create(fp, v.cam);
-      r[robust] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+      r[robust] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, start, pp);
       std::printf("[ %-11s ] robust %s: %s after %d iterations, %.4f mm %.4f deg\n", t, fp.robust.c_str(),
                   toString(r[robust].outcome), r[robust].iterations, 1e3 * r[robust].final_error.translation,
                   r[robust].final_error.rotation / kDeg);
@@ -978,7 +730,7 @@ TEST(Relight, HogComesCloserToTheGoalUnderADimLight)
     FeatureParams fp = noRefine(studyFeature("hog"));
     fp.relight = on ? -1.0 : 0.0;
     auto f = Feature::create(fp, v.cam);
-    r[on] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
+    r[on] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, start, pp);
     std::printf("[ hog        ] 10 %% light, relight %s: %s after %d iterations, %.4f mm %.4f deg\n", on ? "1/3" : "0",
                 toString(r[on].outcome), r[on].iterations, 1e3 * r[on].final_error.translation,
                 r[on].final_error.rotation / kDeg);
@@ -1014,7 +766,7 @@ TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
     ControlParams cp = studyLaw();
     cp.damping.rise = rise == 1;
     cp.near_step_switch = 0.0;  // which settles it at the per-bin cost's minimum (NearGoalSwitch.WhereTheCostStoppedFalling)
-    const PositioningResult r = runPositioning(v.scene, v.cam, *f, cp, v.desired, start, pp);
+    const PositioningResult r = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, pp);
     ASSERT_EQ(r.iterations, 400) << "rise " << rise << ": " << toString(r.outcome) << " " << r.reason;
     for (int k = 300; k < 400; ++k)
     {
@@ -1057,7 +809,7 @@ TEST(Refine, AFinerGridNearTheGoalIsPrecise)
       if (!refine)
         fp.refine_rows = fp.refine_cols = 0;
       auto f = Feature::create(fp, v.cam);
-      r[refine] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, v.start(c.start), studyRun());
+      r[refine] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, v.start(c.start), studyRun());
       std::printf("[ %-11s ] %s, refine %d: %s after %d iterations (%d refines), %.4f mm %.4f deg\n", c.feature,
                   c.texture, refine, toString(r[refine].outcome), r[refine].iterations, r[refine].refines,
                   1e3 * r[refine].final_error.translation, r[refine].final_error.rotation / kDeg);
@@ -1091,9 +843,9 @@ void runUnderLight(const char* type, const double (&start)[6], double light, Pos
     FeatureParams fp = studyFeature(type);
     EXPECT_DOUBLE_EQ(fp.effectiveRefineLight(), 1.0) << type;
     if (!any)
-      fp.refine_light = kSameLight;
+      fp.refine_light = 0.02;  // the desired image's own light only
     auto f = Feature::create(fp, v.cam);
-    r[any] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, s, pp);
+    r[any] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, s, pp);
     std::printf("[ %-11s ] %.0f %% light, refine_light %s: %s after %d iterations (%d refines), %.4f mm %.4f deg\n",
                 type, 100.0 * light, any ? "default" : "0.02", toString(r[any].outcome), r[any].iterations,
                 r[any].refines, 1e3 * r[any].final_error.translation, r[any].final_error.rotation / kDeg);
@@ -1134,73 +886,4 @@ TEST(Refine, UnderAnotherLightAFartherMinimumIsAStall)
   EXPECT_EQ(r[1].refines, 1);
   EXPECT_EQ(r[1].outcome, ServoOutcome::Stalled) << r[1].reason;
   EXPECT_GT(r[1].final_error.translation, 1e-3);
-}
-
-// confirmOnSecondGrid (ConvergenceParams::confirm_grid) after a refinement: the default study's conditions on
-// brick.png (a periodic wall), from a start 1 mm / 4 deg away (its spatial mode's step 1, run 0). hog's
-// 10x10 cost near the goal has a minimum 0.56 mm / 0.32 deg from it, with its residual within the
-// goal's floor and fallen 1e4x since the start: before the coarser grid's step was asked, the run was
-// called converged there. The 6x6 grid's per-bin step there says more than the tolerance: the verdict
-// must not be converged away from the goal.
-TEST(Refine, TheCoarserGridConfirmsTheFinerOnesVerdict)
-{
-  StudyView v;
-  v.scene = studyScene(v.depth, "brick.png");
-  const Pose start =
-      v.desired * poseFromXyzRpy(0.000807, -0.000194, 0.000790, 0.9437 * kDeg, -0.1635 * kDeg, -4.0662 * kDeg);
-  auto f = Feature::create(studyFeature("hog"), v.cam);
-  const PositioningResult r = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, studyRun());
-  std::printf("[ hog         ] brick.png: %s after %d iterations (%d refines, %d regrids), %.4f mm %.4f deg: %s\n",
-              toString(r.outcome), r.iterations, r.refines, r.regrids, 1e3 * r.final_error.translation,
-              r.final_error.rotation / kDeg, r.reason.c_str());
-  EXPECT_EQ(r.refines, 1);
-  if (r.outcome == ServoOutcome::Converged)
-  {
-    EXPECT_LE(r.final_error.translation, 1e-3);
-    EXPECT_LE(r.final_error.rotation, 0.1 * kDeg);
-  }
-  else
-    EXPECT_GT(r.final_error.rotation, 0.1 * kDeg) << "a stall away from the goal";
-}
-
-// ConvergenceParams::confirm_grid before a refinement (intensity, which does not refine): the default
-// study's conditions on brick.png (a periodic wall), from its spatial mode's step 4, run 1. intensity's
-// 6x6 cost has a minimum 1.84 mm / 0.99 deg from the goal along the x-translation / y-rotation valley,
-// at 0.77x the goal's floor with the residual fallen 1e3x and the per-bin step saying the goal: without
-// a second grid's opinion the run was called converged there (the at-floor clause). A grid one cell
-// finer disagrees there; the run must not be called converged away from the goal (here its stall
-// regrid then reaches the goal).
-TEST(ConfirmGrid, AFinerGridDisagreesWithAFalseMinimum)
-{
-  StudyView v;
-  v.scene = studyScene(v.depth, "brick.png");
-  // hbvs_study's draw (sampleOffset, seed 1, its first attempt), unrounded: the CSV's start rounded to
-  // its digits (-0.007299, -0.001462, 0.040165 m, 4.4355, 2.9397, -4.5439 deg) reaches the goal instead
-  std::seed_seq seq{1u, 4u, 1u, 0u};
-  std::mt19937 rng(seq);
-  std::normal_distribution<double> n(0.0, 1.0);
-  const double sigma[6] = {0.01, 0.01, 0.05, 10.0 * kDeg, 10.0 * kDeg, 20.0 * kDeg};
-  double off[6];
-  for (int k = 0; k < 6; ++k)
-    off[k] = 4.0 / 9.0 * sigma[k] * n(rng);
-  ASSERT_NEAR(off[0], -0.007299, 1e-6);
-  ASSERT_NEAR(off[5], -4.5439 * kDeg, 1e-4 * kDeg);
-  const Pose start = v.desired * poseFromXyzRpy(off[0], off[1], off[2], off[3], off[4], off[5]);
-  PositioningResult r[2];
-  for (int confirm = 0; confirm < 2; ++confirm)
-  {
-    PositioningParams pp = studyRun();
-    EXPECT_TRUE(pp.convergence.confirm_grid);
-    pp.convergence.confirm_grid = confirm == 1;
-    auto f = Feature::create(studyFeature("intensity"), v.cam);
-    r[confirm] = runPositioning(v.scene, v.cam, *f, studyLaw(), v.desired, start, pp);
-    std::printf("[ intensity   ] brick.png, confirm_grid %d: %s after %d iterations (%d regrids), %.4f mm %.4f deg\n",
-                confirm, toString(r[confirm].outcome), r[confirm].iterations, r[confirm].regrids,
-                1e3 * r[confirm].final_error.translation, r[confirm].final_error.rotation / kDeg);
-  }
-  EXPECT_GT(r[0].final_error.translation, 1e-3) << "the 6x6 cost's minimum away from the goal";
-  EXPECT_EQ(r[1].regrids, 1);
-  EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
-  EXPECT_LE(r[1].final_error.translation, 1e-3);
-  EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
 }

@@ -1165,47 +1165,6 @@ TEST(Relight, TheRelitImageIsTheCamerasExpectedRounding)
   EXPECT_FLOAT_EQ(relit.at<float>(0, 14), 1.4f);
 }
 
-// ConvergenceParams::confirm_grid: confirmGrid is one cell finer each way, with no refinement or regrid
-// and the weights of a grid that starts near the goal (refineGrid's); finerConfirmation makes it for the features with per-bin terms (intensity, hs, hog) and
-// none where there is nothing to ask (hs_synth, photometric) or the rule does not confirm.
-TEST(ConfirmGrid, AGridOneCellFinerForTheFeaturesWithPerBinTerms)
-{
-  const CameraIntrinsics cam = hbvs_test::camera();
-  Renderer r;
-  cv::Mat desired;
-  r.render(hbvs_test::planeScene(), cam, hbvs_test::desiredPose(), CV_8UC3, desired);
-  const ConvergenceParams rule;
-  EXPECT_TRUE(rule.confirm_grid);
-  for (const std::string& t : featureNames())
-  {
-    const FeatureParams p = paramsFor(t);
-    const FeatureParams c = confirmGrid(p);
-    EXPECT_EQ(c.grid_rows, p.grid_rows + 1) << t;
-    EXPECT_EQ(c.grid_cols, p.grid_cols + 1) << t;
-    EXPECT_FALSE(c.refines()) << t;
-    EXPECT_FALSE(c.effectiveStallRegrid()) << t;
-    EXPECT_EQ(c.effectiveRobust(), refineGrid(p).effectiveRobust()) << t;  // hog's released, hs_synth's engaged
-    EXPECT_EQ(c.effectiveRobustEngage(), refineGrid(p).effectiveRobustEngage()) << t;
-    const bool asks = t == "intensity" || t == "hs" || t == "hog";
-    const auto f = finerConfirmation(rule, p, cam, desired);
-    EXPECT_EQ(f != nullptr, asks) << t;
-    if (f)
-    {
-      EXPECT_EQ(f->params().grid_rows, p.grid_rows + 1) << t;
-      FeatureResult at_goal;
-      f->compute(desired, at_goal);  // its desired image is set
-      EXPECT_TRUE(at_goal.has_near) << t;
-      EXPECT_NEAR(at_goal.cost, 0.0, 1e-12) << t;
-    }
-  }
-  ConvergenceParams off = rule;
-  off.confirm_grid = false;
-  EXPECT_EQ(finerConfirmation(off, paramsFor("intensity"), cam, desired), nullptr);
-  off = rule;
-  off.goal_near = false;
-  EXPECT_EQ(finerConfirmation(off, paramsFor("intensity"), cam, desired), nullptr);
-}
-
 // FeatureParams::refine_rows / refine_cols and refineGrid: the registry's finer grid near the goal
 // (10 x 10 for hs_synth, hs and hog, none for intensity and photometric), never coarser than the
 // grid, once; the weights that release far from the goal are off on it, those that engage near it

@@ -1,6 +1,7 @@
 // Counts heap allocations (malloc/calloc/realloc, which operator new and OpenCV's allocator
 // use) around a warmed-up servo iteration: there must be none.
 #include "hbvs/control_law.h"
+#include "hbvs/convergence.h"
 #include "hbvs/feature.h"
 #include "hbvs/path_follower.h"
 #include "test_helpers.h"
@@ -65,19 +66,19 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     FeatureResult res;
     ControlParams cp;
     ConvergenceMonitor monitor;
-    GoalFloorScratch floor;  // confirmAtGoal keeps every frame's rows for the camera's noise
+    GoalWitness witness(cam, p.depth);  // the verdict's, asked every frame here
+    witness.setDesired(desired);
+    Vector6 offset;
     f->compute(current, res);  // warm-up: buffers get their size
-    monitor.update(res, computeVelocity(res.H, res.g, cp), cp.dof_mask);
-    confirmAtGoal(monitor, *f, desired, current, floor);
-    confirmAtGoal(monitor, *f, desired, current, floor);
+    witness.estimate(current, cp.dof_mask, offset);
     const long before = g_allocs.load();
     for (int k = 0; k < 12; ++k)  // more than the monitor's window
     {
       f->compute(current, res);
       const Twist v = computeVelocity(res.H, res.g, cp);
       ASSERT_TRUE(v.allFinite());
-      monitor.update(res, v, cp.dof_mask);
-      ASSERT_NE(confirmAtGoal(monitor, *f, desired, current, floor), ServoOutcome::Converged);
+      const bool seen = witness.estimate(current, cp.dof_mask, offset);
+      ASSERT_NE(monitor.update(Twist::Zero(), 1.0, &offset, seen), ServoOutcome::Converged) << "1.4 cm away";
     }
     if (level == 3)
     {

@@ -55,13 +55,13 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
   ASSERT_NE(out.find("convergence [%]"), std::string::npos) << out;
   const auto rows = readCsv(dir + "/a.csv");
   ASSERT_EQ(rows.size(), 1u + 5 * 2 * 3) << "header + methods x steps x runs";
-  ASSERT_EQ(rows[0].size(), 26u);
+  ASSERT_EQ(rows[0].size(), 23u);
   EXPECT_EQ(rows[0][0], "method");
-  EXPECT_EQ(rows[0][23], "goal_offset_mm");
-  EXPECT_EQ(rows[0][25], "camera_noise");
+  EXPECT_EQ(rows[0][17], "witness_mm");
+  EXPECT_EQ(rows[0][22], "regrids");
   for (size_t k = 1; k < rows.size(); ++k)
   {
-    ASSERT_EQ(rows[k].size(), 26u);
+    ASSERT_EQ(rows[k].size(), 23u);
     if (rows[k][1] == "0")  // step 0: no noise at all, the start is the goal
     {
       EXPECT_EQ(rows[k][11], "1") << rows[k][0] << " run " << rows[k][2] << " did not converge from zero noise";
@@ -110,9 +110,10 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--shard 3/2").find("--shard"), std::string::npos);
   EXPECT_NE(run("--frobnicate").find("unknown option"), std::string::npos);
   EXPECT_NE(run("--image-noise -1").find("--image-noise"), std::string::npos);
-  EXPECT_NE(run("--floor-factor -1").find("floor_factor"), std::string::npos);
-  EXPECT_NE(run("--start-floor-factor -1").find("start_floor_factor"), std::string::npos);
-  EXPECT_NE(run("--goal-gain 0").find("goal_gain"), std::string::npos);
+  EXPECT_NE(run("--tolerance 0,0.1").find("tolerance_linear"), std::string::npos);
+  EXPECT_NE(run("--verdict-frames 1").find("window"), std::string::npos);
+  EXPECT_NE(run("--renderer povray").find("renderer 'povray'"), std::string::npos);
+  EXPECT_NE(run("--camera 500,500,100").find("--camera"), std::string::npos);
   EXPECT_NE(run("--near-linear -1").find("near_linear"), std::string::npos);
   EXPECT_NE(run("--robust cauchy").find("robust = cauchy"), std::string::npos);
   EXPECT_NE(run("--robust-engage 2").find("robust_engage"), std::string::npos);

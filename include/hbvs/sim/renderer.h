@@ -4,7 +4,9 @@
 
 #include "hbvs/sim/scene.h"
 
+#include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace hbvs
@@ -24,6 +26,7 @@ struct ImageEffects
 class Renderer
 {
 public:
+  virtual ~Renderer() = default;
   /// Renders the scene seen by a camera at T_world_cam (optical frame). `type`: CV_8UC1,
   /// CV_8UC3, CV_32FC1 or CV_32FC3 (0..255, BGR). The nearest plane wins at every pixel; pixels
   /// that see no plane get the background. Bilinear texture sampling.
@@ -34,14 +37,31 @@ public:
   /// The depth of the last render [m] per pixel (0 where no plane), CV_32FC1.
   const cv::Mat& depth() const { return zbuf_; }
 
-private:
-  void renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam);
+protected:
+  /// Fills rad_ (the scene's radiance, BGR) and zbuf_ (depth, 0 where no plane) for the camera.
+  virtual void renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam);
   void convert(int type, cv::Mat& out) const;
   std::vector<float> srow_, qrow_, zrow_;  // one row's texel positions and depths
   std::vector<int> covered_;               // per row: pixels that see a plane
   cv::Mat rad_;   // CV_32FC3
   cv::Mat zbuf_;  // CV_32FC1, depth
 };
+
+/// A second, independent image path for measuring what was not tuned on: each plane's texture
+/// warped into the image by OpenCV (cv::warpPerspective of the plane-induced homography, its
+/// bilinear interpolation at 1/32 px and its own borders), the nearest plane winning per pixel.
+/// Allocates (a test renderer). Tiled planes are tiled with cv::repeat first.
+class WarpRenderer : public Renderer
+{
+protected:
+  void renderRadiance(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_world_cam) override;
+
+private:
+  cv::Mat warped_, tiled_;
+};
+
+/// "raster" (Renderer) or "warp" (WarpRenderer); throws std::invalid_argument naming the valid ones.
+std::unique_ptr<Renderer> makeRenderer(const std::string& name);
 
 /// Projects a world point [m] into the image [px]; false if behind the camera.
 bool projectPoint(const CameraIntrinsics& cam, const Pose& T_world_cam, const Eigen::Vector3d& p_world,

@@ -2,8 +2,7 @@
 // tests, the convergence study and the benchmark; no ROS.
 #pragma once
 
-#include "hbvs/control_law.h"
-#include "hbvs/feature.h"
+#include "hbvs/positioning_loop.h"
 #include "hbvs/path_follower.h"
 #include "hbvs/sim/kinematics.h"
 #include "hbvs/sim/renderer.h"
@@ -23,19 +22,18 @@ struct PositioningParams
   /// (noise_sigma, its own draws) but not the light's change or the occluder.
   ImageEffects effects;
   unsigned seed = 1;       ///< noise seed
-  /// The convergence rule (the node's, ConvergenceMonitor); it decides `outcome` at every iteration.
+  /// The verdict (the node's); it decides `outcome` at every iteration.
   ConvergenceParams convergence;
-  /// Stop as soon as the monitor says converged, stalled or fault (false: run max_iterations).
+  /// Stop at the first verdict, stall or fault (false: run max_iterations, the verdict re-evaluated
+  /// every frame as the node does).
   bool stop_when_settled = false;
   bool record = false;  ///< keep per-iteration velocity, cost and pose error
-  /// Measure the camera's noise on two frames of the still camera at the start before the first
-  /// motion (GoalFloorScratch::still_noise, with their own noise draws: the run's are unchanged), as
-  /// the node does on its idle frames; ConvergenceParams::camera_noise >= 0 replaces it. false:
-  /// unknown (the rule is never noise-limited).
-  bool still_noise = true;
   /// The desired image is the mean of this many frames of the still camera at the goal (the node's
   /// `desired_frames`): a camera's noise in the desired image moves the cost's minimum itself. >= 1.
   int desired_frames = 8;
+  /// Which renderer makes the images (makeRenderer): "raster" (hbvs's own) or "warp" (OpenCV's
+  /// warpPerspective of each plane's homography, an independent image path).
+  std::string renderer = "raster";
 };
 
 struct PositioningResult
@@ -43,34 +41,29 @@ struct PositioningResult
   int iterations = 0;
   PoseError final_error;
   PoseError initial_error;
-  bool diverged = false;            ///< non-finite velocity or the plane left the view
-  ServoOutcome outcome = ServoOutcome::Running;  ///< the monitor's verdict at the last iteration
-  std::string reason;               ///< the monitor's reason for stalled / fault
-  double unexplained = 0.0;         ///< unexplainedFraction at the last iteration
-  double relative_residual = 1.0;   ///< the monitor's relativeResidual at the last iteration
-  double noise_ratio = 0.0;         ///< the monitor's noiseRatio at the last iteration
-  /// The monitor's mean residual at the end over goalFloorResidual at the last image (0 for a
-  /// fault or a divergence): the convergence rule's floor_factor clause, formed for every run.
-  double floor_ratio = 0.0;
-  double floor_offset_linear = 0.0, floor_offset_angular = 0.0;  ///< GoalFloorScratch::offset_* at the end [m], [rad]
-  double camera_noise = -1.0;  ///< the camera noise measured on the still frames (GoalFloorScratch::still_noise; -1 unknown) [gray levels]
-  double goal_linear = 0.0;         ///< the monitor's goalLinear at the last iteration [m]
-  double goal_angular = 0.0;        ///< the monitor's goalAngular at the last iteration [rad]
+  bool diverged = false;            ///< the law had no solution, or the plane left the view
+  ServoOutcome outcome = ServoOutcome::Running;  ///< the verdict at the last iteration
+  std::string reason;               ///< the verdict's reason
+  double witness_linear = 0.0;      ///< the witness's offset at its last frame [m] ...
+  double witness_angular = 0.0;     ///< ... and [rad]
+  double delta_linear = 0.0;        ///< the largest offset of the verdict's window [m] ...
+  double delta_angular = 0.0;       ///< ... and [rad]
   int refines = 0;                  ///< times the loop went on with a finer grid near the goal (refine_rows, refine_cols)
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)
   std::vector<double> costs;        ///< per iteration (record)
   std::vector<double> mus;          ///< the damping used, per iteration (record)
   std::vector<double> residuals;    ///< e^T e, per iteration (record)
-  std::vector<double> goal_linears;   ///< goalLinear [m], per iteration (record)
-  std::vector<double> goal_angulars;  ///< goalAngular [rad], per iteration (record)
-  std::vector<Vector6> h_eigen;     ///< eigenvalues of S^-1 H S^-1 (rotations at the depth), ascending (record)
+  std::vector<double> witness_linears;   ///< the witness's offset [m], -1 where not asked (record)
+  std::vector<double> witness_angulars;  ///< ... [rad]
+  std::vector<ServoOutcome> outcomes;    ///< per iteration (record)
   std::vector<int> valid_cells;     ///< FeatureResult::valid_cells, per iteration (record)
   std::vector<Twist> velocities;    ///< per iteration (record)
   std::vector<PoseError> errors;    ///< per iteration (record)
 };
 
-/// Servoes a camera from `start` to the image seen at `desired` (both T_world_camera).
-PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam, Feature& feature,
+/// Servoes a camera from `start` to the image seen at `desired` (both T_world_camera) with one
+/// PositioningLoop of `feature` and `control`.
+PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam, const FeatureParams& feature,
                                  const ControlParams& control, const Pose& desired, const Pose& start,
                                  const PositioningParams& params);
 /// A stretch of a scripted unicycle path: `length` [m] of arc at constant `curvature` [1/m]

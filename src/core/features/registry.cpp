@@ -33,13 +33,13 @@ const std::vector<FeatureInfo>& featureRegistry()
   // docs/results.md "coarse to fine") and under which light change (any for the three: the coarser grid's
   // confirmation keeps a finer minimum under another light from being called the goal), summary, factory
   static const std::vector<FeatureInfo> rows{
-      {"intensity", false, true, 32, 0.5, true, true, 1.0, "none", 1.0, 0.0, 0.0, 0.0, 0, kSameLight, "gray-level histogram, eqs. (7), (14)-(17)", features::createIntensity},
+      {"intensity", false, true, 32, 0.5, true, true, 1.0, "none", 1.0, 0.0, 0.0, 0.0, 0, 0.02, "gray-level histogram, eqs. (7), (14)-(17)", features::createIntensity},
       {"hs_synth", true, true, 32, 0.25, false, true, 1.0, "tukey", 1e-3, 0.0, 0.0, 1.0 / 3.0, 10, 1.0, "gray image synthesised from hue and saturation, then intensity (IV-A3)",
        features::createHsSynth},
       {"hs", true, true, 8, 0.5, true, false, 1.0, "none", 1.0, 0.0, 30.0, 0.0, 10, 1.0, "joint hue-saturation histogram, 8x8 bins, eqs. (18)-(23)", features::createHueSaturation},
       {"hog", false, true, 10, 0.5, true, true, 4.0 / 3.0, "huber", 1.0, 0.01, 0.0, 1.0 / 3.0, 10, 1.0, "histogram of oriented gradients weighted by |grad I|, eqs. (24)-(32)",
        features::createHog},
-      {"photometric", false, false, 0, 0.0, false, false, 1.0, "none", 1.0, 0.0, 0.0, 0.0, 0, kSameLight, "baseline: the image itself, SSD, eqs. (4)-(6)", features::createPhotometric},
+      {"photometric", false, false, 0, 0.0, false, false, 1.0, "none", 1.0, 0.0, 0.0, 0.0, 0, 0.02, "baseline: the image itself, SSD, eqs. (4)-(6)", features::createPhotometric},
   };
   return rows;
 }

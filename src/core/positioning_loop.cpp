@@ -1,0 +1,192 @@
+#include "hbvs/positioning_loop.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace hbvs
+{
+namespace
+{
+/// Consecutive frames whose undamped Gauss-Newton step says the goal before the loop goes on with
+/// the finer grid (FeatureParams::refine_rows): single frames jitter with the image.
+constexpr int kRefineFrames = 5;
+
+double ratio(double a, double b)
+{
+  return b > 0.0 && a > 0.0 && std::isfinite(a / b) ? a / b : 1.0;
+}
+}  // namespace
+
+PositioningLoop::PositioningLoop(const FeatureParams& feature, const ControlParams& control,
+                                 const ConvergenceParams& rule, const CameraIntrinsics& camera)
+  : configured_(feature), control_(control), camera_(camera), monitor_(rule), damping_(control.damping), near_(control)
+{
+  control_.validate();
+  law_ = control_.forFeature(feature.type);
+  build(feature);
+  restart();
+}
+
+void PositioningLoop::build(const FeatureParams& p)
+{
+  base_ = Feature::create(p, camera_);
+  witness_ = GoalWitness(camera_, p.depth);
+  if (!desired_.empty())
+  {
+    base_->setDesired(desired_);
+    witness_.setDesired(desired_);
+  }
+  active_ = base_.get();
+  stage_.reset();
+}
+
+void PositioningLoop::setDesired(const cv::Mat& desired)
+{
+  if (desired.cols != camera_.width || desired.rows != camera_.height)
+    throw std::invalid_argument("the desired image is " + std::to_string(desired.cols) + "x" +
+                                std::to_string(desired.rows) + ", the camera " + std::to_string(camera_.width) + "x" +
+                                std::to_string(camera_.height));
+  base_->setDesired(desired);
+  witness_.setDesired(desired);
+  desired.copyTo(desired_);
+  restart();
+}
+
+void PositioningLoop::restart()
+{
+  if (stage_)
+  {
+    stage_.reset();
+    active_ = base_.get();
+  }
+  refined_ = regridded_ = false;
+  near_frames_ = 0;
+  monitor_.reset();
+  damping_.reset(control_.mu);
+  near_.reset();
+  step_ = LoopStep();
+}
+
+void PositioningLoop::setGain(double lambda, double mu)
+{
+  ControlParams c = control_;
+  c.lambda = lambda;
+  c.mu = mu;
+  c.validate();
+  control_ = c;
+  law_ = control_.forFeature(configured_.type);
+  damping_.reset(mu);
+}
+
+void PositioningLoop::setDepth(double depth)
+{
+  FeatureParams p = configured_;
+  p.depth = depth;
+  p.validate();
+  configured_ = p;
+  FeatureParams stage = active_->params();
+  stage.depth = depth;
+  const bool staged = stage_ != nullptr;
+  build(p);
+  if (staged)
+  {
+    stage_ = Feature::create(stage, camera_);
+    if (!desired_.empty())
+      stage_->setDesired(desired_);
+    active_ = stage_.get();
+  }
+}
+
+const LoopStep& PositioningLoop::step(const cv::Mat& image)
+{
+  if (desired_.empty())
+    throw std::invalid_argument("no desired image");
+  const ServoOutcome before = monitor_.outcome();
+  step_.refined = step_.regridded = step_.returning = step_.witness = false;
+  step_.v.setZero();
+  step_.law_v.setZero();
+  active_->compute(image, result_);
+  const double valid = active_->size() > 0 ? static_cast<double>(result_.valid_cells) / active_->size() : 0.0;
+  const DofMask& mask = control_.dof_mask;
+  if (before == ServoOutcome::Stalled || before == ServoOutcome::Left)
+  {
+    step_.outcome = before;  // final until restart(): zero twist
+    return step_;
+  }
+  const bool holding = before == ServoOutcome::Converged || before == ServoOutcome::AtGoal;
+  if (!holding)
+  {
+    law_.mu = damping_.update(result_.residual);
+    step_.mu = law_.mu;
+    step_.near = near_.update(result_);
+    bool solved = false;
+    step_.law_v = computeVelocity(step_.near ? result_.H_near : result_.H, step_.near ? result_.g_near : result_.g,
+                                  law_, &solved);
+    step_.solved = (solved || result_.g.squaredNorm() == 0.0) && step_.law_v.allFinite();
+    if (!step_.law_v.allFinite())
+      step_.law_v.setZero();
+  }
+  // the witness, where the verdict needs it: the twist nearly settled, or a verdict holding
+  const bool ask = monitor_.wantsWitness();
+  bool seen = true;
+  if (ask)
+    seen = witness_.estimate(image, mask, offset_);
+  step_.witness = ask;
+  step_.outcome = monitor_.update(step_.law_v, valid, ask ? &offset_ : nullptr, seen);
+  if (step_.outcome == ServoOutcome::Left && monitor_.params().hold)
+  {
+    // the view left the goal after a verdict: servo back, from the configured grid
+    restart();
+    step_.returning = true;
+    step_.outcome = ServoOutcome::Running;
+    return step_;
+  }
+  const FeatureParams& live = active_->params();
+  if (step_.outcome == ServoOutcome::Stalled && !regridded_ && live.effectiveStallRegrid())
+  {
+    // FeatureParams::stall_regrid: once, go on from here with a grid one cell finer each way (a false
+    // minimum of one grid's cost is seldom another's)
+    regridded_ = true;
+    auto f = Feature::create(stallRegrid(live), camera_);
+    f->setDesired(desired_);
+    stage_ = std::move(f);
+    active_ = stage_.get();
+    monitor_.reset();
+    damping_.reset(control_.mu);
+    near_.reset();
+    near_frames_ = 0;
+    step_.regridded = true;
+    step_.outcome = ServoOutcome::Running;
+    return step_;
+  }
+  if (step_.outcome == ServoOutcome::Running && step_.solved)
+    step_.v = step_.law_v;
+  if (holding || step_.outcome != ServoOutcome::Running)
+    return step_;
+  // FeatureParams::refine_rows, refine_cols: near the goal, once, go on with a finer grid
+  if (!refined_ && live.refines())
+  {
+    const Vector6 dr = result_.has_near ? gaussNewtonStep(result_.H_near, result_.g_near, mask)
+                                        : gaussNewtonStep(result_.H, result_.g, mask);
+    const ConvergenceParams& rule = monitor_.params();
+    near_frames_ = dr.head<3>().norm() <= rule.tolerance_linear && dr.tail<3>().norm() <= rule.tolerance_angular
+                       ? near_frames_ + 1
+                       : 0;
+    if (near_frames_ >= kRefineFrames && std::abs(lightGain(desired_, image) - 1.0) <= live.effectiveRefineLight())
+    {
+      refined_ = true;
+      auto fine = Feature::create(refineGrid(live), camera_);
+      fine->setDesired(desired_);
+      fine->compute(image, scratch_);
+      // the law's references carry over in the finer grid's units
+      damping_.rescale(ratio(scratch_.residual, result_.residual));
+      near_.rescale(ratio(scratch_.cost, result_.cost));
+      stage_ = std::move(fine);
+      active_ = stage_.get();
+      monitor_.restartWindow();
+      step_.refined = true;
+    }
+  }
+  return step_;
+}
+}  // namespace hbvs
