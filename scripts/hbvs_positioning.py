@@ -139,10 +139,11 @@ class PositioningRun:
         converged, state, iterations = False, 'timeout', 0
         while not rospy.is_shutdown():
             s = self.status
-            if s is not None and s.state in (ServoStatus.CONVERGED, ServoStatus.STALLED):
+            if s is not None and s.state in (ServoStatus.CONVERGED, ServoStatus.STALLED, ServoStatus.AT_GOAL):
                 converged, state, iterations = s.converged, s.state_name, s.iteration
-                self.verdict = {'relative_residual': s.relative_residual, 'goal_linear_mm': 1e3 * s.goal_linear,
-                                'goal_angular_deg': math.degrees(s.goal_angular), 'message': s.message}
+                self.verdict = {'witness_mm': 1e3 * s.offset_linear, 'witness_deg': math.degrees(s.offset_angular),
+                                'delta_mm': 1e3 * s.delta_linear, 'delta_deg': math.degrees(s.delta_angular),
+                                'message': s.message}
                 break
             if rospy.get_time() - t0 > time_limit or time.time() - w0 > wall_limit:
                 iterations = s.iteration if s is not None else 0

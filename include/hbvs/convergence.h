@@ -93,9 +93,12 @@ private:
   Level level_[2];  // [0]: the fine level, [1]: one coarser (when levels_ == 2)
   bool has_desired_ = false;
   double inliers_ = 0.0;
-  cv::Mat gray_, pyr_a_, pyr_b_, tmp_;
+  cv::Mat gray_, pyr_[6], pyr_tmp_[6], blur_tmp_[7];
   std::vector<float> kernel_;
 };
+
+/// A servo whose residual still falls by this fraction over the window is on its way, not settled.
+constexpr double kSettledFall = 0.05;
 
 /// The verdict over a sliding window of frames (see the top of this file).
 class ConvergenceMonitor
@@ -110,9 +113,11 @@ public:
   /// Whether the loop should ask the witness for this frame: the twist is within 30x the settled
   /// thresholds or no larger than twice its standard error, or a verdict holds.
   bool wantsWitness() const;
-  /// One frame: the commanded twist [m/s, rad/s], the share of valid cells, and the witness's
-  /// offset when the loop asked it (`offset` null: not asked; `witness_ok` false: asked, no texture).
-  ServoOutcome update(const Twist& v, double valid_fraction, const Vector6* offset, bool witness_ok);
+  /// One frame: the commanded twist [m/s, rad/s], the feature's residual e^T e (the law's own cost:
+  /// while it still falls by kSettledFall over the window the servo is on its way, creeping along a
+  /// weak direction), the share of valid cells, and the witness's offset when the loop asked it
+  /// (`offset` null: not asked; `witness_ok` false: asked, no texture).
+  ServoOutcome update(const Twist& v, double residual, double valid_fraction, const Vector6* offset, bool witness_ok);
   ServoOutcome outcome() const { return outcome_; }
   /// Why the outcome is what it is, in a sentence with the numbers ("" while running).
   const char* reason() const { return reason_; }
@@ -134,7 +139,7 @@ private:
   bool witnessStill() const;
   ConvergenceParams params_;
   Twist v_ring_[64];
-  double lin_ring_[64] = {0}, ang_ring_[64] = {0};
+  double lin_ring_[64] = {0}, ang_ring_[64] = {0}, r_ring_[64] = {0};
   int v_count_ = 0, v_next_ = 0, w_count_ = 0, w_next_ = 0;
   bool settled_ = false;
   ServoOutcome outcome_ = ServoOutcome::Running;

@@ -111,15 +111,15 @@ GoalWitness::GoalWitness(const CameraIntrinsics& camera, double depth) : camera_
 
 void GoalWitness::prepare(const cv::Mat& image, int level, cv::Mat& out)
 {
+  // one buffer per level, so that a warm call reallocates nothing
   toGrayFloat(image, gray_);
   const cv::Mat* src = &gray_;
   for (int l = 0; l < level; ++l)
   {
-    cv::Mat& dst = (l % 2 == 0) ? pyr_a_ : pyr_b_;
-    pyrDownFloat(*src, dst, tmp_);
-    src = &dst;
+    pyrDownFloat(*src, pyr_[l], pyr_tmp_[l]);
+    src = &pyr_[l];
   }
-  gaussianBlur(*src, out, kWitnessBlur, tmp_, kernel_);
+  gaussianBlur(*src, out, kWitnessBlur, blur_tmp_[level], kernel_);
 }
 
 void GoalWitness::setDesired(const cv::Mat& image)
@@ -200,7 +200,8 @@ bool GoalWitness::align(Level& L, const DofMask& mask, int iterations, Pose& T)
       return false;  // too little of the view in common with the desired image
     // Iteratively reweighted least squares of  D = a I + b - L_I dr  over [dr, a, b].
     Eigen::Matrix<double, 8, 1> theta = Eigen::Matrix<double, 8, 1>::Zero();
-    for (int round = 0; round < 3; ++round)
+    // the weights carry over from one Gauss-Newton iteration to the next: one round each after the first
+    for (int round = 0; round < (it == 0 ? 3 : 1); ++round)
     {
       Eigen::Matrix<double, 8, 8> A = Eigen::Matrix<double, 8, 8>::Zero();
       Eigen::Matrix<double, 8, 1> b = Eigen::Matrix<double, 8, 1>::Zero();
@@ -366,7 +367,8 @@ bool ConvergenceMonitor::witnessStill() const
   return range(lin_ring_) <= 0.5 * params_.tolerance_linear && range(ang_ring_) <= 0.5 * params_.tolerance_angular;
 }
 
-ServoOutcome ConvergenceMonitor::update(const Twist& v, double valid_fraction, const Vector6* offset, bool witness_ok)
+ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double valid_fraction, const Vector6* offset,
+                                        bool witness_ok)
 {
   const double deg = 180.0 / M_PI;
   if (!(valid_fraction >= params_.min_valid_fraction))
@@ -393,6 +395,7 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double valid_fraction, c
     return outcome_;  // final until the loop restarts the run
   const int n = params_.window;
   v_ring_[v_next_] = v;
+  r_ring_[v_next_] = residual;
   v_next_ = (v_next_ + 1) % n;
   v_count_ = std::min(v_count_ + 1, n);
   if (offset != nullptr)
@@ -408,6 +411,12 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double valid_fraction, c
     w_count_ = w_next_ = 0;  // the witness's window holds consecutive frames
   bool noise = false;
   settled_ = twistSettled(1.0, &noise) || (noise && witnessStill());
+  if (settled_ && !noise)
+  {
+    // ... and a smooth servo whose residual still falls is creeping along a weak direction: on its way
+    const double oldest = r_ring_[v_next_ % n], newest = r_ring_[(v_next_ + n - 1) % n];
+    settled_ = !(newest < (1.0 - kSettledFall) * oldest);
+  }
   const bool holding = outcome_ == ServoOutcome::Converged || outcome_ == ServoOutcome::AtGoal;
   if ((!holding && !settled_) || w_count_ < n)
   {

@@ -148,7 +148,7 @@ ServoOutcome feed(ConvergenceMonitor& m, int n, const Twist& v, std::vector<doub
     Vector6 off = Vector6::Zero();
     off[0] = lins[k % lins.size()];
     off[3] = ang;
-    o = m.update(v, valid, m.wantsWitness() ? &off : nullptr, true);
+    o = m.update(v, 1.0, valid, m.wantsWitness() ? &off : nullptr, true);
   }
   return o;
 }
@@ -189,7 +189,7 @@ TEST(ConvergenceMonitor, TheVerdictInFiveLines)
   {
     ConvergenceMonitor m;
     const Vector6 off = Vector6::Zero();
-    EXPECT_EQ(m.update(still, 1.0, &off, false), ServoOutcome::Fault) << "the witness sees no texture";
+    EXPECT_EQ(m.update(still, 1.0, 1.0, &off, false), ServoOutcome::Fault) << "the witness sees no texture";
   }
 }
 
@@ -210,7 +210,7 @@ TEST(ConvergenceMonitor, AJitterSettlesWhereTheWitnessIsStill)
       v[0] += drift;
       Vector6 off = Vector6::Zero();
       off[0] = 0.0003 + witness_step * (k % 2);
-      o = m.update(v, 1.0, m.wantsWitness() ? &off : nullptr, true);
+      o = m.update(v, 1.0, 1.0, m.wantsWitness() ? &off : nullptr, true);
     }
     return o;
   };
@@ -348,4 +348,80 @@ TEST(PositioningLoop, TheInProcessLoopReportsTheVerdict)
       runPositioning(gray, cam, fp, cp, desired, desired * poseFromXyzRpy(0.01, 0, 0, 0, 0, 0), pp);
   EXPECT_EQ(f.outcome, ServoOutcome::Fault) << f.reason;
   EXPECT_EQ(f.iterations, 1);
+}
+
+// The verdict's contract, on a small fixed study (hbvs_study's view: 200x150, 60 deg, a 0.4 m plane
+// 10 cm away; starts of its step 4 of 9): the tuning texture and the two sealed ones, both renderers
+// (hbvs's own and OpenCV's warpPerspective), full light, 40 % light and a camera noise of 0.5 gray
+// levels, every histogram feature the texture suits. No run is called converged more than 1 mm /
+// 0.1 deg from the goal, nor at_goal farther than its delta; of the runs that end within the tolerance,
+// at least 90 % are called converged.
+TEST(VerdictContract, NoFalseSuccessAndTheGoalIsCalledSo)
+{
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
+  const Pose desired = poseFromXyzRpy(0, 0, -0.1, 0, 0, 0);
+  ControlParams cp;
+  cp.lambda = 10.0;
+  cp.mu = 1e-3;
+  cp.damping.adaptive = true;
+  cp.damping.mu_min = 1e-4;
+  cp.near_switch = 1e-3;
+  cp.near_release = 10.0;
+  cp.near_step_switch = 0.01;
+  cp.near_linear = 0.002;
+  cp.near_angular = 0.5 * kDeg;
+  cp.trust_angular = -1.0;
+  int within = 0, called = 0, false_successes = 0, runs = 0;
+  for (const char* texture : {"chelsea.png", "camera.png", "rocket.jpg"})
+  {
+    Scene s;
+    s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + texture, 0.4, 0.0, Pose::Identity(),
+                                 200.0 / (2.0 * 0.1 * std::tan(30.0 * kDeg)), 1.0));
+    const bool colour = std::string(texture) != "camera.png";
+    for (const char* renderer : {"raster", "warp"})
+      for (int condition = 0; condition < 3; ++condition)
+        for (const char* type : {"intensity", "hs_synth", "hs", "hog"})
+        {
+          if (!colour && needsColour(type))
+            continue;
+          for (int run = 0; run < 2; ++run)
+          {
+            std::seed_seq seq{17u, static_cast<unsigned>(condition), static_cast<unsigned>(run)};
+            std::mt19937 rng(seq);
+            std::normal_distribution<double> n(0.0, 4.0 / 9.0);
+            const Pose start = desired * poseFromXyzRpy(0.01 * n(rng), 0.01 * n(rng), 0.05 * n(rng), 10 * kDeg * n(rng),
+                                                        10 * kDeg * n(rng), 20 * kDeg * n(rng));
+            FeatureParams fp;
+            fp.type = type;
+            fp.depth = 0.1;
+            fp.blur_sigma = 1.5;
+            fp.cell_overlap = -1.0;
+            PositioningParams pp;
+            pp.stop_when_settled = true;
+            pp.renderer = renderer;
+            pp.effects.illumination = condition == 1 ? 0.4 : 1.0;
+            pp.effects.noise_sigma = condition == 2 ? 0.5 : 0.0;
+            pp.seed = 1 + run;
+            const PositioningResult r = runPositioning(s, cam, fp, cp, desired, start, pp);
+            const bool at = !r.diverged && r.final_error.translation <= 1e-3 && r.final_error.rotation <= 0.1 * kDeg;
+            const bool says = r.outcome == ServoOutcome::Converged;
+            ++runs;
+            within += at;
+            called += at && says;
+            const bool wrong = (says && !at) ||
+                               (r.outcome == ServoOutcome::AtGoal &&
+                                (r.final_error.translation > std::max(1e-3, r.delta_linear) ||
+                                 r.final_error.rotation > std::max(0.1 * kDeg, r.delta_angular)));
+            false_successes += wrong;
+            EXPECT_FALSE(wrong) << texture << " " << renderer << " condition " << condition << " " << type << " run "
+                                << run << ": " << toString(r.outcome) << " " << 1e3 * r.final_error.translation
+                                << " mm " << r.final_error.rotation / kDeg << " deg (" << r.reason << ")";
+          }
+        }
+  }
+  std::printf("[ contract    ] %d runs, %d within the tolerance, %d of them called converged, %d false successes\n",
+              runs, within, called, false_successes);
+  EXPECT_EQ(false_successes, 0);
+  EXPECT_GE(called, 0.9 * within);
+  EXPECT_GE(within, runs / 2) << "the contract must see runs at the goal";
 }

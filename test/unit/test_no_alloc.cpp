@@ -78,7 +78,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
       const Twist v = computeVelocity(res.H, res.g, cp);
       ASSERT_TRUE(v.allFinite());
       const bool seen = witness.estimate(current, cp.dof_mask, offset);
-      ASSERT_NE(monitor.update(Twist::Zero(), 1.0, &offset, seen), ServoOutcome::Converged) << "1.4 cm away";
+      ASSERT_NE(monitor.update(Twist::Zero(), 1.0, 1.0, &offset, seen), ServoOutcome::Converged) << "1.4 cm away";
     }
     if (level == 3)
     {
