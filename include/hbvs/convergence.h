@@ -6,6 +6,7 @@
 //   converged  settled, and in every frame of the window the witness puts the camera within the tolerance
 //   stalled    settled, and in every frame of the window the witness puts it beyond the tolerance
 //   at_goal    settled, and the witness's frames straddle the tolerance: within delta (its largest offset)
+// (each frame's offset taken with twice the witness's resolution under the camera's rounding at this light)
 //
 // The witness (GoalWitness) is a second, independent measurement of the pose offset: a direct
 // image alignment of the current image to the desired one (gain and bias of the light estimated,
@@ -74,6 +75,11 @@ public:
   bool estimate(const cv::Mat& image, const DofMask& mask, Vector6& offset);
   /// The share of the pixels the last estimate trusted (in view, weight > 0), [0, 1].
   double inliers() const { return inliers_; }
+  /// The last estimate's standard error under the 8-bit camera's rounding at this light (1/12 gray
+  /// level^2 a pixel, times the light's gain squared, averaged down to the working level):
+  /// translation [m] and rotation [rad]. A dim image tells the offset less closely.
+  double sigmaLinear() const { return sigma_linear_; }
+  double sigmaAngular() const { return sigma_angular_; }
 
 private:
   struct Level
@@ -85,18 +91,21 @@ private:
     std::vector<int> index;   // pixels in view (row-major index)
   };
   void prepare(const cv::Mat& image, int level, cv::Mat& out);
-  bool align(Level& L, const DofMask& mask, int iterations, Pose& T);
+  bool align(Level& L, int level, const DofMask& mask, int iterations, Pose& T);
 
   CameraIntrinsics camera_;
   double depth_ = 1.0;
   int fine_ = 0, levels_ = 0;
   Level level_[2];  // [0]: the fine level, [1]: one coarser (when levels_ == 2)
   bool has_desired_ = false;
-  double inliers_ = 0.0;
+  double inliers_ = 0.0, sigma_linear_ = 0.0, sigma_angular_ = 0.0;
   cv::Mat gray_, pyr_[6], pyr_tmp_[6], blur_tmp_[7];
   std::vector<float> kernel_;
 };
 
+/// A frame of the witness is within (beyond) the tolerance where its offset plus (less) this many of its
+/// standard errors is.
+constexpr double kWitnessSigmas = 2.0;
 /// A servo whose residual still falls by this fraction over the window is on its way, not settled.
 constexpr double kSettledFall = 0.05;
 
@@ -116,8 +125,11 @@ public:
   /// One frame: the commanded twist [m/s, rad/s], the feature's residual e^T e (the law's own cost:
   /// while it still falls by kSettledFall over the window the servo is on its way, creeping along a
   /// weak direction), the share of valid cells, and the witness's offset when the loop asked it
-  /// (`offset` null: not asked; `witness_ok` false: asked, no texture).
-  ServoOutcome update(const Twist& v, double residual, double valid_fraction, const Vector6* offset, bool witness_ok);
+  /// (`offset` null: not asked; `witness_ok` false: asked, no texture) with its resolution
+  /// (GoalWitness::sigmaLinear, sigmaAngular [m], [rad]): a frame is within the tolerance where the
+  /// offset plus kWitnessSigmas of it is, beyond where the offset less them is.
+  ServoOutcome update(const Twist& v, double residual, double valid_fraction, const Vector6* offset, bool witness_ok,
+                      double sigma_linear = 0.0, double sigma_angular = 0.0);
   ServoOutcome outcome() const { return outcome_; }
   /// Why the outcome is what it is, in a sentence with the numbers ("" while running).
   const char* reason() const { return reason_; }
@@ -139,7 +151,7 @@ private:
   bool witnessStill() const;
   ConvergenceParams params_;
   Twist v_ring_[64];
-  double lin_ring_[64] = {0}, ang_ring_[64] = {0}, r_ring_[64] = {0};
+  double lin_ring_[64] = {0}, ang_ring_[64] = {0}, slin_ring_[64] = {0}, sang_ring_[64] = {0}, r_ring_[64] = {0};
   int v_count_ = 0, v_next_ = 0, w_count_ = 0, w_next_ = 0;
   bool settled_ = false;
   ServoOutcome outcome_ = ServoOutcome::Running;

@@ -132,7 +132,8 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image)
   if (ask)
     seen = witness_.estimate(image, mask, offset_);
   step_.witness = ask;
-  step_.outcome = monitor_.update(step_.law_v, result_.residual, valid, ask ? &offset_ : nullptr, seen);
+  step_.outcome = monitor_.update(step_.law_v, result_.residual, valid, ask ? &offset_ : nullptr, seen,
+                                  witness_.sigmaLinear(), witness_.sigmaAngular());
   if (step_.outcome == ServoOutcome::Left && monitor_.params().hold)
   {
     // the view left the goal after a verdict: servo back, from the configured grid
