@@ -28,6 +28,9 @@
   </node>
   <node pkg="hbvs" type="hbvs_servo" name="hbvs_servo" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/servo.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/law.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/features.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/path.yaml"/>
     <param name="feature" value="$(arg feature)"/>
     <param name="gain" value="$(arg gain)"/>
     <param name="blur_sigma" value="$(arg blur_sigma)"/>

@@ -31,6 +31,9 @@
       <remap from="image_mono" to="$(arg image)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="hbvs_servo" args="load hbvs/ServoNodelet $(arg manager)" output="screen">
+      <rosparam command="load" file="$(find hbvs)/config/tuning/law.yaml"/>
+      <rosparam command="load" file="$(find hbvs)/config/tuning/features.yaml"/>
+      <rosparam command="load" file="$(find hbvs)/config/tuning/path.yaml"/>
       <rosparam command="load" file="$(arg servo_config)"/>
       <param name="feature" value="$(arg feature)"/>
       <param name="robot" value="$(arg robot)"/>

@@ -21,6 +21,9 @@
   </node>
   <node pkg="hbvs" type="hbvs_servo" name="hbvs_servo" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/servo.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/law.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/features.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/path.yaml"/>
     <rosparam command="load" file="$(find hbvs)/config/visual_path_servo.yaml"/>
     <param name="forward_speed" value="$(arg speed)"/>
     <param name="keyframe_feedforward" value="$(arg feedforward)"/>

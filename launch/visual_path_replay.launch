@@ -15,6 +15,9 @@
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_servo" name="hbvs_servo" output="screen">
     <rosparam command="load" file="$(find hbvs)/config/servo.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/law.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/features.yaml"/>
+    <rosparam command="load" file="$(find hbvs)/config/tuning/path.yaml"/>
     <rosparam command="load" file="$(arg servo_config)"/>
     <param name="keyframes" value="$(arg keyframes)"/>
     <param name="autostart" value="true"/>

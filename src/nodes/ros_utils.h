@@ -36,7 +36,8 @@ T required(const ros::NodeHandle& pnh, const std::string& name)
   T value{};
   if (!pnh.hasParam(name))
     throw std::invalid_argument("parameter ~" + name + " is missing: " + ros::this_node::getName() +
-                                " takes every parameter from its config YAML (config/servo.yaml, config/sim.yaml): "
+                                " takes every parameter from its config YAMLs (hbvs_servo: config/servo.yaml and config/tuning/*.yaml; "
+                                "hbvs_sim: config/sim.yaml): "
                                 "load it with <rosparam command=\"load\" file=\"$(find hbvs)/config/...\"/>");
   if (!pnh.getParam(name, value))
     throw std::invalid_argument("parameter ~" + name + " has the wrong type");

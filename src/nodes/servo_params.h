@@ -1,4 +1,4 @@
-// hbvs_servo's parameters: read from the private namespace, where config/servo.yaml puts them.
+// hbvs_servo's parameters: read from the private namespace, where config/servo.yaml and config/tuning/*.yaml put them.
 // There are no defaults in code: a missing key is an error that names it.
 #pragma once
 
@@ -30,6 +30,6 @@ struct ServoParams
 };
 
 /// Reads and validates every parameter; throws std::invalid_argument naming a missing, mistyped
-/// or out-of-range one and, for a missing one, that config/servo.yaml holds them all.
+/// or out-of-range one and, for a missing one, that config/servo.yaml and config/tuning/*.yaml hold them all.
 ServoParams readServoParams(const ros::NodeHandle& pnh);
 }  // namespace hbvs_ros

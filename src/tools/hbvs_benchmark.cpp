@@ -47,10 +47,10 @@ double defaultBlur640()
   return b;
 }
 
-// ... and its cell overlap (-1: each feature's default).
+// ... and its cell overlap (config/tuning/features.yaml's; -1: each feature's default).
 double defaultOverlap()
 {
-  static const double o = servoDefaults()["cell_overlap"].as<double>();
+  static const double o = YAML::LoadFile(dataDir() + "/../config/tuning/features.yaml")["cell_overlap"].as<double>();
   return o;
 }
 
