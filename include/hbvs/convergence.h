@@ -75,9 +75,9 @@ public:
   bool estimate(const cv::Mat& image, const DofMask& mask, Vector6& offset);
   /// The share of the pixels the last estimate trusted (in view, weight > 0), [0, 1].
   double inliers() const { return inliers_; }
-  /// The last estimate's standard error under the 8-bit camera's rounding at this light (1/12 gray
-  /// level^2 a pixel, times the light's gain squared, averaged down to the working level):
-  /// translation [m] and rotation [rad]. A dim image tells the offset less closely.
+  /// The last estimate's standard error, from the spread of its own residuals (the camera's noise
+  /// and rounding, scaled by the light's gain, and what the plane's model misses): translation [m]
+  /// and rotation [rad]. A dim or noisy image tells the offset less closely.
   double sigmaLinear() const { return sigma_linear_; }
   double sigmaAngular() const { return sigma_angular_; }
 
@@ -91,7 +91,7 @@ private:
     std::vector<int> index;   // pixels in view (row-major index)
   };
   void prepare(const cv::Mat& image, int level, cv::Mat& out);
-  bool align(Level& L, int level, const DofMask& mask, int iterations, Pose& T);
+  bool align(Level& L, const DofMask& mask, int iterations, Pose& T);
 
   CameraIntrinsics camera_;
   double depth_ = 1.0;

@@ -55,8 +55,9 @@ constexpr double kWitnessBlur = 1.0;
 /// Tukey's constant [robust scales] and the floor of the robust scale [gray levels].
 constexpr double kTukey = 4.685;
 constexpr double kMinScale = 0.25;
-/// The share of the rounding's variance a pixel of the working level keeps (see align).
-constexpr double kWitnessRounding = 0.125;
+/// The share of the residuals' variance that counts, per pixel of the working level, in the
+/// estimate's standard error (see align; measured at the goal under 10 % light).
+constexpr double kWitnessResolution = 6.0;
 /// Pixels ignored at each border of the working image (the desired image's derivatives are 0 there).
 constexpr int kWitnessBorder = 2;
 
@@ -140,7 +141,7 @@ void GoalWitness::setDesired(const cv::Mat& image)
   has_desired_ = true;
 }
 
-bool GoalWitness::align(Level& L, int level, const DofMask& mask, int iterations, Pose& T)
+bool GoalWitness::align(Level& L, const DofMask& mask, int iterations, Pose& T)
 {
   const CameraIntrinsics& k = L.cam;
   const int W = k.width, Hh = k.height;
@@ -205,30 +206,37 @@ bool GoalWitness::align(Level& L, int level, const DofMask& mask, int iterations
     // the weights carry over from one Gauss-Newton iteration to the next: one round each after the first
     for (int round = 0; round < (it == 0 ? 3 : 1); ++round)
     {
+      // the normal equations, in float per row (Eigen's fixed-size rank-1 updates vectorise), summed in double
       Eigen::Matrix<double, 8, 8> A = Eigen::Matrix<double, 8, 8>::Zero();
       Eigen::Matrix<double, 8, 1> b = Eigen::Matrix<double, 8, 1>::Zero();
       double wsum = 0.0;
-      for (long i = 0; i < n; ++i)
+      Eigen::Matrix<float, 8, 8> Ar;
+      Eigen::Matrix<float, 8, 1> br, f;
+      constexpr long kRow = 256;  // pixels summed in float before the double sum
+      for (long i0 = 0; i0 < n; i0 += kRow)
       {
-        const float w = L.weight[L.index[i]];
-        if (w <= 0.f)
-          continue;
-        const float* p = &L.phi[8 * i];
-        double f[8] = {p[0], p[1], p[2], p[3], p[4], p[5], p[6], 1.0};
-        for (int r = 0; r < 8; ++r)
+        Ar.setZero();
+        br.setZero();
+        float ws = 0.f;
+        const long i1 = std::min(n, i0 + kRow);
+        for (long i = i0; i < i1; ++i)
         {
-          const double wf = w * f[r];
-          for (int c = r; c < 8; ++c)
-            A(r, c) += wf * f[c];
-          b[r] += wf * p[7];
+          const float w = L.weight[L.index[i]];
+          if (w <= 0.f)
+            continue;
+          const float* p = &L.phi[8 * i];
+          f << p[0], p[1], p[2], p[3], p[4], p[5], p[6], 1.f;
+          const Eigen::Matrix<float, 8, 1> wf = w * f;
+          Ar.noalias() += wf * f.transpose();
+          br += wf * p[7];
+          ws += w;
         }
-        wsum += w;
+        A += Ar.cast<double>();
+        b += br.cast<double>();
+        wsum += ws;
       }
       if (wsum < 0.25 * total)
         return false;
-      for (int r = 0; r < 8; ++r)
-        for (int c = 0; c < r; ++c)
-          A(r, c) = A(c, r);
       for (int j = 0; j < 6; ++j)
         if (!mask[j])
           A(j, j) = 1.0;
@@ -243,7 +251,6 @@ bool GoalWitness::align(Level& L, int level, const DofMask& mask, int iterations
       theta = s.asDiagonal() * ldlt.solve(s.asDiagonal() * b);
       // residuals and Tukey weights, the scale from the median absolute residual
       long m = 0;
-      double wee = 0.0;
       for (long i = 0; i < n; ++i)
       {
         const float* p = &L.phi[8 * i];
@@ -251,24 +258,20 @@ bool GoalWitness::align(Level& L, int level, const DofMask& mask, int iterations
         for (int j = 0; j < 6; ++j)
           e -= theta[j] * p[j];
         L.residual[i] = static_cast<float>(e);
-        L.scratch[m++] = std::fabs(static_cast<float>(e));
-        wee += L.weight[L.index[i]] * e * e;
+        if ((i & 3) == 0)
+          L.scratch[m++] = std::fabs(static_cast<float>(e));  // the robust scale from every 4th pixel
       }
-      // the estimate's standard error: sigma^2 (sum w phi phi^T)^-1, sigma^2 the weighted residual
-      // variance, the pixels' correlation (the blur's) counted by kWitnessCorrelation
-      const Eigen::Matrix<double, 8, 8> Ainv =
-          s.asDiagonal() * ldlt.solve(Eigen::Matrix<double, 8, 8>::Identity()) * s.asDiagonal();
-      // the 8-bit camera's rounding (1/12 gray level^2 a pixel, scaled by the light's gain a) as the
-      // working level sees it: kWitnessRounding of it (the rounding of a smooth image is not white, so
-      // the pyramid does not average it away; measured at the goal under 10 % light at 200x150, 320x240
-      // and 640x480, chelsea and coffee, both renderers: the estimate moves by 0.2-1.6 sigma)
-      (void)wee;
-      (void)level;
-      const double s2 = kWitnessRounding * theta[6] * theta[6] / 12.0;
-      sigma_linear_ = std::sqrt(s2 * (Ainv(0, 0) + Ainv(1, 1) + Ainv(2, 2)));
-      sigma_angular_ = std::sqrt(s2 * (Ainv(3, 3) + Ainv(4, 4) + Ainv(5, 5)));
       std::nth_element(L.scratch.begin(), L.scratch.begin() + m / 2, L.scratch.begin() + m);
       const double scale = std::max(kMinScale, 1.4826 * L.scratch[m / 2]);
+      // the estimate's standard error: sigma^2 (sum w phi phi^T)^-1, sigma the residuals' robust scale
+      // (the camera's noise and rounding, the light's gain on them, what the plane's model misses), of
+      // which a pixel of the blurred working image keeps kWitnessResolution (its neighbours are not
+      // independent, and a smooth image's rounding is not white)
+      const Eigen::Matrix<double, 8, 8> Ainv =
+          s.asDiagonal() * ldlt.solve(Eigen::Matrix<double, 8, 8>::Identity()) * s.asDiagonal();
+      const double s2 = kWitnessResolution * scale * scale;
+      sigma_linear_ = std::sqrt(s2 * (Ainv(0, 0) + Ainv(1, 1) + Ainv(2, 2)));
+      sigma_angular_ = std::sqrt(s2 * (Ainv(3, 3) + Ainv(4, 4) + Ainv(5, 5)));
       const double c = kTukey * scale;
       double kept = 0.0;
       for (long i = 0; i < n; ++i)
@@ -282,7 +285,7 @@ bool GoalWitness::align(Level& L, int level, const DofMask& mask, int iterations
     }
     Twist dr = theta.head<6>();
     T = T * se3Exp(dr, 1.0);
-    if (dr.head<3>().norm() < 1e-6 * depth_ && dr.tail<3>().norm() < 1e-6)
+    if (dr.head<3>().norm() < 1e-5 * depth_ && dr.tail<3>().norm() < 1e-5)
       break;
   }
   return true;
@@ -300,11 +303,11 @@ bool GoalWitness::estimate(const cv::Mat& image, const DofMask& mask, Vector6& o
   if (levels_ == 2)
   {
     prepare(image, fine_ + 1, level_[1].current);
-    if (!align(level_[1], fine_ + 1, mask, 3, T))
+    if (!align(level_[1], mask, 3, T))
       T = Pose::Identity();
   }
   prepare(image, fine_, level_[0].current);
-  if (!align(level_[0], fine_, mask, 4, T))
+  if (!align(level_[0], mask, 4, T))
     return false;
   const Eigen::AngleAxisd aa(T.linear());
   offset.head<3>() = T.translation();
