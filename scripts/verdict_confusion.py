@@ -4,9 +4,12 @@ the ground truth (at the goal: within 1 mm / 0.1 deg at the end).
 
     scripts/verdict_confusion.py [--label NAME] a.csv [b.csv ...]
 
-Prints one Markdown row per file: runs, runs at the goal, how many of those were called converged (or
+Prints one Markdown row per file: runs, runs at the goal (less the faults: a colour feature on a gray
+texture rightly says it sees nothing, at the goal too), how many of those were called converged (or
 at_goal with delta within the tolerance), false successes (converged away from the goal, or at_goal
-farther than its delta), and the outcomes of the runs at and away from the goal. Reads the columns by
+farther than its delta), the median number of frames from the run entering the tolerance for good to
+its verdict (column `entered`, where the CSV has it), and the outcomes of the runs at and away from the
+goal. Reads the columns by
 name, so it reads the CSVs of the verdict's predecessor too (outcome, final_translation_mm,
 final_rotation_deg; delta_mm / delta_deg where present).
 """
@@ -20,6 +23,7 @@ TOL_MM, TOL_DEG = 1.0, 0.1
 def score(path):
     n = at = called = false = 0
     outcomes_at, outcomes_away = {}, {}
+    lags = []
     with open(path) as f:
         for r in csv.DictReader(f):
             n += 1
@@ -29,12 +33,16 @@ def score(path):
             dm = float(r.get('delta_mm') or 0.0)
             dd = float(r.get('delta_deg') or 0.0)
             says = o == 'converged' or (o == 'at_goal' and dm <= TOL_MM and dd <= TOL_DEG)
-            at += within
+            at += within and o != 'fault'  # a feature with nothing to see is rightly a fault
             called += within and says
             false += (says and not within) or (o == 'at_goal' and (t > max(TOL_MM, dm) or d > max(TOL_DEG, dd)))
+            if within and says and 'entered' in r and int(r['entered']) >= 0:
+                lags.append(int(r['iterations']) - int(r['entered']))
             bucket = outcomes_at if within else outcomes_away
             bucket[o] = bucket.get(o, 0) + 1
-    return n, at, called, false, outcomes_at, outcomes_away
+    lags.sort()
+    lag = '%d' % lags[len(lags) // 2] if lags else '-'
+    return n, at, called, false, outcomes_at, outcomes_away, lag
 
 
 def show(d):
@@ -48,14 +56,14 @@ def main(argv):
     if len(argv) < 2:
         print(__doc__)
         return 2
-    print('| %s | runs | at the goal | called so | false successes | outcomes at the goal | outcomes elsewhere |'
-          % (label or 'protocol'))
-    print('|---|---|---|---|---|---|---|')
+    print('| %s | runs | at the goal | called so | false successes | frames to the verdict | outcomes at the goal |'
+          ' outcomes elsewhere |' % (label or 'protocol'))
+    print('|---|---|---|---|---|---|---|---|')
     for p in argv[1:]:
-        n, at, called, false, oa, ow = score(p)
+        n, at, called, false, oa, ow, lag = score(p)
         name = os.path.splitext(os.path.basename(p))[0]
         share = '%d (%.0f %%)' % (called, 100.0 * called / at) if at else '0'
-        print('| %s | %d | %d | %s | %d | %s | %s |' % (name, n, at, share, false, show(oa), show(ow)))
+        print('| %s | %d | %d | %s | %d | %s | %s | %s |' % (name, n, at, share, false, lag, show(oa), show(ow)))
     return 0
 
 

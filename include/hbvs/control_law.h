@@ -7,8 +7,6 @@
 
 namespace hbvs
 {
-struct FeatureParams;
-struct FeatureResult;
 /// Levenberg-Marquardt damping schedule for mu of eq. (15), driven by the residual the camera
 /// actually reached at the next frame (the classical LM update; a servo cannot take a step back,
 /// so a worse frame only raises the damping for the next one). Far from the goal mu stays at
@@ -49,7 +47,7 @@ struct ControlParams
   /// was told to turn 69 deg by its first step and left the scene in two frames. Scaling the whole step, not
   /// its parts, keeps the translation that compensates the turn. 0 (this struct's default): none, the
   /// paper's law. Range [0, pi], or -1 (config/servo.yaml's): the feature's (FeatureInfo::trust_angular,
-  /// resolved by forFeature): 30 deg for hs, whose far first steps ask for the impossible (the default
+  /// resolved by lawFor (positioning_loop.h)): 30 deg for hs, whose far first steps ask for the impossible (the default
   /// study's largest noise 85 -> 90 %), none for the others, whose first large turns also bring some
   /// starts home (hog and intensity lose runs on the held-out textures with it; docs/results.md "a
   /// trust region on the step"). computeVelocity refuses an unresolved -1.
@@ -86,8 +84,6 @@ struct ControlParams
   double near_step_switch = 0.0;
   /// Throws std::invalid_argument naming the bad value and its valid range.
   void validate() const;
-  /// This law for the feature `type`: trust_angular -1 resolved to the feature's (FeatureInfo::trust_angular).
-  ControlParams forFeature(const std::string& type) const;
 };
 
 /// v = -lambda (H + mu diag(H))^-1 g on the DoF of the mask (the others are exactly 0), with
@@ -100,63 +96,6 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
 
 /// Saturates a twist as computeVelocity does.
 Twist saturate(const Twist& v, double max_linear, double max_angular);
-
-/// ControlParams::near_step_switch: frames without the cost falling below 0.9 x its lowest before
-/// the per-bin step is asked.
-constexpr int kNearStepPatience = 10;
-
-/// Chooses, frame by frame, the Gauss-Newton terms the twist is made of (ControlParams::near_switch).
-class NearGoalSwitch
-{
-public:
-  explicit NearGoalSwitch(double ratio = 0.0, double linear = 0.0, double angular = 0.0, double release = 1.0,
-                          double step_ratio = 0.0)
-    : ratio_(ratio), linear_(linear), angular_(angular), release_(release), step_ratio_(step_ratio)
-  {
-  }
-  /// ControlParams::near_switch, near_linear, near_angular, near_release, near_step_switch.
-  explicit NearGoalSwitch(const ControlParams& c)
-    : NearGoalSwitch(c.near_switch, c.near_linear, c.near_angular, c.near_release, c.near_step_switch)
-  {
-  }
-  /// Starts over: the next frame's cost is the reference.
-  void reset()
-  {
-    first_ = -1.0;
-    best_ = -1.0;
-    since_best_ = 0;
-    start_near_ = false;
-    engaged_ = false;
-  }
-  /// True when this frame's twist should come from r.H_near, r.g_near.
-  bool update(const FeatureResult& r);
-  /// The loop goes on with another grid whose cost is `k` x this one's on the same image
-  /// (continueOnFinerGrid): the references scale with it, the state stays.
-  void rescale(double k)
-  {
-    if (first_ > 0.0)
-      first_ *= k;
-    if (best_ > 0.0)
-      best_ *= k;
-  }
-
-private:
-  /// The per-bin terms' Gauss-Newton step within linear_ / angular_ (false when both are 0).
-  bool stepSaysNear(const FeatureResult& r) const;
-
-  double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, release_ = 1.0, step_ratio_ = 0.0, first_ = -1.0;
-  double best_ = -1.0;  // the lowest cost so far that fell below 0.9 x the one before it
-  int since_best_ = 0;  // frames since best_ was set
-  bool start_near_ = false;  // the first frame's per-bin step was within linear_ / angular_
-  bool engaged_ = false;     // the cost fell below ratio_ and has not risen above release_ x it since
-};
-
-/// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
-/// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0, no rest bin for hs), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
-/// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no trust
-/// region of the step (trust_angular 0), no near-goal switch. Everything else (gain, mu, bins, grid,
-/// blur, saturation) stays as set.
-void usePaperLaw(FeatureParams& feature, ControlParams& control);
 
 class AdaptiveDamping
 {

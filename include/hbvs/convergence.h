@@ -58,7 +58,7 @@ struct ConvergenceParams
 /// and the desired images: the plane-induced homography of a fronto-parallel plane at `depth`,
 /// fitted by Gauss-Newton on the pixels (the photometric interaction matrix of eq. (6) at each
 /// step), with the light's gain and bias as two more unknowns and Tukey weights on the pixels (an
-/// occluder, a highlight). Works on a small image (<= 160 px wide), coarse to fine. Allocation-free
+/// occluder, a highlight). Works on a small image (<= 320 px wide), coarse to fine. Allocation-free
 /// once warm for an image size.
 class GoalWitness
 {

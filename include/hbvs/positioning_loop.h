@@ -1,5 +1,6 @@
 // One positioning loop: image -> feature -> Levenberg-Marquardt law (eq. 15) -> camera twist, and
-// the verdict (convergence.h). The node (hbvs_servo), the in-process simulation, the study and the
+// the verdict (convergence.h); with the law's policies that need the features (the near-goal switch,
+// the paper's preset, the feature's trust region). The node (hbvs_servo), the in-process simulation, the study and the
 // tests all run this object, frame by frame. ROS-free; throws std::invalid_argument on bad input.
 #pragma once
 
@@ -11,6 +12,67 @@
 
 namespace hbvs
 {
+/// ControlParams::near_step_switch: frames without the cost falling below 0.9 x its lowest before
+/// the per-bin step is asked.
+constexpr int kNearStepPatience = 10;
+
+/// Chooses, frame by frame, the Gauss-Newton terms the twist is made of (ControlParams::near_switch).
+class NearGoalSwitch
+{
+public:
+  explicit NearGoalSwitch(double ratio = 0.0, double linear = 0.0, double angular = 0.0, double release = 1.0,
+                          double step_ratio = 0.0)
+    : ratio_(ratio), linear_(linear), angular_(angular), release_(release), step_ratio_(step_ratio)
+  {
+  }
+  /// ControlParams::near_switch, near_linear, near_angular, near_release, near_step_switch.
+  explicit NearGoalSwitch(const ControlParams& c)
+    : NearGoalSwitch(c.near_switch, c.near_linear, c.near_angular, c.near_release, c.near_step_switch)
+  {
+  }
+  /// Starts over: the next frame's cost is the reference.
+  void reset()
+  {
+    first_ = -1.0;
+    best_ = -1.0;
+    since_best_ = 0;
+    start_near_ = false;
+    engaged_ = false;
+  }
+  /// True when this frame's twist should come from r.H_near, r.g_near.
+  bool update(const FeatureResult& r);
+  /// The loop goes on with another grid whose cost is `k` x this one's on the same image
+  /// (a refinement): the references scale with it, the state stays.
+  void rescale(double k)
+  {
+    if (first_ > 0.0)
+      first_ *= k;
+    if (best_ > 0.0)
+      best_ *= k;
+  }
+
+private:
+  /// The per-bin terms' Gauss-Newton step within linear_ / angular_ (false when both are 0).
+  bool stepSaysNear(const FeatureResult& r) const;
+
+  double ratio_ = 0.0, linear_ = 0.0, angular_ = 0.0, release_ = 1.0, step_ratio_ = 0.0, first_ = -1.0;
+  double best_ = -1.0;  // the lowest cost so far that fell below 0.9 x the one before it
+  int since_best_ = 0;  // frames since best_ was set
+  bool start_near_ = false;  // the first frame's per-bin step was within linear_ / angular_
+  bool engaged_ = false;     // the cost fell below ratio_ and has not risen above release_ x it since
+};
+
+/// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
+/// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0, no rest bin for hs), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
+/// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no trust
+/// region of the step (trust_angular 0), no near-goal switch. Everything else (gain, mu, bins, grid,
+/// blur, saturation) stays as set.
+void usePaperLaw(FeatureParams& feature, ControlParams& control);
+
+/// This law for the feature `type`: trust_angular -1 resolved to the feature's
+/// (FeatureInfo::trust_angular_deg); a value set is kept.
+ControlParams lawFor(const ControlParams& control, const std::string& type);
+
 /// What one frame of the loop gives.
 struct LoopStep
 {

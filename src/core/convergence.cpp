@@ -1,5 +1,6 @@
 #include "hbvs/convergence.h"
 #include "hbvs/check.h"
+#include "hbvs/feature.h"
 #include "hbvs/image_ops.h"
 #include "hbvs/se3.h"
 
@@ -76,29 +77,13 @@ GoalWitness::GoalWitness(const CameraIntrinsics& camera, double depth) : camera_
   camera.validate();
   requireAbove("depth", depth, 0.0, 1e6, "m");
   fine_ = 0;
-  CameraIntrinsics c = camera;
-  while (c.width > kWitnessWidth && fine_ < 4)
-  {
-    c.fx *= 0.5;
-    c.fy *= 0.5;
-    c.cx *= 0.5;
-    c.cy *= 0.5;
-    c.width = (c.width + 1) / 2;
-    c.height = (c.height + 1) / 2;
+  while (pyramidIntrinsics(camera, fine_).width > kWitnessWidth && fine_ < 4)
     ++fine_;
-  }
-  level_[0].cam = c;
+  level_[0].cam = pyramidIntrinsics(camera, fine_);
   levels_ = 1;
-  if ((c.width + 1) / 2 >= kWitnessCoarseWidth)
+  if (pyramidIntrinsics(camera, fine_ + 1).width >= kWitnessCoarseWidth)
   {
-    CameraIntrinsics k = c;
-    k.fx *= 0.5;
-    k.fy *= 0.5;
-    k.cx *= 0.5;
-    k.cy *= 0.5;
-    k.width = (c.width + 1) / 2;
-    k.height = (c.height + 1) / 2;
-    level_[1].cam = k;
+    level_[1].cam = pyramidIntrinsics(camera, fine_ + 1);
     levels_ = 2;
   }
   for (int l = 0; l < levels_; ++l)

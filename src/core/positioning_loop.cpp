@@ -17,12 +17,83 @@ double ratio(double a, double b)
 }
 }  // namespace
 
+bool NearGoalSwitch::update(const FeatureResult& r)
+{
+  if (first_ < 0.0)
+  {
+    first_ = r.cost;
+    // A start near the goal, told once by the per-bin step at the first frame (far from the goal
+    // that step can say little too: it is never asked again).
+    start_near_ = ratio_ > 0.0 && r.has_near && stepSaysNear(r);
+  }
+  if (ratio_ <= 0.0 || !r.has_near)
+    return false;
+  if (start_near_ && r.cost > 2.0 * first_)
+    start_near_ = false;  // it was not: the cost's ratio alone from here
+  // near_release: in below the ratio, out only above release_ x it
+  if (r.cost < ratio_ * first_)
+    engaged_ = true;
+  else if (r.cost > release_ * ratio_ * first_)
+    engaged_ = false;
+  // near_step_switch: where the cost stopped falling below that level, the per-bin step says whether
+  // the goal is near
+  if (best_ < 0.0 || r.cost < 0.9 * best_)
+  {
+    best_ = r.cost;
+    since_best_ = 0;
+  }
+  else
+    ++since_best_;
+  if (!engaged_ && r.cost < step_ratio_ * first_ && since_best_ >= kNearStepPatience)
+    engaged_ = stepSaysNear(r);
+  return start_near_ || engaged_;
+}
+
+bool NearGoalSwitch::stepSaysNear(const FeatureResult& r) const
+{
+  if (linear_ <= 0.0 && angular_ <= 0.0)
+    return false;  // near_linear / near_angular 0: the cost's ratio alone
+  const DofMask all{{true, true, true, true, true, true}};
+  const Vector6 step = gaussNewtonStep(r.H_near, r.g_near, all);
+  return step.allFinite() && step.head<3>().norm() <= linear_ && step.tail<3>().norm() <= angular_;
+}
+
+void usePaperLaw(FeatureParams& feature, ControlParams& control)
+{
+  feature.cell_overlap = 0.0;
+  feature.hs_synth_hue_origin = 0.0;
+  feature.hs_dark = 0.0;
+  feature.hs_achromatic = false;
+  feature.stall_regrid = 0;
+  feature.refine_rows = feature.refine_cols = 0;
+  feature.blur_scale = 1.0;
+  feature.hs_synth_dark = 0.0;
+  feature.hs_synth_hue_fade = 0.0;
+  feature.robust = "none";
+  feature.relight = 0.0;
+  feature.hellinger = false;
+  feature.esm = false;
+  feature.desired_bins = false;
+  control.damping.adaptive = false;
+  control.trust_angular = 0.0;
+  control.near_switch = 0.0;
+  control.near_linear = control.near_angular = 0.0;
+}
+
+ControlParams lawFor(const ControlParams& control, const std::string& type)
+{
+  ControlParams p = control;
+  if (p.trust_angular == -1.0)
+    p.trust_angular = featureInfo(type).trust_angular_deg * M_PI / 180.0;
+  return p;
+}
+
 PositioningLoop::PositioningLoop(const FeatureParams& feature, const ControlParams& control,
                                  const ConvergenceParams& rule, const CameraIntrinsics& camera)
   : configured_(feature), control_(control), camera_(camera), monitor_(rule), damping_(control.damping), near_(control)
 {
   control_.validate();
-  law_ = control_.forFeature(feature.type);
+  law_ = lawFor(control_, feature.type);
   build(feature);
   restart();
 }
@@ -74,7 +145,7 @@ void PositioningLoop::setGain(double lambda, double mu)
   c.mu = mu;
   c.validate();
   control_ = c;
-  law_ = control_.forFeature(configured_.type);
+  law_ = lawFor(control_, configured_.type);
   damping_.reset(mu);
 }
 

@@ -48,20 +48,22 @@ cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
     throw std::invalid_argument(std::string("malformed image: ") + ex.what());
   }
   cv::Mat out;
-  if (e == enc::MONO16 && msg.is_bigendian)
+  if (e == enc::MONO16)
   {
-    // cv_bridge does not swap: read the big-endian words ourselves (high byte first)
-    out.create(static_cast<int>(msg.height), static_cast<int>(msg.width), CV_8UC1);
-    for (int y = 0; y < out.rows; ++y)
-    {
-      const uint8_t* row = msg.data.data() + static_cast<size_t>(y) * msg.step;
-      uint8_t* o = out.ptr<uint8_t>(y);
-      for (int x = 0; x < out.cols; ++x)
-        o[x] = static_cast<uint8_t>(std::min(255, (row[2 * x] * 256 + row[2 * x + 1] + 128) / 256));
-    }
+    // 16 bits kept: a float plane of v / 256 (gray levels 0..255 with the fraction; exact in float), the
+    // same for either byte order (cv_bridge does not swap a big-endian image: read its words here)
+    out.create(static_cast<int>(msg.height), static_cast<int>(msg.width), CV_32FC1);
+    if (msg.is_bigendian)
+      for (int y = 0; y < out.rows; ++y)
+      {
+        const uint8_t* row = msg.data.data() + static_cast<size_t>(y) * msg.step;
+        float* o = out.ptr<float>(y);
+        for (int x = 0; x < out.cols; ++x)
+          o[x] = static_cast<float>(row[2 * x] * 256 + row[2 * x + 1]) / 256.f;
+      }
+    else
+      cv->image.convertTo(out, CV_32F, 1.0 / 256.0);
   }
-  else if (e == enc::MONO16)
-    cv->image.convertTo(out, CV_8U, 1.0 / 256.0);
   else if (e == enc::MONO8 || e == enc::BGR8)
     out = cv->image;  // no copy: the message's pixels (valid while the caller holds the message)
   else if (e == enc::RGB8)
@@ -273,9 +275,13 @@ void ServoNode::setDesired(const cv::Mat& image)
 
 void ServoNode::loadDesiredFile(const std::string& path)
 {
-  cv::Mat img = cv::imread(path, colour_input_ ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE);
+  cv::Mat img = cv::imread(path, colour_input_ ? cv::IMREAD_COLOR : cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
   if (img.empty())
     throw std::invalid_argument("cannot read desired image '" + path + "'");
+  if (img.depth() == CV_16U)
+    img.convertTo(img, CV_32F, 1.0 / 256.0);  // as a mono16 camera's frames
+  else if (img.depth() != CV_8U)
+    throw std::invalid_argument("desired image '" + path + "' is neither 8-bit nor 16-bit");
   setDesired(img);
 }
 
@@ -323,7 +329,10 @@ bool ServoNode::onSaveDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Resp
   {
     try
     {
-      res.success = cv::imwrite(req.path, desired_);
+      cv::Mat out = desired_;
+      if (desired_.depth() == CV_32F)
+        desired_.convertTo(out, CV_16U, 256.0);  // a 16-bit camera's goal keeps its bits (PNG, TIFF)
+      res.success = cv::imwrite(req.path, out);
       res.message = res.success ? "saved to " + req.path : "cannot write '" + req.path + "'";
     }
     catch (const cv::Exception& e)
@@ -562,8 +571,11 @@ void ServoNode::publishErrorImage(const std_msgs::Header& header, const cv::Mat&
     cv::cvtColor(desired_, b, cv::COLOR_BGR2GRAY);
   else
     b = desired_;
-  // I - I*, mapped to mono8 as 128 + (I - I*) / 2
-  cv::addWeighted(a, 0.5, b, -0.5, 128.0, d, CV_8U);
+  // I - I*, mapped to mono8 as 128 + (I - I*) / 2 (a 16-bit camera's float frames and an 8-bit goal mix)
+  cv::Mat af, bf;
+  a.convertTo(af, CV_32F);
+  b.convertTo(bf, CV_32F);
+  cv::addWeighted(af, 0.5, bf, -0.5, 128.0, d, CV_8U);
   error_pub_.publish(cv_bridge::CvImage(header, enc::MONO8, d).toImageMsg());
 }
 

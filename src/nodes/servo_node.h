@@ -32,7 +32,8 @@
 
 namespace hbvs_ros
 {
-/// Converts a ROS image to what a feature takes: CV_8UC3 (BGR) when `colour`, else CV_8UC1.
+/// Converts a ROS image to what a feature takes: CV_8UC3 (BGR) when `colour`, else CV_8UC1, or for
+/// mono16 a CV_32FC1 plane of v / 256 (its 16 bits kept, the same for either byte order).
 /// Accepts mono8, mono16, bgr8, rgb8, bgra8, rgba8; throws std::invalid_argument naming the
 /// encoding otherwise, or when a colour image is needed from a gray stream. A mono8 image for a
 /// gray feature, or a bgr8 one for a colour feature, is not copied: the result shares the message's

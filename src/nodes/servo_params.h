@@ -4,6 +4,7 @@
 
 #include "hbvs/control_law.h"
 #include "hbvs/convergence.h"
+#include "hbvs/positioning_loop.h"
 #include "hbvs/feature.h"
 #include "hbvs/path_follower.h"
 

@@ -43,6 +43,13 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     renderer->render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
     const LoopStep& s = loop.step(img);
     const PoseError e = poseError(desired, camera.pose());
+    if (e.translation <= params.convergence.tolerance_linear && e.rotation <= params.convergence.tolerance_angular)
+    {
+      if (res.entered < 0)
+        res.entered = k;
+    }
+    else
+      res.entered = -1;
     if (params.record)
     {
       res.mus.push_back(s.mu);

@@ -253,20 +253,21 @@ struct Result
   double witness_mm = 0, witness_deg = 0;  // PositioningResult::witness_linear [mm], witness_angular [deg]
   double delta_mm = 0, delta_deg = 0;      // PositioningResult::delta_* [mm], [deg]
   int refines = 0, regrids = 0;
+  int entered = -1;  // PositioningResult::entered
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,witness_mm,witness_deg,delta_mm,delta_deg,refines,regrids";
-constexpr size_t kColumns = 23;
+    "final_translation_mm,final_rotation_deg,time_s,outcome,witness_mm,witness_deg,delta_mm,delta_deg,refines,regrids,entered";
+constexpr size_t kColumns = 24;
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%d,%d",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%d,%d,%d",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds, r.outcome.c_str(), r.witness_mm, r.witness_deg, r.delta_mm, r.delta_deg, r.refines, r.regrids);
+                r.seconds, r.outcome.c_str(), r.witness_mm, r.witness_deg, r.delta_mm, r.delta_deg, r.refines, r.regrids, r.entered);
   return buf;
 }
 
@@ -294,6 +295,7 @@ bool fromCsv(const std::string& line, Result& r)
   r.delta_deg = std::stod(f[20]);
   r.refines = std::stoi(f[21]);
   r.regrids = std::stoi(f[22]);
+  r.entered = std::stoi(f[23]);
   return true;
 }
 
@@ -551,6 +553,7 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.delta_deg = res.delta_angular / d;
   r.refines = res.refines;
   r.regrids = res.regrids;
+  r.entered = res.entered;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

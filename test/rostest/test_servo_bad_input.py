@@ -172,6 +172,15 @@ class TestBadInput(unittest.TestCase):
         big, _ = n.send(big_msg, n=1)
         self.assertEqual(big.state, ServoStatus.SERVOING, big.message)
         self.assertAlmostEqual(big.cost, little.cost, places=9)
+        # ... a tie of the 8-bit rounding too (x.5 of a gray level)
+        tie = a[:, :, 1].astype(np.uint16) * 256 + 128
+        little_tie, _ = n.send(image_msg(np.ascontiguousarray(tie.astype('<u2')), 'mono16'), n=1)
+        big_tie_msg = image_msg(np.ascontiguousarray(tie.astype('>u2')), 'mono16')
+        big_tie_msg.is_bigendian = 1
+        big_tie, _ = n.send(big_tie_msg, n=1)
+        self.assertAlmostEqual(big_tie.cost, little_tie.cost, places=9)
+        # the 16 bits are kept: 77 and 177 of 256 (the same 8-bit level) give different costs
+        self.assertNotAlmostEqual(little.cost, little_tie.cost, places=9)
 
     def test_7_watchdog_zero_twist_without_images(self):
         n = self.gray

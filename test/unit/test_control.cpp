@@ -1,4 +1,5 @@
 #include "hbvs/control_law.h"
+#include "hbvs/positioning_loop.h"
 #include "hbvs/feature.h"
 
 #include <gtest/gtest.h>
@@ -117,16 +118,16 @@ TEST(ControlLaw, TrustRegionScalesTheWholeStep)
   usePaperLaw(fp, paper);
   EXPECT_EQ(paper.trust_angular, 0.0) << "the paper's literal law has no trust region";
   EXPECT_FALSE(fp.hs_achromatic) << "nor hs's rest bin: eq. (18) normalises over the saturated pixels";
-  // -1: the feature's (FeatureInfo::trust_angular_deg), resolved by forFeature; unresolved, refused
+  // -1: the feature's (FeatureInfo::trust_angular_deg), resolved by lawFor; unresolved, refused
   ControlParams a;
   a.trust_angular = -1.0;
   EXPECT_NO_THROW(a.validate());
-  EXPECT_NEAR(a.forFeature("hs").trust_angular, 30.0 * M_PI / 180.0, 1e-15);
+  EXPECT_NEAR(lawFor(a, "hs").trust_angular, 30.0 * M_PI / 180.0, 1e-15);
   for (const char* t : {"intensity", "hs_synth", "hog", "photometric"})
-    EXPECT_EQ(a.forFeature(t).trust_angular, 0.0) << t;
-  EXPECT_EQ(p.forFeature("hs").trust_angular, p.trust_angular) << "a value set is kept";
+    EXPECT_EQ(lawFor(a, t).trust_angular, 0.0) << t;
+  EXPECT_EQ(lawFor(p, "hs").trust_angular, p.trust_angular) << "a value set is kept";
   EXPECT_THROW(computeVelocity(H, g, a), std::invalid_argument);
-  EXPECT_THROW(a.forFeature("sift"), std::invalid_argument);
+  EXPECT_THROW(lawFor(a, "sift"), std::invalid_argument);
   for (double bad : {-0.1, -2.0, 4.0, std::nan("")})
   {
     ControlParams q;

@@ -55,13 +55,14 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
   ASSERT_NE(out.find("convergence [%]"), std::string::npos) << out;
   const auto rows = readCsv(dir + "/a.csv");
   ASSERT_EQ(rows.size(), 1u + 5 * 2 * 3) << "header + methods x steps x runs";
-  ASSERT_EQ(rows[0].size(), 23u);
+  ASSERT_EQ(rows[0].size(), 24u);
   EXPECT_EQ(rows[0][0], "method");
   EXPECT_EQ(rows[0][17], "witness_mm");
   EXPECT_EQ(rows[0][22], "regrids");
+  EXPECT_EQ(rows[0][23], "entered");
   for (size_t k = 1; k < rows.size(); ++k)
   {
-    ASSERT_EQ(rows[k].size(), 23u);
+    ASSERT_EQ(rows[k].size(), 24u);
     if (rows[k][1] == "0")  // step 0: no noise at all, the start is the goal
     {
       EXPECT_EQ(rows[k][11], "1") << rows[k][0] << " run " << rows[k][2] << " did not converge from zero noise";

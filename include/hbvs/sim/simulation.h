@@ -48,6 +48,9 @@ struct PositioningResult
   double witness_angular = 0.0;     ///< ... and [rad]
   double delta_linear = 0.0;        ///< the largest offset of the verdict's window [m] ...
   double delta_angular = 0.0;       ///< ... and [rad]
+  /// The first iteration from which the camera stayed within the verdict's tolerance (ground truth) to
+  /// the end; -1 if it ended outside: iterations - entered is how long the verdict took.
+  int entered = -1;
   int refines = 0;                  ///< times the loop went on with a finer grid near the goal (refine_rows, refine_cols)
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)
   std::vector<double> costs;        ///< per iteration (record)
