@@ -23,7 +23,7 @@ struct DampingParams
   /// Levenberg-Marquardt range: a cost that has become rough near the goal, as hog's under falling
   /// light, gets more damping instead of a jittering Gauss-Newton step); false: within [mu_min, mu0].
   /// Far from the goal (not engaged) mu stays mu0 either way. Off by default: the servo then settles
-  /// where the rule cannot always tell the goal (docs/results.md "the damping's rise near the goal").
+  /// where the rule cannot always tell the goal (docs/archive/results-3f770bd.md "the damping's rise near the goal").
   bool rise = false;
   double decrease = 0.7;  ///< mu *= this after a frame whose residual e^T e fell, (0, 1]
   double increase = 4.0;  ///< mu *= this after a frame whose residual rose, >= 1
@@ -49,7 +49,7 @@ struct ControlParams
   /// paper's law. Range [0, pi], or -1 (config/servo.yaml's): the feature's (FeatureInfo::trust_angular,
   /// resolved by lawFor (positioning_loop.h)): 30 deg for hs, whose far first steps ask for the impossible (the default
   /// study's largest noise 85 -> 90 %), none for the others, whose first large turns also bring some
-  /// starts home (hog and intensity lose runs on the held-out textures with it; docs/results.md "a
+  /// starts home (hog and intensity lose runs on the held-out textures with it; docs/archive/results-3f770bd.md "a
   /// trust region on the step"). computeVelocity refuses an unresolved -1.
   double trust_angular = 0.0;
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
@@ -62,7 +62,7 @@ struct ControlParams
   /// x the first frame's (a hysteresis): under dim light the 8-bit camera's floor of the cost can sit
   /// at near_switch's level, where a switch without one flips every few frames between the per-bin
   /// law, which settles, and the cells' law, which jitters at the goal (hs at 40 % light wandered
-  /// 0.7-1.5 mm / 0.4-0.8 deg from the goal for 400 iterations: docs/results.md "the near switch's
+  /// 0.7-1.5 mm / 0.4-0.8 deg from the goal for 400 iterations: docs/archive/results-3f770bd.md "the near switch's
   /// hysteresis"). 1 (default here): back as soon as the cost is above near_switch's; config/servo.yaml:
   /// 10. Range [1, 1e6].
   double near_release = 1.0;

@@ -4,7 +4,8 @@
 //   fault      fewer than min_valid_fraction of the cells see anything, or the view has no texture
 //   running    the commanded twist has not settled over the last `window` frames
 //   converged  settled, and in every frame of the window the witness puts the camera within the tolerance
-//   stalled    settled, and in every frame of the window the witness puts it beyond the tolerance
+//   stalled    settled, and in every frame of the window the witness puts it beyond the tolerance (and
+//              for 3 windows its offset has not fallen by a tenth)
 //   at_goal    settled, and the witness's frames straddle the tolerance: within delta (its largest offset)
 // (each frame's offset taken with twice the witness's resolution under the camera's rounding at this light)
 //
@@ -40,9 +41,10 @@ struct ConvergenceParams
   double tolerance_linear = 1e-3;                   ///< [m] the goal's tolerance on translation, (0, 1]
   double tolerance_angular = 0.1 * M_PI / 180.0;    ///< [rad] ... and on rotation, (0, pi]
   int window = 10;                                  ///< [frames] judged together, [2, 64]
-  /// Settled: the mean commanded twist over the window is at most this [m/s] ([rad/s] for angular),
-  /// or no larger than twice its own standard error (a jitter, not a drift) while the witness puts the
-  /// camera within half the tolerance of one place over the window.
+  /// Settled: the mean commanded twist over the window is at most this [m/s] ([rad/s] for angular)
+  /// and the residual no longer falls by kSettledFall; or, for a converged verdict only, the twist is
+  /// no larger than twice its own standard error (a jitter, the camera's noise) while the witness
+  /// keeps the camera within half the tolerance of one place over the window.
   double settled_linear = 5e-5;
   double settled_angular = 1e-4;
   /// Fewer cells with a defined histogram than this fraction of the grid is a fault. [0, 1]
@@ -106,6 +108,10 @@ private:
 /// A frame of the witness is within (beyond) the tolerance where its offset plus (less) this many of its
 /// standard errors is.
 constexpr double kWitnessSigmas = 2.0;
+/// A stall needs this many windows of frames beyond the tolerance in which the witness's offset has
+/// not fallen by kStallProgress (a servo creeping along a weak direction is on its way).
+constexpr int kStallWindows = 3;
+constexpr double kStallProgress = 0.1;
 /// A servo whose residual still falls by this fraction over the window is on its way, not settled.
 constexpr double kSettledFall = 0.05;
 
@@ -153,6 +159,8 @@ private:
   Twist v_ring_[64];
   double lin_ring_[64] = {0}, ang_ring_[64] = {0}, slin_ring_[64] = {0}, sang_ring_[64] = {0}, r_ring_[64] = {0};
   int v_count_ = 0, v_next_ = 0, w_count_ = 0, w_next_ = 0;
+  int beyond_run_ = 0;       // consecutive witness frames beyond the tolerance without progress
+  double beyond_from_ = 0.0;  // the offset [tolerances] where that stretch began
   bool settled_ = false;
   ServoOutcome outcome_ = ServoOutcome::Running;
   char reason_[256] = "";

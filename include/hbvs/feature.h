@@ -25,7 +25,7 @@ struct FeatureInfo
   bool colour;            ///< needs a colour (BGR) image
   bool histogram;         ///< a histogram feature (false: the photometric baseline)
   int default_bins;       ///< the paper's bins per axis (0: no bins)
-  /// FeatureParams::cell_overlap when it is -1 (automatic): measured per feature (docs/results.md)
+  /// FeatureParams::cell_overlap when it is -1 (automatic): measured per feature (docs/archive/results-3f770bd.md)
   double default_overlap;
   /// FeatureParams::near_bins when it is -1: the near-goal terms suit the feature (measured)
   bool near_terms;
@@ -58,7 +58,7 @@ struct FeatureInfo
   int refine;
   /// FeatureParams::refine_light when it is -1 (measured: any light, 1, for hs_synth, hs and hog: the
   /// coarser grid's confirmation turns a finer minimum that the dimmer light's rounding moved off the
-  /// goal into a stall, and the finer cells find the goal more often than not: docs/results.md; the
+  /// goal into a stall, and the finer cells find the goal more often than not: docs/archive/results-3f770bd.md; the
   /// rest 0.02, unused: they do not refine)
   double refine_light;
   const char* summary;    ///< one line, with the paper's section or equations
@@ -86,7 +86,7 @@ struct FeatureParams
   /// Each cell grows by this fraction of its size on every side (0, default: the paper's disjoint
   /// cells; 0.5: every cell twice as wide and high, so that a cell keeps more of its pixels under
   /// larger motions). -1: the registry's default_overlap for the feature (0.5 for intensity, hs
-  /// and hog, 0.25 for hs_synth: measured, docs/results.md; config/servo.yaml's default).
+  /// and hog, 0.25 for hs_synth: measured, docs/archive/results-3f770bd.md; config/servo.yaml's default).
   /// Range -1 or [0, 0.5].
   double cell_overlap = 0.0;
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
@@ -121,7 +121,7 @@ struct FeatureParams
   /// -1 (default): the registry's near_terms for the feature (on for intensity, hs and hog; off
   /// for hs_synth: with them it settles within ~55 iterations instead of jittering at the goal, but
   /// under falling light it settles at the 8-bit camera's rounding floor 0.10-0.15 deg from the goal
-  /// and at 20 deg in the valley 1-2 mm away, and the rule calls both converged: docs/results.md).
+  /// and at 20 deg in the valley 1-2 mm away, and the rule calls both converged: docs/archive/results-3f770bd.md).
   /// With desired_bins, whose own terms they are, it changes nothing. Range -1, 0, 1.
   int near_bins = -1;
   /// A servo loop that the convergence rule calls Stalled goes on once, from where it is, with a
@@ -129,15 +129,14 @@ struct FeatureParams
   /// reports the stall: a false minimum of one grid's cost is seldom one of the other's (hog on
   /// chelsea stalls 1.0-1.1 mm / 0.56 deg from the goal with 6x6 and not with 7x7). 1: on, 0: off,
   /// -1 (default): the registry's stall_regrid for the feature (on for intensity, hog and hs_synth; off for hs, which stalls
-  /// at the rounding floor under falling light and then loses the goal: docs/results.md).
+  /// at the rounding floor under falling light and then loses the goal: docs/archive/results-3f770bd.md).
   int stall_regrid = -1;
-  /// Coarse to fine: once the convergence rule's step to the goal (the window's mean undamped
-  /// Gauss-Newton step, ConvergenceParams::goal_linear / goal_angular) says the goal, the loop goes on
-  /// from that frame, once, with a grid of refine_rows x refine_cols cells and the same desired image
-  /// (refineGrid, continueOnFinerGrid): the coarse grid's few large cells keep the basin far from the
+  /// Coarse to fine: once the law's undamped Gauss-Newton step to the goal has said the verdict's
+  /// tolerance for 5 frames (PositioningLoop), the loop goes on from that frame, once, with a grid of
+  /// refine_rows x refine_cols cells and the same desired image (refineGrid): the coarse grid's few large cells keep the basin far from the
   /// goal, the finer grid's many small ones tell the goal more precisely near it (at 0.8 m and
   /// 640x480, hog on retina.jpg ends 0.07-0.25 mm from the goal with 6x6 cells, 0.04-0.08 mm with
-  /// 10x10: docs/results.md). 0 (either): off; a grid no finer than grid_rows x grid_cols: off.
+  /// 10x10: docs/archive/results-3f770bd.md). 0 (either): off; a grid no finer than grid_rows x grid_cols: off.
   /// -1 (default): the registry's refine for the feature (10 for hs_synth, hs and hog; off for
   /// intensity and photometric). Range -1, 0 or [1, 64].
   int refine_rows = -1;
@@ -156,7 +155,7 @@ struct FeatureParams
   /// for the feature: 4/3 for hog (its gradients and their derivatives come from an 8-bit image,
   /// whose rounding grows as the light falls: falling light 77.5 -> 88.2 %, no false success left;
   /// chelsea 84.5 -> 88.5 %), 1 for the others (hs with 2 px under falling light: 3 runs called
-  /// converged away from the goal: docs/results.md). Range -1 or (0, 4].
+  /// converged away from the goal: docs/archive/results-3f770bd.md). Range -1 or (0, 4].
   double blur_scale = -1.0;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
@@ -173,7 +172,7 @@ struct FeatureParams
   /// hs_synth: where the hue circle is cut to make the gray value (H + S) / 2 of section IV-A3
   /// [deg]. A pixel whose hue crosses the cut jumps by half the gray range. 0 (default): the
   /// paper's (hue as HSV gives it); -1: the centre of the desired image's least populated 10 deg
-  /// hue sector (saturation-weighted). The best cut depends on the scene (docs/results.md: -1
+  /// hue sector (saturation-weighted). The best cut depends on the scene (docs/archive/results-3f770bd.md: -1
   /// brings hs_synth home from the paper's start, and stalls a loop on coffee.png that 0 brings
   /// home). Range -1 or [0, 360).
   double hs_synth_hue_origin = 0.0;
@@ -184,7 +183,7 @@ struct FeatureParams
   /// other, and the image gradient there (the interaction matrix) is that of a smooth image. Hues
   /// within the fade share gray levels with hues below it (the map is not one-to-one there).
   /// 30 (default; 15 makes the image steep at the cut, with false successes, and 20 stalls more
-  /// runs: docs/results.md); 0: the paper's jump. Range [0, 180] deg.
+  /// runs: docs/archive/results-3f770bd.md); 0: the paper's jump. Range [0, 180] deg.
   double hs_synth_hue_fade = 30.0;
   /// hs: dark pixels count as colourless. HSV's hue and saturation divide by the pixel's chroma
   /// and value, so at dark pixels one gray level of rounding moves them by several bins: the 8-bit
@@ -193,7 +192,7 @@ struct FeatureParams
   /// is also a smoothstep of its value V, 0 below d x the image's mean V and 1 above 3 d x it (with
   /// its derivative in the interaction matrix). Relative to the mean: a global illumination gain
   /// changes nothing. 0.2 (default, with hs_achromatic: the dark pixels then count as colourless mass,
-  /// and the false minima that dropping them left on other scenes are gone: docs/results.md "hs's
+  /// and the false minima that dropping them left on other scenes are gone: docs/archive/results-3f770bd.md "hs's
   /// colourless share"); 0: the paper's weights. Range [0, 0.3].
   double hs_dark = 0.2;
   /// hs: every pixel counts. Each cell's histogram is normalised over its saturated pixels (their
@@ -203,7 +202,7 @@ struct FeatureParams
   /// distribution: q(i) = 1/N sum_x w(x) phi(v(x) - i) over the hue-saturation bins and one more
   /// bin, the colourless mass q_a = 1 - W / N (each pixel's 1 - w), differentiated with the rest
   /// (dq_a/dr = -1/N dW/dr). The validity of a cell (some colour in both images) is unchanged.
-  /// true (default: docs/results.md "hs's colourless share"); false: the paper's (eq. 18),
+  /// true (default: docs/archive/results-3f770bd.md "hs's colourless share"); false: the paper's (eq. 18),
   /// normalised over the saturated pixels.
   bool hs_achromatic = true;
   /// hs_synth: dark pixels count as gray. HSV's saturation (max - min) / max and hue divide by the
@@ -215,7 +214,7 @@ struct FeatureParams
   /// a smoothstep of the value V, 0 below d x the image's mean V and 1 above 3 d x it: relative to
   /// the mean, so a global illumination gain changes nothing. 0: the paper's (H + S) / 2. 0.2
   /// (default; with the hue fade and the overlapping cells it ends ~10x closer to the goal, 0.03 mm
-  /// against 0.37 on the study's chelsea runs; docs/results.md). Range [0, 0.3].
+  /// against 0.37 on the study's chelsea runs; docs/archive/results-3f770bd.md). Range [0, 0.3].
   double hs_synth_dark = 0.2;
   /// hog: pixels whose gradient norm is below max(hog_min_gradient, hog_relative_gradient x the
   /// mean gradient norm of the image's grid) are ignored: their orientation is noise and its
@@ -234,7 +233,7 @@ struct FeatureParams
   /// robust for the feature (tukey for hs_synth from 0.1 % of its first cost on, whose cells' law
   /// jitters at the goal: a median of 213 -> 48 iterations on the study's chelsea; none for the others:
   /// under falling light hs and hog are then called converged 0.25-0.3 mm / 0.13-0.16 deg from the
-  /// goal, and intensity stalls from the paper's start: docs/results.md).
+  /// goal, and intensity stalls from the paper's start: docs/archive/results-3f770bd.md).
   std::string robust = "auto";
   /// The M-estimator's constant c, in units of the distances' robust scale (robustCellWeights).
   /// -1 (default): the estimator's usual, 4.685 for Tukey's, 1.345 for Huber's (95 % efficiency for
@@ -268,7 +267,7 @@ struct FeatureParams
   /// 0.10-0.14 deg from the goal). For intensity and photometric, whose features are not invariant to
   /// the light, it would also compensate the light change itself. 0: off (the paper's). -1 (default):
   /// the registry's relight for the feature (1/3 for hog and hs_synth, off for the others, hs losing
-  /// precision with it: docs/results.md "the desired image under the current light"). Range -1 or [0, 1].
+  /// precision with it: docs/archive/results-3f770bd.md "the desired image under the current light"). Range -1 or [0, 1].
   double relight = -1.0;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.

@@ -137,6 +137,7 @@ private:
   LoopStep step_;
   Vector6 offset_ = Vector6::Zero();
   bool refined_ = false, regridded_ = false;
-  int near_frames_ = 0;  // consecutive frames whose Gauss-Newton step says the goal (refinement)
+  int near_frames_ = 0;     // frames of step_ring_ (refinement)
+  Vector6 step_ring_[10];  // the law's last undamped Gauss-Newton steps (kRefineFrames)
 };
 }  // namespace hbvs

@@ -315,7 +315,7 @@ void ConvergenceMonitor::reset()
 
 void ConvergenceMonitor::restartWindow()
 {
-  v_count_ = v_next_ = w_count_ = w_next_ = 0;
+  v_count_ = v_next_ = w_count_ = w_next_ = beyond_run_ = 0;
   settled_ = false;
   outcome_ = ServoOutcome::Running;
   delta_linear_ = delta_angular_ = 0.0;
@@ -407,6 +407,19 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   {
     offset_linear_ = offset->head<3>().norm();
     offset_angular_ = offset->tail<3>().norm();
+    // progress while beyond the tolerance: the offset (in tolerances) against where this stretch began
+    const double now = offset_linear_ / params_.tolerance_linear + offset_angular_ / params_.tolerance_angular;
+    const bool out = offset_linear_ - kWitnessSigmas * sigma_linear > params_.tolerance_linear ||
+                     offset_angular_ - kWitnessSigmas * sigma_angular > params_.tolerance_angular;
+    if (!out)
+      beyond_run_ = 0;
+    else if (beyond_run_ == 0 || now < (1.0 - kStallProgress) * beyond_from_)
+    {
+      beyond_run_ = 1;  // a new stretch, or one still making progress: it starts over from here
+      beyond_from_ = now;
+    }
+    else
+      ++beyond_run_;
     lin_ring_[w_next_] = offset_linear_;
     ang_ring_[w_next_] = offset_angular_;
     slin_ring_[w_next_] = kWitnessSigmas * sigma_linear;
@@ -415,15 +428,19 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
     w_count_ = std::min(w_count_ + 1, n);
   }
   else
-    w_count_ = w_next_ = 0;  // the witness's window holds consecutive frames
+    w_count_ = w_next_ = beyond_run_ = 0;  // the witness's window holds consecutive frames
   bool noise = false;
-  settled_ = twistSettled(1.0, &noise) || (noise && witnessStill());
-  if (settled_ && !noise)
+  bool still = twistSettled(1.0, &noise);
+  if (still)
   {
     // ... and a smooth servo whose residual still falls is creeping along a weak direction: on its way
     const double oldest = r_ring_[v_next_ % n], newest = r_ring_[(v_next_ + n - 1) % n];
-    settled_ = !(newest < (1.0 - kSettledFall) * oldest);
+    still = !(newest < (1.0 - kSettledFall) * oldest);
   }
+  // a jitter (the camera's noise) settles a run only for a converged verdict: beyond the tolerance a
+  // jittering servo may still be creeping on, so a stall or at_goal needs the twist itself still
+  const bool jitter = !still && noise && witnessStill();
+  settled_ = still || jitter;
   const bool holding = outcome_ == ServoOutcome::Converged || outcome_ == ServoOutcome::AtGoal;
   if ((!holding && !settled_) || w_count_ < n)
   {
@@ -451,7 +468,19 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   }
   delta_linear_ = max_l;
   delta_angular_ = max_a;
-  if (beyond == n)
+  if (!holding && within < n && !still)
+  {
+    outcome_ = ServoOutcome::Running;  // a jitter, not within the tolerance: on its way, or the budget's
+    reason_[0] = '\0';
+  }
+  else if (beyond == n && !holding && beyond_run_ < kStallWindows * n)
+  {
+    // settled beyond the tolerance, but a stall needs kStallWindows windows without progress (a servo
+    // creeping along a weak direction under a jittering twist is on its way)
+    outcome_ = ServoOutcome::Running;
+    reason_[0] = '\0';
+  }
+  else if (beyond == n)
   {
     outcome_ = holding ? ServoOutcome::Left : ServoOutcome::Stalled;
     std::snprintf(reason_, sizeof(reason_),

@@ -7,9 +7,9 @@ namespace hbvs
 {
 namespace
 {
-/// Consecutive frames whose undamped Gauss-Newton step says the goal before the loop goes on with
-/// the finer grid (FeatureParams::refine_rows): single frames jitter with the image.
-constexpr int kRefineFrames = 5;
+/// The loop goes on with the finer grid (FeatureParams::refine_rows) once the undamped Gauss-Newton
+/// step's mean over this many frames says the verdict's tolerance: single frames jitter with the image.
+constexpr int kRefineFrames = 10;
 
 double ratio(double a, double b)
 {
@@ -241,10 +241,15 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image)
     const Vector6 dr = result_.has_near ? gaussNewtonStep(result_.H_near, result_.g_near, mask)
                                         : gaussNewtonStep(result_.H, result_.g, mask);
     const ConvergenceParams& rule = monitor_.params();
-    near_frames_ = dr.head<3>().norm() <= rule.tolerance_linear && dr.tail<3>().norm() <= rule.tolerance_angular
-                       ? near_frames_ + 1
-                       : 0;
-    if (near_frames_ >= kRefineFrames && std::abs(lightGain(desired_, image) - 1.0) <= live.effectiveRefineLight())
+    // the step's mean over the last kRefineFrames frames (single frames jitter with the image)
+    step_ring_[near_frames_ % kRefineFrames] = dr.allFinite() ? dr : Vector6::Constant(1e9);
+    ++near_frames_;
+    Vector6 mean = Vector6::Zero();
+    for (int i = 0; i < kRefineFrames; ++i)
+      mean += step_ring_[i] / kRefineFrames;
+    const bool near = near_frames_ >= kRefineFrames && mean.head<3>().norm() <= rule.tolerance_linear &&
+                      mean.tail<3>().norm() <= rule.tolerance_angular;
+    if (near && std::abs(lightGain(desired_, image) - 1.0) <= live.effectiveRefineLight())
     {
       refined_ = true;
       auto fine = Feature::create(refineGrid(live), camera_);

@@ -1,7 +1,6 @@
-// What every feature shares: its parameters, the cell grid and the input checks; and the goal's
-// own floor that the convergence rule compares with (goalFloorResidual, confirmAtGoal).
+// What every feature shares: its parameters, the cell grid, the input checks and the desired image
+// under the current light (relight).
 #include "hbvs/check.h"
-#include "hbvs/control_law.h"
 #include "hbvs/feature.h"
 #include "hbvs/image_ops.h"
 

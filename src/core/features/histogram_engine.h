@@ -519,8 +519,6 @@ private:
     double cost = 0.0;
     for (int k = 0; k < n; ++k)
       cost += w[k] * rho_[k];
-    // (a probe of the goal, goalFloorResidual's, counts as a frame of the run: it is formed where the
-    // rule says the goal, where the run's own frames engage the weights too)
     if (first_cost_ < 0.0)
       first_cost_ = cost;
     if (!engaged_ && (robust_engage_ >= 1.0 || cost <= robust_engage_ * first_cost_))
