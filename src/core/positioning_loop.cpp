@@ -130,6 +130,7 @@ void PositioningLoop::restart()
     stage_.reset();
     active_ = base_.get();
   }
+  base_->restart();  // the robust weights' engagement starts over (FeatureParams::robust_engage)
   refined_ = regridded_ = false;
   near_frames_ = 0;
   monitor_.reset();
