@@ -18,6 +18,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <array>
 #include <vector>
 
 namespace hbvs
@@ -92,7 +93,9 @@ private:
     std::vector<float> weight, residual, scratch;
     std::vector<int> index;   // pixels in view (row-major index)
   };
-  void prepare(const cv::Mat& image, int level, cv::Mat& out);
+  using Mat2 = std::array<cv::Mat*, 2>;
+  /// The gray image at the fine level and one coarser (levels_), blurred, into out[0], out[1].
+  void prepare(const cv::Mat& image, Mat2 out);
   bool align(Level& L, const DofMask& mask, int iterations, Pose& T);
 
   CameraIntrinsics camera_;

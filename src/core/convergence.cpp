@@ -97,17 +97,22 @@ GoalWitness::GoalWitness(const CameraIntrinsics& camera, double depth) : camera_
   }
 }
 
-void GoalWitness::prepare(const cv::Mat& image, int level, cv::Mat& out)
+void GoalWitness::prepare(const cv::Mat& image, Mat2 out)
 {
-  // one buffer per level, so that a warm call reallocates nothing
+  // the pyramid once, down to the coarsest level used; one buffer per level, so that a warm call
+  // reallocates nothing
   toGrayFloat(image, gray_);
   const cv::Mat* src = &gray_;
-  for (int l = 0; l < level; ++l)
+  for (int l = 0; l < fine_ + levels_ - 1; ++l)
   {
     pyrDownFloat(*src, pyr_[l], pyr_tmp_[l]);
     src = &pyr_[l];
   }
-  gaussianBlur(*src, out, kWitnessBlur, blur_tmp_[level], kernel_);
+  for (int k = 0; k < levels_; ++k)
+  {
+    const int level = fine_ + k;
+    gaussianBlur(level == 0 ? gray_ : pyr_[level - 1], *out[k], kWitnessBlur, blur_tmp_[level], kernel_);
+  }
 }
 
 void GoalWitness::setDesired(const cv::Mat& image)
@@ -118,11 +123,9 @@ void GoalWitness::setDesired(const cv::Mat& image)
     throw std::invalid_argument("GoalWitness: the desired image is " + std::to_string(image.cols) + "x" +
                                 std::to_string(image.rows) + ", the camera " + std::to_string(camera_.width) + "x" +
                                 std::to_string(camera_.height));
+  prepare(image, {&level_[0].desired, &level_[1].desired});
   for (int l = 0; l < levels_; ++l)
-  {
-    prepare(image, fine_ + l, level_[l].desired);
     centralDiff(level_[l].desired, level_[l].du, level_[l].dv);
-  }
   has_desired_ = true;
 }
 
@@ -285,13 +288,9 @@ bool GoalWitness::estimate(const cv::Mat& image, const DofMask& mask, Vector6& o
                                 std::to_string(image.rows) + ", the camera " + std::to_string(camera_.width) + "x" +
                                 std::to_string(camera_.height));
   Pose T = Pose::Identity();
-  if (levels_ == 2)
-  {
-    prepare(image, fine_ + 1, level_[1].current);
-    if (!align(level_[1], mask, 3, T))
-      T = Pose::Identity();
-  }
-  prepare(image, fine_, level_[0].current);
+  prepare(image, {&level_[0].current, &level_[1].current});
+  if (levels_ == 2 && !align(level_[1], mask, 3, T))
+    T = Pose::Identity();
   if (!align(level_[0], mask, 4, T))
     return false;
   const Eigen::AngleAxisd aa(T.linear());
