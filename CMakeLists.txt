@@ -109,6 +109,7 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_scene.cpp
     test/unit/test_features.cpp
     test/unit/test_control.cpp
+    test/unit/test_command.cpp
     test/unit/test_convergence.cpp
     test/unit/test_closed_loop.cpp
     test/unit/test_path.cpp)

@@ -13,6 +13,9 @@ gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reco
 mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)
 max_linear: 0.1          # saturation of the camera twist's linear part [m/s]
 max_angular: 0.3         # ... and angular part [rad/s]
+max_linear_acceleration: 0.0   # the command's linear part changes by at most this [m/s^2], from the images' stamps (0: no limit)
+max_angular_acceleration: 0.0  # ... and its angular part [rad/s^2] (0: no limit). A zero command (stop, fault, verdict) is immediate
+ramp_time: 0.0           # after a start or any zero command the command ramps in smoothly over this time [s] (0: no ramp)
 robot: gantry            # gantry: 6-DoF camera twist; pioneer: angular.z from the camera's rotation about its y axis
 output_frame: ""         # gantry: "" publishes the camera twist; a frame name (e.g. base_link) expresses it there via tf2
 base_frame: base_link    # pioneer: the robot's base frame (tf2 camera -> base)

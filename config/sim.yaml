@@ -7,6 +7,9 @@ rate: 30.0               # frames per second (simulated time in lockstep) [Hz]
 lockstep: true           # publish /clock and advance time one frame per cmd_vel reply (deterministic); needs /use_sim_time
 lockstep_timeout: 1.0    # wall time to wait for the reply to a frame before applying zero twist [s]
 cmd_timeout: 0.5         # real-time mode: commands older than this are treated as zero [s]
+latency_frames: 0        # the robot applies a command this many frames after the image it answers (exposure,
+                         # transfer, driver, controller) [0, 30]; 0: over the next frame
+velocity_time_constant: 0.0  # ... and its velocity follows the command as a first-order lag of this time constant [s] (0: at once)
 encoding: bgr8           # bgr8 | mono8
 world_frame: world
 base_frame: base_link

@@ -17,6 +17,14 @@
   <arg name="pyramid_level" default="-1"/>     <!-- -1: automatic (config/servo.yaml's); 0: full resolution -->
   <arg name="parallel_cells" default="false"/>
   <arg name="interaction_matrix" default="current"/>  <!-- current | esm | desired_bins -->
+  <!-- the robot's command limits (config/servo.yaml's: 0, none) and the simulated robot's latency and lag
+       (config/sim.yaml's: 0, none), e.g. max_linear_acceleration:=0.5 max_angular_acceleration:=1.5 ramp_time:=0.5
+       latency_frames:=2 velocity_time_constant:=0.1 -->
+  <arg name="max_linear_acceleration" default="0.0"/>
+  <arg name="max_angular_acceleration" default="0.0"/>
+  <arg name="ramp_time" default="0.0"/>
+  <arg name="latency_frames" default="0"/>
+  <arg name="velocity_time_constant" default="0.0"/>
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
@@ -25,6 +33,8 @@
     <param name="lockstep" value="true"/>
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
+    <param name="latency_frames" value="$(arg latency_frames)"/>
+    <param name="velocity_time_constant" value="$(arg velocity_time_constant)"/>
   </node>
   <node pkg="hbvs" type="hbvs_servo" name="hbvs_servo" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/servo.yaml"/>
@@ -39,6 +49,9 @@
     <param name="pyramid_level" value="$(arg pyramid_level)"/>
     <param name="parallel_cells" value="$(arg parallel_cells)"/>
     <param name="interaction_matrix" value="$(arg interaction_matrix)"/>
+    <param name="max_linear_acceleration" value="$(arg max_linear_acceleration)"/>
+    <param name="max_angular_acceleration" value="$(arg max_angular_acceleration)"/>
+    <param name="ramp_time" value="$(arg ramp_time)"/>
   </node>
   <node pkg="hbvs" type="hbvs_positioning.py" name="hbvs_positioning" output="screen" required="true">
     <rosparam param="start" subst_value="true">$(arg start)</rosparam>

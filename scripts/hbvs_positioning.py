@@ -79,7 +79,7 @@ class PositioningRun:
     def _on_status(self, msg):
         self.status = msg
         if self.recording and msg.state in (ServoStatus.SERVOING, ServoStatus.CONVERGED):
-            v = msg.camera_velocity
+            v = msg.command  # what the robot is sent: the law's twist after the command limits
             e = self.error
             self.log.append((msg.iteration, msg.cost, [v.linear.x, v.linear.y, v.linear.z, v.angular.x,
                                                        v.angular.y, v.angular.z],
@@ -202,6 +202,25 @@ class PositioningRun:
         plt.close(fig)
 
 
+def smoothness(velocities, max_linear, max_angular):
+    """Per component: sign reversals between excursions beyond 10 % of the saturation (0: 0.01 m/s,
+    0.03 rad/s), and the largest change from one command to the next (the first from rest);
+    as hbvs::SmoothnessMeter."""
+    thr = [0.1 * max_linear if max_linear > 0 else 0.01] * 3 + [0.1 * max_angular if max_angular > 0 else 0.03] * 3
+    rev, jump = [0] * 6, [0.0] * 6
+    sign, prev = [0] * 6, [0.0] * 6
+    for v in velocities:
+        for k in range(6):
+            jump[k] = max(jump[k], abs(v[k] - prev[k]))
+            s = 1 if v[k] > thr[k] else (-1 if v[k] < -thr[k] else 0)
+            if s:
+                if sign[k] and s != sign[k]:
+                    rev[k] += 1
+                sign[k] = s
+            prev[k] = v[k]
+    return rev, jump
+
+
 def main():
     rospy.init_node('hbvs_positioning')
     reference = rospy.get_param('~reference', [0.0, 0.0, -0.8, 0.0, 0.0, 0.0])
@@ -215,12 +234,16 @@ def main():
     line = 'converged=%s state=%s iterations=%d translation_error_mm=%.3f rotation_error_deg=%.4f' % (
         'true' if res['converged'] else 'false', res['state'], res['iterations'], res['translation_error_mm'],
         res['rotation_error_deg'])
+    rev, jump = smoothness([l[2] for l in run.log], float(rospy.get_param('/hbvs_servo/max_linear', 0.0)),
+                           float(rospy.get_param('/hbvs_servo/max_angular', 0.0)))
+    smooth = ('smoothness: sign reversals vx vy vz wx wy wz = %s; largest change per frame %.4f m/s, %.4f rad/s'
+              % (' '.join(str(r) for r in rev), max(jump[:3]), max(jump[3:])))
     if results:
         os.makedirs(results, exist_ok=True)
         png = os.path.join(results, 'positioning_%s.png' % feature)
         run.figure(png, 'hbvs positioning, feature %s: %s' % (feature, line))
         with open(os.path.join(results, 'positioning_%s.txt' % feature), 'w') as f:
-            f.write(line + '\n')
+            f.write(line + '\n' + smooth + '\n')
         with open(os.path.join(results, 'positioning_%s.csv' % feature), 'w') as f:
             f.write('iteration,cost,vx,vy,vz,wx,wy,wz,translation_error_m,rotation_error_rad,computation_time_s\n')
             for l in run.log:
@@ -231,6 +254,7 @@ def main():
     if times:
         print('servo computation per image (image received -> twist published): median %.2f ms, 90%% %.2f ms'
               % (1e3 * times[len(times) // 2], 1e3 * times[int(0.9 * (len(times) - 1))]), flush=True)
+    print(smooth, flush=True)
     print(line, flush=True)
     rospy.signal_shutdown('done')
 

@@ -122,6 +122,43 @@ private:
   DampingParams params_;
   double mu0_ = 0.0, mu_ = 0.0, previous_ = -1.0, first_ = -1.0;
 };
+/// What a robot's controller accepts of a commanded twist (config/servo.yaml): the change per frame
+/// and the start. Norms of the linear and of the angular part, so the same in any frame rotated
+/// from the camera's. 0: no limit.
+struct CommandLimits
+{
+  double max_linear_acceleration = 0.0;   ///< [m/s^2], >= 0
+  double max_angular_acceleration = 0.0;  ///< [rad/s^2], >= 0
+  /// After a start (or any zero command) the command is scaled by a smooth ramp that rises from 0
+  /// to 1 over this time [s] (3 s^2 - 2 s^3 of s = t / ramp_time: no jump at either end). >= 0.
+  double ramp_time = 0.0;
+  /// Throws std::invalid_argument naming the bad value and its range.
+  void validate() const;
+};
+
+/// Shapes the commands of one run to CommandLimits: command = ramp(t) x target, then its change
+/// from the previous command clipped to the accelerations x dt (direction of the change kept).
+/// A zero command (stop, fault, verdict) is not shaped: it is given at once, by reset().
+class CommandShaper
+{
+public:
+  explicit CommandShaper(const CommandLimits& limits = CommandLimits());
+  /// The next command, `dt` [s] after the previous one (from the images' stamps; < 0 or NaN: 0,
+  /// clamped to kMaxShaperStep: a gap in the images is no licence for a jump).
+  Twist apply(const Twist& target, double dt);
+  /// The robot was commanded zero: the next command starts from rest, the ramp over.
+  void reset();
+  const Twist& last() const { return last_; }
+  const CommandLimits& limits() const { return limits_; }
+
+private:
+  CommandLimits limits_;
+  Twist last_ = Twist::Zero();
+  double t_ = 0.0;
+};
+/// CommandShaper::apply: the longest time one frame's change is allowed for [s].
+constexpr double kMaxShaperStep = 0.2;
+
 /// The pose change that the undamped Gauss-Newton step dr = -H^-1 g says is left to the goal,
 /// over the DoF of `mask` (the others 0): [vx vy vz wx wy wz] x 1 s, i.e. [m] and [rad]. All
 /// infinite when H is singular on the servoed DoF.

@@ -163,6 +163,46 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
     *solved = true;
   return saturate(v, params.max_linear, params.max_angular);
 }
+void CommandLimits::validate() const
+{
+  requireRange("max_linear_acceleration", max_linear_acceleration, 0.0, 1e3, "m/s^2 (0: no limit)");
+  requireRange("max_angular_acceleration", max_angular_acceleration, 0.0, 1e3, "rad/s^2 (0: no limit)");
+  requireRange("ramp_time", ramp_time, 0.0, 60.0, "s (0: no ramp)");
+}
+
+CommandShaper::CommandShaper(const CommandLimits& limits) : limits_(limits)
+{
+  limits_.validate();
+}
+
+void CommandShaper::reset()
+{
+  last_.setZero();
+  t_ = 0.0;
+}
+
+Twist CommandShaper::apply(const Twist& target, double dt)
+{
+  dt = dt > 0.0 ? std::min(dt, kMaxShaperStep) : 0.0;  // NaN and negative: 0
+  Twist v = target.allFinite() ? target : Twist::Zero();
+  t_ += dt;
+  if (limits_.ramp_time > 0.0 && t_ < limits_.ramp_time)
+  {
+    const double s = t_ / limits_.ramp_time;
+    v *= s * s * (3.0 - 2.0 * s);  // smoothstep: no jump in the command nor in its rate at either end
+  }
+  const double rate[2] = {limits_.max_linear_acceleration, limits_.max_angular_acceleration};
+  for (int part = 0; part < 2; ++part)
+  {
+    const Eigen::Vector3d change = v.segment<3>(3 * part) - last_.segment<3>(3 * part);
+    const double n = change.norm(), limit = rate[part] * dt;
+    if (rate[part] > 0.0 && n > limit)
+      v.segment<3>(3 * part) = last_.segment<3>(3 * part) + (limit / n) * change;  // n > limit >= 0
+  }
+  last_ = v;
+  return last_;
+}
+
 Vector6 gaussNewtonStep(const Matrix6& H, const Vector6& g, const DofMask& mask)
 {
   const Vector6 inf = Vector6::Constant(std::numeric_limits<double>::infinity());

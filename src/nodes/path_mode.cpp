@@ -140,8 +140,8 @@ double ServoNode::stampOf(const std_msgs::Header& header)
 {
   if (!header.stamp.isZero())
     return header.stamp.toSec();
-  ROS_WARN_ONCE("hbvs_servo: images on %s have no stamp (0): path mode paces the key-frames on the time of "
-                "arrival instead; set the camera driver's stamps",
+  ROS_WARN_ONCE("hbvs_servo: images on %s have no stamp (0): path mode's key-frames and the command limits "
+                "are paced on the time of arrival instead; set the camera driver's stamps",
                 image_sub_.getTopic().c_str());
   return ros::Time::now().toSec();
 }

@@ -81,6 +81,7 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_), params_(readServoParams(pnh))
 {
   colour_input_ = hbvs::needsColour(fparams_.type);
+  shaper_ = hbvs::CommandShaper(params_.limits);
   servo_requested_ = params_.autostart;
   if (!params_.desired_image.empty())
     loadDesiredFile(params_.desired_image);  // throws: a goal that cannot be read must not start silently
@@ -410,7 +411,15 @@ void ServoNode::publishZero()
 {
   last_cmd_ = geometry_msgs::Twist();
   last_v_.setZero();
+  shaper_.reset();  // the next command starts from rest, the ramp over
   cmd_pub_.publish(last_cmd_);
+}
+
+void ServoNode::shapeCommand(geometry_msgs::Twist& cmd)
+{
+  hbvs::Twist u;
+  u << cmd.linear.x, cmd.linear.y, cmd.linear.z, cmd.angular.x, cmd.angular.y, cmd.angular.z;
+  cmd = tf2::toMsg(shaper_.apply(u, frame_dt_));
 }
 
 void ServoNode::fault(const std::string& why, const std_msgs::Header& header)
@@ -479,6 +488,9 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     ros::Time& t;
     ~Done() { t = ros::Time::now(); }
   } done{last_done_};
+  const double stamp = stampOf(msg->header);
+  frame_dt_ = last_frame_stamp_ > 0.0 ? stamp - last_frame_stamp_ : 0.0;  // the shaper takes < 0 as 0
+  last_frame_stamp_ = stamp;
   if (!path_error_.empty())
     return fault(path_error_, msg->header);
   if (!info_error_.empty())
@@ -550,6 +562,7 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   }
   else if (!positioningStep(img, msg->header, v, cmd))
     return;
+  shapeCommand(cmd);
   last_v_ = v;
   last_cmd_ = cmd;
   cmd_pub_.publish(cmd);

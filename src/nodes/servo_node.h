@@ -102,6 +102,8 @@ private:
   /// Restarts the convergence history (new goal, start).
   void restart();
   void publishZero();
+  /// params_.limits on the robot command, over the time since the previous image (shaper_).
+  void shapeCommand(geometry_msgs::Twist& cmd);
   void publishStatus(const std_msgs::Header& header, const std::string& message);
   void publishErrorImage(const std_msgs::Header& header, const cv::Mat& current);
 
@@ -139,6 +141,8 @@ private:
   ros::Time last_image_;   // arrival of the last image
   ros::Time last_done_;    // end of the last image callback (the watchdog does not count the node's own work)
   hbvs::Twist last_v_ = hbvs::Twist::Zero();
+  hbvs::CommandShaper shaper_;  // params_.limits on every published command
+  double last_frame_stamp_ = 0.0, frame_dt_ = 0.0;  // stampOf the previous image [s]; the time since it [s]
   geometry_msgs::Twist last_cmd_;
   double last_time_ = 0.0;                         // image received -> twist published [s]
   std::array<double, 256> latencies_{};            // the last ones while servoing (a ring) ...

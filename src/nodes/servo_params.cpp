@@ -93,6 +93,11 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   m.hold = required<bool>(pnh, "hold");
   m.validate();
 
+  p.limits.max_linear_acceleration = required<double>(pnh, "max_linear_acceleration");
+  p.limits.max_angular_acceleration = required<double>(pnh, "max_angular_acceleration");
+  p.limits.ramp_time = required<double>(pnh, "ramp_time");
+  p.limits.validate();
+
   p.output_frame = required<std::string>(pnh, "output_frame");
   p.base_frame = required<std::string>(pnh, "base_frame");
   p.image_timeout = required<double>(pnh, "image_timeout");

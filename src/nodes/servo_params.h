@@ -20,6 +20,7 @@ struct ServoParams
   hbvs::ControlParams control;
   hbvs::ConvergenceParams convergence;
   hbvs::PathParams path;
+  hbvs::CommandLimits limits;  ///< applied to every published command (robot frame)
   bool pioneer = false;       ///< robot: pioneer (else gantry)
   std::string output_frame;   ///< gantry: frame of the published twist ("" : camera optical frame)
   std::string base_frame;     ///< pioneer: the base frame

@@ -51,6 +51,7 @@ SimNode::SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh)
   requireRange("lockstep_timeout", lockstep_timeout_, 0.001, 60.0);
   cmd_timeout_ = required<double>(pnh, "cmd_timeout");
   requireRange("cmd_timeout", cmd_timeout_, 0.0, 60.0);
+  response_ = hbvs::VelocityResponse(required<int>(pnh, "latency_frames"), required<double>(pnh, "velocity_time_constant"));
   const std::string enc = required<std::string>(pnh, "encoding");
   if (enc != "bgr8" && enc != "mono8")
     throw std::invalid_argument("parameter ~encoding = '" + enc + "': valid are bgr8, mono8");
@@ -145,6 +146,7 @@ void SimNode::step(double dt)
     v = fresh ? cmd_ : hbvs::Twist::Zero();
     if (lockstep_)
       cmd_.setZero();  // each command is the reply to one frame
+    v = response_.step(v, dt);  // the robot's latency and lag (0, 0: the command itself)
     if (pioneer_)
       robot_->step(v[0], v[5], dt);  // base_link: linear.x forward, angular.z yaw rate
     else
@@ -248,6 +250,7 @@ bool SimNode::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&)
   else
     gantry_->setPose(initial_pose_);
   cmd_.setZero();
+  response_.reset();
   return true;
 }
 

@@ -64,6 +64,7 @@ private:
 
   std::unique_ptr<hbvs::GantryCamera> gantry_;
   std::unique_ptr<hbvs::UnicycleRobot> robot_;
+  hbvs::VelocityResponse response_;  // ~latency_frames, ~velocity_time_constant
   hbvs::Pose initial_pose_, reference_;
   double initial_x_ = 0, initial_y_ = 0, initial_yaw_ = 0;
 

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace hbvs
 {
@@ -13,6 +14,41 @@ void GantryCamera::step(const Twist& twist, double dt)
   if (!(dt > 0.0) || !twist.allFinite())
     throw std::invalid_argument("GantryCamera::step: dt must be > 0 and the twist finite");
   pose_ = pose_ * se3Exp(saturate(twist, max_linear, max_angular), dt);
+}
+
+VelocityResponse::VelocityResponse(int latency_frames, double time_constant)
+  : latency_(latency_frames), tau_(time_constant)
+{
+  if (latency_frames < 0 || latency_frames > 30)
+    throw std::invalid_argument("latency_frames must be in [0, 30] (frames), got " + std::to_string(latency_frames));
+  if (!(time_constant >= 0.0 && time_constant <= 10.0))
+    throw std::invalid_argument("velocity_time_constant must be in [0, 10] s, got " + std::to_string(time_constant));
+  reset();
+}
+
+void VelocityResponse::reset()
+{
+  for (Twist& q : queue_)
+    q.setZero();
+  head_ = 0;
+  velocity_.setZero();
+}
+
+Twist VelocityResponse::step(const Twist& command, double dt)
+{
+  if (!(dt > 0.0) || !command.allFinite())
+    throw std::invalid_argument("VelocityResponse::step: dt must be > 0 and the command finite");
+  // a ring of latency_ + 1 commands: the one written latency_ frames ago comes out now
+  const int n = latency_ + 1;
+  queue_[head_] = command;
+  head_ = (head_ + 1) % n;
+  const Twist& due = queue_[head_ % n];
+  const Twist& target = latency_ == 0 ? command : due;
+  if (tau_ > 0.0)
+    velocity_ += (1.0 - std::exp(-dt / tau_)) * (target - velocity_);
+  else
+    velocity_ = target;
+  return velocity_;
 }
 
 void UnicycleRobot::step(double v, double w, double dt)

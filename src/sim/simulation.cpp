@@ -38,10 +38,23 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   std::mt19937 rng(params.seed);
   PositioningResult res;
   res.initial_error = poseError(desired, start);
+  res.smoothness = SmoothnessMeter::forSaturation(control.max_linear, control.max_angular);
+  CommandShaper shaper(params.limits);
+  VelocityResponse robot(params.latency_frames, params.velocity_time_constant);
+  Twist command = Twist::Zero();
   for (int k = 0; k < params.max_iterations; ++k)
   {
     renderer->render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
     const LoopStep& s = loop.step(img);
+    // every command shaped to the robot's limits; a zero one (a verdict, a stall) given at once
+    if (s.v.isZero(0.0))
+    {
+      shaper.reset();
+      command.setZero();
+    }
+    else
+      command = shaper.apply(s.v, params.dt);
+    res.smoothness.add(command);
     const PoseError e = poseError(desired, camera.pose());
     if (e.translation <= params.convergence.tolerance_linear && e.rotation <= params.convergence.tolerance_angular)
     {
@@ -56,7 +69,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       res.costs.push_back(loop.result().cost);
       res.residuals.push_back(loop.result().residual);
       res.valid_cells.push_back(loop.result().valid_cells);
-      res.velocities.push_back(s.v);
+      res.velocities.push_back(command);
       res.errors.push_back(e);
       res.witness_linears.push_back(s.witness ? loop.monitor().offsetLinear() : -1.0);
       res.witness_angulars.push_back(s.witness ? loop.monitor().offsetAngular() : -1.0);
@@ -75,7 +88,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       break;  // the node commands zero here
     if (params.stop_when_settled && s.outcome != ServoOutcome::Running)
       break;
-    camera.step(s.v, params.dt);
+    camera.step(robot.step(command, params.dt), params.dt);
     // The plane must stay in view: more than half of the image seeing the background means lost.
     if (cv::countNonZero(renderer->depth() > 0.f) < cam.width * cam.height / 2)
     {
@@ -83,6 +96,10 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       break;
     }
   }
+  // a robot with latency or lag goes on moving after its last command: it stops where it stops
+  const int drain = params.latency_frames + static_cast<int>(std::ceil(5.0 * params.velocity_time_constant / params.dt));
+  for (int k = 0; k < drain && !res.diverged; ++k)
+    camera.step(robot.step(Twist::Zero(), params.dt), params.dt);
   res.final_error = poseError(desired, camera.pose());
   res.reason = loop.monitor().reason();
   res.witness_linear = loop.monitor().offsetLinear();
@@ -90,6 +107,50 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   res.delta_linear = loop.monitor().deltaLinear();
   res.delta_angular = loop.monitor().deltaAngular();
   return res;
+}
+
+SmoothnessMeter::SmoothnessMeter(double threshold_linear, double threshold_angular)
+  : threshold_{threshold_linear, threshold_angular}
+{
+  if (!(threshold_linear > 0.0 && threshold_angular > 0.0))
+    throw std::invalid_argument("SmoothnessMeter: thresholds must be > 0");
+}
+
+SmoothnessMeter SmoothnessMeter::forSaturation(double max_linear, double max_angular)
+{
+  return SmoothnessMeter(max_linear > 0.0 ? 0.1 * max_linear : 0.01, max_angular > 0.0 ? 0.1 * max_angular : 0.03);
+}
+
+void SmoothnessMeter::add(const Twist& command)
+{
+  for (int i = 0; i < 6; ++i)
+  {
+    const double x = command[i], t = threshold_[i / 3];
+    max_change[i] = std::max(max_change[i], std::abs(x - previous_[i]));  // from rest at the first
+    const int sign = x > t ? 1 : (x < -t ? -1 : 0);
+    if (sign != 0)
+    {
+      if (sign_[i] != 0 && sign != sign_[i])
+        ++reversals[i];
+      sign_[i] = sign;
+    }
+  }
+  previous_ = command;
+}
+
+int SmoothnessMeter::maxReversals() const
+{
+  return *std::max_element(reversals, reversals + 6);
+}
+
+double SmoothnessMeter::maxChangeLinear() const
+{
+  return *std::max_element(max_change, max_change + 3);
+}
+
+double SmoothnessMeter::maxChangeAngular() const
+{
+  return *std::max_element(max_change + 3, max_change + 6);
 }
 
 namespace

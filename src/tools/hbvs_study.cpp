@@ -96,6 +96,9 @@ struct Options
   int verdict_frames = ConvergenceParams().window;
   std::string renderer = "raster";                          // PositioningParams::renderer
   std::vector<double> intrinsics;                           // fx, fy, cx, cy [px] instead of --hfov's
+  CommandLimits limits;                                     // PositioningParams::limits
+  int latency_frames = 0;                                   // PositioningParams::latency_frames
+  double time_constant = 0.0;                               // PositioningParams::velocity_time_constant [s]
   double gain = 10.0, mu = 1e-3, blur = 1.5;
   unsigned seed = 1;
   int threads = 0;
@@ -210,6 +213,11 @@ Options (the protocol's defaults are the paper's where it gives them; the law's 
   --renderer raster|warp  the image path: hbvs's own renderer, or OpenCV's warpPerspective of each plane's
                        homography (an independent renderer, for measuring what was not tuned on) (raster)
   --camera FX,FY,CX,CY intrinsics [px] instead of --hfov's (e.g. fx != fy, an off-centre principal point)
+  --accel A,B          the commands' acceleration limits (CommandLimits::max_linear_acceleration,
+                       max_angular_acceleration; config/servo.yaml) [m/s^2], [rad/s^2] (0,0: none)
+  --ramp-time S        the commands ramp in over S after the start (CommandLimits::ramp_time) [s] (0)
+  --latency N          the simulated robot applies a command N frames after its image (0)
+  --time-constant S    ... and its velocity follows as a first-order lag of S [s] (0)
   --desired-frames N   the desired image is the mean of N frames of the still camera at the goal (its
                        noise / sqrt(N); PositioningParams::desired_frames, the node's desired_frames) (8)
   --gain L --mu M --blur PX   control gain [1/s] (10), LM damping (0.001, the paper's), blur sigma [px] (1.5)
@@ -254,20 +262,24 @@ struct Result
   double delta_mm = 0, delta_deg = 0;      // PositioningResult::delta_* [mm], [deg]
   int refines = 0, regrids = 0;
   int entered = -1;  // PositioningResult::entered
+  int reversals = 0;                  // PositioningResult::smoothness: the most sign reversals of a component
+  double max_dv = 0, max_dw = 0;      // ... the largest change per frame [m/s], [rad/s]
 };
 
 const char* kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
-    "final_translation_mm,final_rotation_deg,time_s,outcome,witness_mm,witness_deg,delta_mm,delta_deg,refines,regrids,entered";
-constexpr size_t kColumns = 24;
+    "final_translation_mm,final_rotation_deg,time_s,outcome,witness_mm,witness_deg,delta_mm,delta_deg,refines,regrids,entered,"
+    "reversals,max_dv,max_dw";
+constexpr size_t kColumns = 27;
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%d,%d,%d",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%d,%d,%d,%d,%.4g,%.4g",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
-                r.seconds, r.outcome.c_str(), r.witness_mm, r.witness_deg, r.delta_mm, r.delta_deg, r.refines, r.regrids, r.entered);
+                r.seconds, r.outcome.c_str(), r.witness_mm, r.witness_deg, r.delta_mm, r.delta_deg, r.refines, r.regrids, r.entered,
+                r.reversals, r.max_dv, r.max_dw);
   return buf;
 }
 
@@ -296,6 +308,9 @@ bool fromCsv(const std::string& line, Result& r)
   r.refines = std::stoi(f[21]);
   r.regrids = std::stoi(f[22]);
   r.entered = std::stoi(f[23]);
+  r.reversals = std::stoi(f[24]);
+  r.max_dv = std::stod(f[25]);
+  r.max_dw = std::stod(f[26]);
   return true;
 }
 
@@ -506,6 +521,9 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.stop_when_settled = true;
   pp.convergence = ruleParams(o);
   pp.desired_frames = o.desired_frames;
+  pp.limits = o.limits;
+  pp.latency_frames = o.latency_frames;
+  pp.velocity_time_constant = o.time_constant;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;
   r.illumination =
@@ -554,6 +572,9 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.refines = res.refines;
   r.regrids = res.regrids;
   r.entered = res.entered;
+  r.reversals = res.smoothness.maxReversals();
+  r.max_dv = res.smoothness.maxChangeLinear();
+  r.max_dw = res.smoothness.maxChangeAngular();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
@@ -794,6 +815,20 @@ int main(int argc, char** argv)
         if (o.intrinsics.size() != 4)
           throw std::invalid_argument("--camera needs 4 numbers fx,fy,cx,cy [px]");
       }
+      else if (a == "--accel")
+      {
+        const std::vector<std::string> f = split(next(), ',');
+        if (f.size() != 2)
+          throw std::invalid_argument("--accel needs A,B [m/s^2],[rad/s^2], e.g. 0.5,1.5");
+        o.limits.max_linear_acceleration = num(f[0].c_str(), "--accel");
+        o.limits.max_angular_acceleration = num(f[1].c_str(), "--accel");
+      }
+      else if (a == "--ramp-time")
+        o.limits.ramp_time = num(next(), "--ramp-time");
+      else if (a == "--latency")
+        o.latency_frames = static_cast<int>(num(next(), "--latency"));
+      else if (a == "--time-constant")
+        o.time_constant = num(next(), "--time-constant");
       else if (a == "--desired-frames")
         o.desired_frames = static_cast<int>(num(next(), "--desired-frames"));
       else if (a == "--near-linear")
@@ -859,6 +894,8 @@ int main(int argc, char** argv)
       throw std::invalid_argument("--desired-frames must be in [1, 100]");
     {
       ruleParams(o).validate();  // the rule's options, refused here rather than in a worker thread
+      o.limits.validate();
+      VelocityResponse(o.latency_frames, o.time_constant);  // throws on a bad value
       ControlParams law;
       law.near_linear = o.near_linear;
       law.near_angular = o.near_angular_deg * M_PI / 180.0;

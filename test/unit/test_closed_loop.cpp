@@ -51,25 +51,6 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
 // weights), hs and hog reach the goal within 300 iterations; with the paper's disjoint cells
 // intensity and hog stall 185-245 mm away and hs_synth is still 11 mm away after 300 iterations
 // (docs/results.md).
-namespace
-{
-/// config/servo.yaml's law: gain 5, mu 0.1 adapted near the goal, the per-bin law below 1e-3 of the
-/// first cost, the twist saturated at 0.1 m/s and 0.3 rad/s, the feature's trust region.
-ControlParams servoYamlLaw()
-{
-  ControlParams cp;
-  cp.lambda = 5.0;
-  cp.mu = 0.1;
-  cp.max_linear = 0.1;
-  cp.max_angular = 0.3;
-  cp.damping.adaptive = true;
-  cp.near_switch = 1e-3;
-  cp.near_linear = 2e-3;
-  cp.near_angular = 0.5 * kDeg;
-  cp.trust_angular = -1.0;
-  return cp;
-}
-}  // namespace
 
 class PaperStart : public ::testing::TestWithParam<std::string>
 {
@@ -91,7 +72,7 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
     fp.blur_sigma = 6.0;
     fp.cell_overlap = overlap ? -1.0 : 0.0;
     auto f = Feature::create(fp, cam);
-    const ControlParams cp = servoYamlLaw();
+    const ControlParams cp = hbvs_test::servoYamlLaw();
     PositioningParams pp;
     pp.max_iterations = 300;
     pp.stop_when_settled = true;
@@ -642,7 +623,7 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
     fp.robust = regrid < 2 ? "none" : "auto";
     fp.stall_regrid = regrid == 0 ? 0 : -1;  // -1: the registry's (on for hs_synth)
     auto f = Feature::create(fp, cam);
-    const ControlParams cp = servoYamlLaw();
+    const ControlParams cp = hbvs_test::servoYamlLaw();
     PositioningParams pp;
     pp.max_iterations = 600;
     pp.stop_when_settled = true;

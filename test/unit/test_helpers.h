@@ -1,6 +1,7 @@
 // Shared fixtures of the unit tests: a textured plane 80 cm in front of the desired camera.
 #pragma once
 
+#include "hbvs/control_law.h"
 #include "hbvs/sim/kinematics.h"
 #include "hbvs/sim/renderer.h"
 #include "hbvs/se3.h"
@@ -36,4 +37,21 @@ inline hbvs::CameraIntrinsics camera(int w = 320, int h = 240)
 }
 
 constexpr double kDeg = M_PI / 180.0;
+
+/// config/servo.yaml's law: gain 5, mu 0.1 adapted near the goal, the per-bin law below 1e-3 of the
+/// first cost, the twist saturated at 0.1 m/s and 0.3 rad/s, the feature's trust region.
+inline hbvs::ControlParams servoYamlLaw()
+{
+  hbvs::ControlParams cp;
+  cp.lambda = 5.0;
+  cp.mu = 0.1;
+  cp.max_linear = 0.1;
+  cp.max_angular = 0.3;
+  cp.damping.adaptive = true;
+  cp.near_switch = 1e-3;
+  cp.near_linear = 2e-3;
+  cp.near_angular = 0.5 * kDeg;
+  cp.trust_angular = -1.0;
+  return cp;
+}
 }  // namespace hbvs_test

@@ -50,6 +50,29 @@ private:
   Pose T_base_cam_;
 };
 
+/// What a real robot does with a command that the lockstep loop does not: it takes effect
+/// `latency_frames` frames after the image it answers (exposure, transfer, driver, controller), and
+/// the velocity follows it as a first-order lag of `time_constant` [s]. (0, 0): the command is the
+/// velocity over the next frame. Velocities in any one frame (camera twist, or base [v 0 0 0 0 w]).
+class VelocityResponse
+{
+public:
+  /// latency_frames in [0, 30], time_constant in [0, 10] s; throws std::invalid_argument otherwise.
+  VelocityResponse(int latency_frames = 0, double time_constant = 0.0);
+  /// The velocity over the next dt [s] (> 0), given the command answering the latest image.
+  Twist step(const Twist& command, double dt);
+  /// At rest, nothing in flight.
+  void reset();
+  const Twist& velocity() const { return velocity_; }
+
+private:
+  int latency_ = 0;
+  double tau_ = 0.0;
+  Twist queue_[31];
+  int head_ = 0;
+  Twist velocity_ = Twist::Zero();
+};
+
 /// The usual forward-looking camera mount: optical z along base x, optical x along -base y,
 /// optical y along -base z, at `height` [m] above the base origin and `forward` [m] ahead.
 Pose forwardCameraMount(double forward, double height);

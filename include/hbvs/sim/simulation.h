@@ -34,6 +34,35 @@ struct PositioningParams
   /// Which renderer makes the images (makeRenderer): "raster" (hbvs's own) or "warp" (OpenCV's
   /// warpPerspective of each plane's homography, an independent image path).
   std::string renderer = "raster";
+  /// What the robot's controller accepts (config/servo.yaml's command limits), applied to every command.
+  CommandLimits limits;
+  /// The robot (VelocityResponse): frames between an image and its command taking effect, and the
+  /// velocity's first-order time constant [s]. 0, 0: the lockstep loop's instant, exact response.
+  int latency_frames = 0;
+  double velocity_time_constant = 0.0;
+};
+
+/// How smooth a run's commands were: per component (Twist order), the sign reversals between
+/// excursions beyond `threshold` (10 % of the saturation: a reversal is a swing from beyond
+/// +threshold to beyond -threshold, or back), and the largest change from one frame to the next
+/// (the first from rest).
+struct SmoothnessMeter
+{
+  /// threshold_linear [m/s], threshold_angular [rad/s], > 0.
+  SmoothnessMeter(double threshold_linear, double threshold_angular);
+  /// For a law saturated at max_linear / max_angular: 10 % of them (0: 0.01 m/s, 0.03 rad/s).
+  static SmoothnessMeter forSaturation(double max_linear, double max_angular);
+  void add(const Twist& command);
+  int reversals[6] = {0, 0, 0, 0, 0, 0};
+  double max_change[6] = {0, 0, 0, 0, 0, 0};  ///< [m/s, rad/s] per frame
+  int maxReversals() const;                   ///< over the components
+  double maxChangeLinear() const;             ///< the largest of max_change[0..2] [m/s]
+  double maxChangeAngular() const;            ///< the largest of max_change[3..5] [rad/s]
+
+private:
+  double threshold_[2];
+  int sign_[6] = {0, 0, 0, 0, 0, 0};
+  Twist previous_ = Twist::Zero();  // the robot starts at rest
 };
 
 struct PositioningResult
@@ -53,6 +82,8 @@ struct PositioningResult
   int entered = -1;
   int refines = 0;                  ///< times the loop went on with a finer grid near the goal (refine_rows, refine_cols)
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)
+  /// The commands' smoothness (10 % of the control's saturation), every iteration.
+  SmoothnessMeter smoothness = SmoothnessMeter::forSaturation(0.0, 0.0);
   std::vector<double> costs;        ///< per iteration (record)
   std::vector<double> mus;          ///< the damping used, per iteration (record)
   std::vector<double> residuals;    ///< e^T e, per iteration (record)
