@@ -74,7 +74,8 @@ add_library(hbvs_nodelets src/nodes/nodelets.cpp)
 target_link_libraries(hbvs_nodelets hbvs_nodes)
 
 # ---- Convergence study (no ROS) ----
-add_executable(hbvs_study src/tools/hbvs_study.cpp)
+add_executable(hbvs_study src/tools/hbvs_study.cpp src/tools/study/options.cpp src/tools/study/run.cpp
+  src/tools/study/report.cpp)
 target_link_libraries(hbvs_study hbvs_sim_core Threads::Threads)
 target_compile_definitions(hbvs_study PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
