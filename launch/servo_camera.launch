@@ -20,6 +20,11 @@
   <arg name="base_frame" default="base_link"/>
   <arg name="cmd_vel" default="/cmd_vel"/>
   <arg name="autostart" default="false"/>
+  <!-- what the robot accepts of a command (docs/nodes.md); on a real robot a soft start by default:
+       the values with which every feature still converges from the demo's start (docs/results.md) -->
+  <arg name="max_linear_acceleration" default="0.5"/>   <!-- [m/s^2], 0: no limit -->
+  <arg name="max_angular_acceleration" default="1.5"/>  <!-- [rad/s^2], 0: no limit -->
+  <arg name="ramp_time" default="0.5"/>                 <!-- [s], 0: no ramp -->
   <arg name="servo_config" default="$(find hbvs)/config/servo.yaml"/>
   <arg name="manager" default="hbvs_manager"/>
   <arg name="start_manager" default="true"/>
@@ -42,6 +47,9 @@
       <param name="output_frame" value="$(arg output_frame)"/>
       <param name="base_frame" value="$(arg base_frame)"/>
       <param name="autostart" value="$(arg autostart)"/>
+      <param name="max_linear_acceleration" value="$(arg max_linear_acceleration)"/>
+      <param name="max_angular_acceleration" value="$(arg max_angular_acceleration)"/>
+      <param name="ramp_time" value="$(arg ramp_time)"/>
       <remap if="$(arg rectify)" from="image_raw" to="image_rect"/>
       <remap unless="$(arg rectify)" from="image_raw" to="$(arg image)"/>
       <remap from="cmd_vel" to="$(arg cmd_vel)"/>

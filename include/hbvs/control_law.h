@@ -136,13 +136,17 @@ struct CommandLimits
   void validate() const;
 };
 
-/// Shapes the commands of one run to CommandLimits: command = ramp(t) x target, then its change
-/// from the previous command clipped to the accelerations x dt (direction of the change kept).
+/// Shapes the commands of one run to CommandLimits: command = ramp(t) x target; each part's speed
+/// bounded by its acceleration / the law's gain (the law v = -gain e asks for an acceleration of
+/// gain |v|: above that speed its own approach outruns the limits and a rate-limited loop, lagging
+/// by |change| / acceleration, goes unstable: docs/ablations/command-limits.md); then each part's
+/// change from the previous command clipped to acceleration x dt, the change's direction kept.
 /// A zero command (stop, fault, verdict) is not shaped: it is given at once, by reset().
 class CommandShaper
 {
 public:
-  explicit CommandShaper(const CommandLimits& limits = CommandLimits());
+  /// `gain`: the law's lambda [1/s] (ControlParams::lambda); 0: no speed bound from the accelerations.
+  explicit CommandShaper(const CommandLimits& limits = CommandLimits(), double gain = 0.0);
   /// The next command, `dt` [s] after the previous one (from the images' stamps; < 0 or NaN: 0,
   /// clamped to kMaxShaperStep: a gap in the images is no licence for a jump).
   Twist apply(const Twist& target, double dt);
@@ -150,9 +154,13 @@ public:
   void reset();
   const Twist& last() const { return last_; }
   const CommandLimits& limits() const { return limits_; }
+  /// The law's gain changed (dynamic reconfigure), or 0: no speed bound (a command that is not
+  /// v = -gain e, e.g. a unicycle's constant forward speed).
+  void setGain(double gain);
 
 private:
   CommandLimits limits_;
+  double gain_ = 0.0;
   Twist last_ = Twist::Zero();
   double t_ = 0.0;
 };

@@ -170,9 +170,16 @@ void CommandLimits::validate() const
   requireRange("ramp_time", ramp_time, 0.0, 60.0, "s (0: no ramp)");
 }
 
-CommandShaper::CommandShaper(const CommandLimits& limits) : limits_(limits)
+CommandShaper::CommandShaper(const CommandLimits& limits, double gain) : limits_(limits), gain_(gain)
 {
   limits_.validate();
+  requireRange("gain", gain, 0.0, 1e6, "1/s (0: no speed bound from the accelerations)");
+}
+
+void CommandShaper::setGain(double gain)
+{
+  requireRange("gain", gain, 0.0, 1e6, "1/s (0: no speed bound from the accelerations)");
+  gain_ = gain;
 }
 
 void CommandShaper::reset()
@@ -192,6 +199,10 @@ Twist CommandShaper::apply(const Twist& target, double dt)
     v *= s * s * (3.0 - 2.0 * s);  // smoothstep: no jump in the command nor in its rate at either end
   }
   const double rate[2] = {limits_.max_linear_acceleration, limits_.max_angular_acceleration};
+  // The law v = -gain e asks for an acceleration gain |v|: above rate / gain its own approach would
+  // outrun the limits, and a rate-limited loop lags by |change| / rate, which the law cannot see.
+  if (gain_ > 0.0)
+    v = saturate(v, rate[0] / gain_, rate[1] / gain_);  // a rate of 0 gives 0: no limit
   for (int part = 0; part < 2; ++part)
   {
     const Eigen::Vector3d change = v.segment<3>(3 * part) - last_.segment<3>(3 * part);

@@ -419,6 +419,8 @@ void ServoNode::shapeCommand(geometry_msgs::Twist& cmd)
 {
   hbvs::Twist u;
   u << cmd.linear.x, cmd.linear.y, cmd.linear.z, cmd.angular.x, cmd.angular.y, cmd.angular.z;
+  // the speed bound from the accelerations is the positioning law's (v = -gain e), not a unicycle's forward speed
+  shaper_.setGain(params_.pioneer ? 0.0 : cparams_.lambda);
   cmd = tf2::toMsg(shaper_.apply(u, frame_dt_));
 }
 

@@ -102,7 +102,8 @@ private:
   /// Restarts the convergence history (new goal, start).
   void restart();
   void publishZero();
-  /// params_.limits on the robot command, over the time since the previous image (shaper_).
+  /// params_.limits on the robot command, over the time since the previous image (shaper_; the speed
+  /// bound from the law's gain in positioning mode on a gantry).
   void shapeCommand(geometry_msgs::Twist& cmd);
   void publishStatus(const std_msgs::Header& header, const std::string& message);
   void publishErrorImage(const std_msgs::Header& header, const cv::Mat& current);

@@ -39,7 +39,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   PositioningResult res;
   res.initial_error = poseError(desired, start);
   res.smoothness = SmoothnessMeter::forSaturation(control.max_linear, control.max_angular);
-  CommandShaper shaper(params.limits);
+  CommandShaper shaper(params.limits, control.lambda);
   VelocityResponse robot(params.latency_frames, params.velocity_time_constant);
   Twist command = Twist::Zero();
   for (int k = 0; k < params.max_iterations; ++k)

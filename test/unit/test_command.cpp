@@ -79,6 +79,26 @@ TEST(CommandShaper, TheChangeKeepsItsDirection)
   EXPECT_NEAR(v[4] / v[5], 0.75, 1e-12);
 }
 
+TEST(CommandShaper, TheAccelerationsBoundTheSpeedTheLawMayAskForGivenItsGain)
+{
+  // gain 5 / s: the law's approach from 0.2 m/s asks for 1 m/s^2; with 0.5 the speed is bounded at 0.1
+  CommandLimits l;
+  l.max_linear_acceleration = 0.5;
+  l.max_angular_acceleration = 1.5;
+  CommandShaper shaper(l, 5.0);
+  const Twist target = (Twist() << 0.2, 0.0, 0.0, 0.0, 0.0, 0.1).finished();
+  Twist v;
+  for (int k = 0; k < 100; ++k)
+    v = shaper.apply(target, 1.0 / 30.0);
+  EXPECT_NEAR(v[0], 0.1, 1e-12);  // 0.5 / 5
+  EXPECT_NEAR(v[5], 0.1, 1e-12);  // below 1.5 / 5: as asked
+  CommandShaper unbounded(l);  // no gain: no bound
+  for (int k = 0; k < 100; ++k)
+    v = unbounded.apply(target, 1.0 / 30.0);
+  EXPECT_NEAR(v[0], 0.2, 1e-12);
+  EXPECT_THROW(CommandShaper(l, -1.0), std::invalid_argument);
+}
+
 TEST(CommandShaper, TheRampRisesSmoothlyFromZeroAndStartsOverAfterAReset)
 {
   CommandLimits l;

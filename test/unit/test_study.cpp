@@ -55,20 +55,23 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
   ASSERT_NE(out.find("convergence [%]"), std::string::npos) << out;
   const auto rows = readCsv(dir + "/a.csv");
   ASSERT_EQ(rows.size(), 1u + 5 * 2 * 3) << "header + methods x steps x runs";
-  ASSERT_EQ(rows[0].size(), 24u);
+  ASSERT_EQ(rows[0].size(), 27u);
   EXPECT_EQ(rows[0][0], "method");
   EXPECT_EQ(rows[0][17], "witness_mm");
   EXPECT_EQ(rows[0][22], "regrids");
   EXPECT_EQ(rows[0][23], "entered");
+  EXPECT_EQ(rows[0][24], "reversals");
+  EXPECT_EQ(rows[0][26], "max_dw");
   for (size_t k = 1; k < rows.size(); ++k)
   {
-    ASSERT_EQ(rows[k].size(), 24u);
+    ASSERT_EQ(rows[k].size(), 27u);
     if (rows[k][1] == "0")  // step 0: no noise at all, the start is the goal
     {
       EXPECT_EQ(rows[k][11], "1") << rows[k][0] << " run " << rows[k][2] << " did not converge from zero noise";
       EXPECT_EQ(rows[k][16], "converged") << rows[k][0] << " run " << rows[k][2] << ": the monitor disagrees";
       for (int c = 3; c < 9; ++c)
         EXPECT_EQ(std::stod(rows[k][c]), 0.0);
+      EXPECT_EQ(rows[k][24], "0") << "at the goal from the start, the commands reverse";
     }
   }
   // Reproducible: the same seed, other thread count, same CSV (up to the timing column, 15).
@@ -98,6 +101,28 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
     EXPECT_EQ(m[k][3], rows[k][3]);
 }
 
+TEST(Study, CommandLimitsBoundEveryRunsCommands)
+{
+  const std::string dir = testing::TempDir();
+  run(kTiny + "--methods hs,intensity --accel 2,6 --ramp-time 0.3 --latency 1 --time-constant 0.05 --csv " + dir +
+      "/limits.csv");
+  const auto rows = readCsv(dir + "/limits.csv");
+  ASSERT_EQ(rows.size(), 1u + 2 * 2 * 3);
+  for (size_t k = 1; k < rows.size(); ++k)
+  {
+    // per frame (1/30 s) at most 2 / 30 m/s and 6 / 30 rad/s, but for the zero of a verdict (next to
+    // nothing: within 1e-4) or of a fault (immediate by design, whatever the command was)
+    if (rows[k][16] == "fault" || rows[k][16] == "diverged")
+      continue;
+    EXPECT_LE(std::stod(rows[k][25]), 2.0 / 30 + 1e-4) << "row " << k;
+    EXPECT_LE(std::stod(rows[k][26]), 6.0 / 30 + 1e-4) << "row " << k;
+    if (rows[k][1] == "0")
+    {
+      EXPECT_EQ(rows[k][11], "1") << "at the goal from the start, a late robot with limited commands stays there";
+    }
+  }
+}
+
 TEST(Study, ListsTheFeatureRegistry)
 {
   const std::string out = run("--list-methods");
@@ -121,5 +146,9 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--robust-release 1").find("robust_release"), std::string::npos);
   EXPECT_NE(run("--robust-release 0.01 --robust-engage 0.001").find("below robust_engage"), std::string::npos);
   EXPECT_NE(run("--occlusion 1.5").find("--occlusion"), std::string::npos);
+  EXPECT_NE(run("--accel 0.5").find("--accel"), std::string::npos);
+  EXPECT_NE(run("--accel -1,1").find("max_linear_acceleration"), std::string::npos);
+  EXPECT_NE(run("--latency 99").find("latency_frames"), std::string::npos);
+  EXPECT_NE(run("--time-constant -1").find("velocity_time_constant"), std::string::npos);
   EXPECT_NE(run("--occlusion 0.1 --occluder-texture /nonexistent.png").find("cannot read"), std::string::npos);
 }
