@@ -61,7 +61,8 @@ target_link_libraries(hbvs_sim_core PUBLIC hbvs_core)
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 # The nodes' classes, once: linked by the executables and the nodelets.
-add_library(hbvs_nodes src/nodes/servo_node.cpp src/nodes/servo_params.cpp src/nodes/positioning_mode.cpp
+add_library(hbvs_nodes src/nodes/servo_node.cpp src/nodes/camera_input.cpp src/nodes/goal_services.cpp
+  src/nodes/servo_status.cpp src/nodes/servo_params.cpp src/nodes/positioning_mode.cpp
   src/nodes/path_mode.cpp src/nodes/sim_node.cpp)
 target_link_libraries(hbvs_nodes hbvs_sim_core ${catkin_LIBRARIES} Threads::Threads)
 add_dependencies(hbvs_nodes ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
@@ -109,10 +110,13 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_bspline.cpp
     test/unit/test_scene.cpp
     test/unit/test_features.cpp
+    test/unit/test_feature_options.cpp
     test/unit/test_control.cpp
     test/unit/test_command.cpp
     test/unit/test_convergence.cpp
     test/unit/test_closed_loop.cpp
+    test/unit/test_loop_policies.cpp
+    test/unit/test_loop_light.cpp
     test/unit/test_path.cpp)
   target_link_libraries(hbvs_unit_tests hbvs_sim_core)
   target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data"

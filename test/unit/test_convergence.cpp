@@ -4,6 +4,7 @@
 #include "hbvs/convergence.h"
 #include "hbvs/positioning_loop.h"
 #include "hbvs/sim/simulation.h"
+#include "study_view.h"
 #include "test_helpers.h"
 
 #include <gtest/gtest.h>
@@ -362,25 +363,14 @@ TEST(PositioningLoop, TheInProcessLoopReportsTheVerdict)
 // error: a floor for regressions, not the target; docs/results.md "The verdict").
 TEST(VerdictContract, NoFalseSuccessAndTheGoalIsCalledSo)
 {
-  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
-  const Pose desired = poseFromXyzRpy(0, 0, -0.1, 0, 0, 0);
-  ControlParams cp;
-  cp.lambda = 10.0;
-  cp.mu = 1e-3;
-  cp.damping.adaptive = true;
-  cp.damping.mu_min = 1e-4;
-  cp.near_switch = 1e-3;
-  cp.near_release = 10.0;
-  cp.near_step_switch = 0.01;
-  cp.near_linear = 0.002;
-  cp.near_angular = 0.5 * kDeg;
-  cp.trust_angular = -1.0;
+  const hbvs_test::StudyView view;
+  const CameraIntrinsics& cam = view.cam;
+  const Pose& desired = view.desired;
+  const ControlParams cp = hbvs_test::studyLaw();
   int within = 0, called = 0, false_successes = 0, runs = 0, tuning_within = 0, tuning_called = 0;
   for (const char* texture : {"chelsea.png", "camera.png", "rocket.jpg"})
   {
-    Scene s;
-    s.planes.push_back(makePlane(hbvs_test::dataDir() + "/textures/" + texture, 0.4, 0.0, Pose::Identity(),
-                                 200.0 / (2.0 * 0.1 * std::tan(30.0 * kDeg)), 1.0));
+    const Scene s = hbvs_test::studyScene(view.depth, texture);
     const bool colour = std::string(texture) != "camera.png";
     for (const char* renderer : {"raster", "warp"})
       for (int condition = 0; condition < 3; ++condition)
@@ -395,13 +385,8 @@ TEST(VerdictContract, NoFalseSuccessAndTheGoalIsCalledSo)
             std::normal_distribution<double> n(0.0, 4.0 / 9.0);
             const Pose start = desired * poseFromXyzRpy(0.01 * n(rng), 0.01 * n(rng), 0.05 * n(rng), 10 * kDeg * n(rng),
                                                         10 * kDeg * n(rng), 20 * kDeg * n(rng));
-            FeatureParams fp;
-            fp.type = type;
-            fp.depth = 0.1;
-            fp.blur_sigma = 1.5;
-            fp.cell_overlap = -1.0;
-            PositioningParams pp;
-            pp.stop_when_settled = true;
+            const FeatureParams fp = hbvs_test::studyFeature(type);
+            PositioningParams pp = hbvs_test::studyRun();
             pp.renderer = renderer;
             pp.effects.illumination = condition == 1 ? 0.4 : 1.0;
             pp.effects.noise_sigma = condition == 2 ? 0.5 : 0.0;
