@@ -110,6 +110,7 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_bspline.cpp
     test/unit/test_scene.cpp
     test/unit/test_features.cpp
+    test/unit/test_depth.cpp
     test/unit/test_feature_options.cpp
     test/unit/test_control.cpp
     test/unit/test_command.cpp

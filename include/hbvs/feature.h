@@ -90,6 +90,11 @@ struct FeatureParams
   /// Range -1 or [0, 0.5].
   double cell_overlap = 0.0;
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
+  /// The depth in the interaction matrix (PositioningLoop): "constant" (`depth` everywhere, the
+  /// paper's), "desired" (the depth image taken with the desired image, per pixel, for every frame:
+  /// the desired interaction matrix's depth) or "current" (every frame's depth image). Pixels without a
+  /// reading fall back to `depth` (Feature::setDepth).
+  std::string interaction_depth = "constant";
   double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 32] (12 px suits 1280x960).
   /// Work on the image reduced 2^level times (pyrDownFloat), with the intrinsics scaled and the
   /// rest of blur_sigma applied there: after a blur of sigma px the image holds no more detail
@@ -409,6 +414,17 @@ public:
   int pyramidLevel() const { return level_; }
   /// Checks type and size of an input image; throws std::invalid_argument naming what to fix.
   void checkImage(const cv::Mat& image, const char* what) const;
+  /// Per-pixel depth in the interaction matrix (an RGB-D camera's registered depth): `depth` [m],
+  /// CV_32FC1 of the camera's size, 0 / NaN / inf where there is no reading (REP 118), which falls back
+  /// to FeatureParams::depth; empty: FeatureParams::depth everywhere (eq. 22 as the paper has it).
+  /// `desired` true: the desired image's depth, for the terms computed at the desired image (the
+  /// per-bin matrices of esm, desired_bins, near_bins): give it before setDesired. Else the depth of
+  /// the current images, used by every compute until it is changed. Throws std::invalid_argument on
+  /// a wrong type or size. Allocation-free once warm.
+  void setDepth(const cv::Mat& depth, bool desired = false);
+  /// The pixels of the working level that fell back to FeatureParams::depth in the last setDepth (of
+  /// the current images; 0 without one).
+  int depthMissing() const { return depth_missing_; }
 
 protected:
   Feature(const FeatureParams& params, const CameraIntrinsics& camera);
@@ -428,6 +444,11 @@ protected:
   cv::Mat pyr_[5], pyr_tmp_[4];  ///< float input and its pyramid levels; scratch per level
   CameraIntrinsics camera_;
   bool has_desired_ = false;
+  /// setDepth: the inverse depth [1/m] at the working level of the current images and of the
+  /// desired one (CV_32FC1; empty: 1 / FeatureParams::depth everywhere).
+  cv::Mat iz_, iz_desired_;
+  cv::Mat izx_, izy_, izx_desired_, izy_desired_;  ///< their derivatives across the image (normalised x, y)
+  int depth_missing_ = 0;
 
 private:
   /// FeatureParams::relight: the desired image reloaded under `image`'s light when it has moved.

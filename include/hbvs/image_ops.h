@@ -51,6 +51,11 @@ void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp);
 /// into a CV_32FC1 / CV_32FC3 `out`; `tmp` (CV_16U) is the caller's scratch buffer.
 void pyrDown8u(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp);
 
+/// The inverse depth [1/m] of a depth image [m] (CV_32FC1; 0, NaN and inf are no reading) at a
+/// pyramid level of size `size`: per pixel of the level, the mean of the inverses of the valid readings
+/// of its 2^level x 2^level block, `fallback` [1/m] where the block has none. `inverse` is CV_32FC1 of
+/// `size` (allocation-free once warm). Returns how many of the level's pixels fell back.
+int inverseDepthAtLevel(const cv::Mat& depth, int level, cv::Size size, double fallback, cv::Mat& inverse);
 /// Variance [full-resolution px^2] of the blur that `level` pyrDownFloat steps apply: (4^level - 1) / 3.
 double pyramidVariance(int level);
 }  // namespace hbvs

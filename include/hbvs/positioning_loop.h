@@ -97,14 +97,17 @@ public:
   /// Throws std::invalid_argument naming a bad parameter.
   PositioningLoop(const FeatureParams& feature, const ControlParams& control, const ConvergenceParams& rule,
                   const CameraIntrinsics& camera);
-  /// The goal's image (the camera's size and type); restarts the run.
-  void setDesired(const cv::Mat& desired);
+  /// The goal's image (the camera's size and type), and with FeatureParams::interaction_depth
+  /// desired or current its registered depth image [m] (CV_32FC1, the camera's size; 0 / NaN: no
+  /// reading); restarts the run.
+  void setDesired(const cv::Mat& desired, const cv::Mat& depth = cv::Mat());
   bool hasDesired() const { return !desired_.empty(); }
   const cv::Mat& desired() const { return desired_; }
   /// A new run from wherever the camera is: the configured grid, the law's state and the verdict reset.
   void restart();
-  /// One frame. The image must be the camera's size and, for a colour feature, BGR.
-  const LoopStep& step(const cv::Mat& image);
+  /// One frame. The image must be the camera's size and, for a colour feature, BGR; `depth` its
+  /// registered depth image, needed with FeatureParams::interaction_depth current (ignored otherwise).
+  const LoopStep& step(const cv::Mat& image, const cv::Mat& depth = cv::Mat());
   /// The law's gain and damping (dynamic reconfigure); the damping starts over from the new mu.
   void setGain(double lambda, double mu);
   /// The scene's depth [m] (dynamic reconfigure): the features and the witness are rebuilt, the run goes on.
@@ -122,6 +125,8 @@ public:
 
 private:
   void build(const FeatureParams& p);
+  /// A feature of `p` towards the desired image, with the depths FeatureParams::interaction_depth asks for.
+  std::unique_ptr<Feature> makeFeature(const FeatureParams& p) const;
 
   FeatureParams configured_;
   ControlParams control_, law_;
@@ -133,7 +138,8 @@ private:
   AdaptiveDamping damping_;
   NearGoalSwitch near_;
   FeatureResult result_, scratch_;
-  cv::Mat desired_;
+  cv::Mat desired_, desired_depth_;
+  cv::Mat depth_now_;  // step's depth image (a header, no copy), for a stage built within the frame
   LoopStep step_;
   Vector6 offset_ = Vector6::Zero();
   bool refined_ = false, regridded_ = false;

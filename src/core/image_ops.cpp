@@ -336,6 +336,45 @@ void pyrDown8u(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
   pyrDownImpl<uchar, ushort>(in, out, tmp, CV_16U, 1.f / 256.f);
 }
 
+int inverseDepthAtLevel(const cv::Mat& depth, int level, cv::Size size, double fallback, cv::Mat& inverse)
+{
+  if (depth.type() != CV_32FC1)
+    throw std::invalid_argument("a depth image must be CV_32FC1 [m], got " + std::to_string(depth.channels()) +
+                                " channel(s) of depth " + std::to_string(depth.depth()));
+  const int s = 1 << level;
+  if (size.width <= 0 || size.height <= 0 || (size.width - 1) * s >= depth.cols || (size.height - 1) * s >= depth.rows)
+    throw std::invalid_argument("inverseDepthAtLevel: the level's size does not fit the depth image");
+  inverse.create(size, CV_32FC1);
+  int missing = 0;
+  for (int v = 0; v < size.height; ++v)
+  {
+    float* out = inverse.ptr<float>(v);
+    for (int u = 0; u < size.width; ++u)
+    {
+      double sum = 0.0;
+      int n = 0;
+      for (int y = v * s; y < std::min((v + 1) * s, depth.rows); ++y)
+      {
+        const float* d = depth.ptr<float>(y);
+        for (int x = u * s; x < std::min((u + 1) * s, depth.cols); ++x)
+          if (d[x] > 0.0f && std::isfinite(d[x]))
+          {
+            sum += 1.0 / d[x];
+            ++n;
+          }
+      }
+      if (n > 0)
+        out[u] = static_cast<float>(sum / n);
+      else
+      {
+        out[u] = static_cast<float>(fallback);
+        ++missing;
+      }
+    }
+  }
+  return missing;
+}
+
 double pyramidVariance(int level)
 {
   return (std::pow(4.0, level) - 1.0) / 3.0;

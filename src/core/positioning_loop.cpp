@@ -98,25 +98,47 @@ PositioningLoop::PositioningLoop(const FeatureParams& feature, const ControlPara
   restart();
 }
 
+std::unique_ptr<Feature> PositioningLoop::makeFeature(const FeatureParams& p) const
+{
+  std::unique_ptr<Feature> f = Feature::create(p, camera_);
+  if (configured_.interaction_depth != "constant")
+    f->setDepth(desired_depth_, true);  // the desired image's per-bin terms
+  if (configured_.interaction_depth == "desired")
+    f->setDepth(desired_depth_);
+  else if (configured_.interaction_depth == "current" && !depth_now_.empty())
+    f->setDepth(depth_now_);
+  if (!desired_.empty())
+    f->setDesired(desired_);
+  return f;
+}
+
 void PositioningLoop::build(const FeatureParams& p)
 {
-  base_ = Feature::create(p, camera_);
+  base_ = makeFeature(p);
   witness_ = GoalWitness(camera_, p.depth);
   if (!desired_.empty())
-  {
-    base_->setDesired(desired_);
     witness_.setDesired(desired_);
-  }
   active_ = base_.get();
   stage_.reset();
 }
 
-void PositioningLoop::setDesired(const cv::Mat& desired)
+void PositioningLoop::setDesired(const cv::Mat& desired, const cv::Mat& depth)
 {
   if (desired.cols != camera_.width || desired.rows != camera_.height)
     throw std::invalid_argument("the desired image is " + std::to_string(desired.cols) + "x" +
                                 std::to_string(desired.rows) + ", the camera " + std::to_string(camera_.width) + "x" +
                                 std::to_string(camera_.height));
+  if (configured_.interaction_depth != "constant" && depth.empty())
+    throw std::invalid_argument("interaction_depth " + configured_.interaction_depth +
+                                " needs the desired image's depth image");
+  if (configured_.interaction_depth != "constant")
+    depth.copyTo(desired_depth_);  // checked by the feature (type, size)
+  else
+    desired_depth_.release();
+  if (configured_.interaction_depth != "constant")
+    base_->setDepth(desired_depth_, true);
+  if (configured_.interaction_depth == "desired")
+    base_->setDepth(desired_depth_);
   base_->setDesired(desired);
   witness_.setDesired(desired);
   desired.copyTo(desired_);
@@ -162,17 +184,22 @@ void PositioningLoop::setDepth(double depth)
   build(p);
   if (staged)
   {
-    stage_ = Feature::create(stage, camera_);
-    if (!desired_.empty())
-      stage_->setDesired(desired_);
+    stage_ = makeFeature(stage);
     active_ = stage_.get();
   }
 }
 
-const LoopStep& PositioningLoop::step(const cv::Mat& image)
+const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth)
 {
   if (desired_.empty())
     throw std::invalid_argument("no desired image");
+  if (configured_.interaction_depth == "current")
+  {
+    if (depth.empty())
+      throw std::invalid_argument("interaction_depth current needs each image's depth image");
+    depth_now_ = depth;
+    active_->setDepth(depth);
+  }
   const ServoOutcome before = monitor_.outcome();
   step_.refined = step_.regridded = step_.returning = step_.witness = false;
   step_.v.setZero();
@@ -220,8 +247,7 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image)
     // FeatureParams::stall_regrid: once, go on from here with a grid one cell finer each way (a false
     // minimum of one grid's cost is seldom another's)
     regridded_ = true;
-    auto f = Feature::create(stallRegrid(live), camera_);
-    f->setDesired(desired_);
+    auto f = makeFeature(stallRegrid(live));
     stage_ = std::move(f);
     active_ = stage_.get();
     monitor_.reset();
@@ -253,8 +279,7 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image)
     if (near && std::abs(lightGain(desired_, image) - 1.0) <= live.effectiveRefineLight())
     {
       refined_ = true;
-      auto fine = Feature::create(refineGrid(live), camera_);
-      fine->setDesired(desired_);
+      auto fine = makeFeature(refineGrid(live));
       fine->compute(image, scratch_);
       // the law's references carry over in the finer grid's units
       damping_.rescale(ratio(scratch_.residual, result_.residual));

@@ -20,7 +20,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     throw std::invalid_argument("desired_frames must be >= 1");
   PositioningLoop loop(feature, control, params.convergence, cam);
   std::unique_ptr<Renderer> renderer = makeRenderer(params.renderer);
-  cv::Mat img, desired_img;
+  cv::Mat img, desired_img, desired_depth;
   {
     // the desired image is a frame of the same camera: its noise, not the current light or occluder
     ImageEffects camera;
@@ -32,8 +32,9 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       renderer->render(scene, cam, desired, type, frame, camera, 0.0, desired_rng);
       meanOfFrames(frame, k, sum, desired_img, params.desired_frames);  // one frame: that frame
     }
+    renderer->depth().copyTo(desired_depth);  // the registered depth of an RGB-D camera, exact
   }
-  loop.setDesired(desired_img);
+  loop.setDesired(desired_img, desired_depth);
   GantryCamera camera(start);
   std::mt19937 rng(params.seed);
   PositioningResult res;
@@ -45,7 +46,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   for (int k = 0; k < params.max_iterations; ++k)
   {
     renderer->render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
-    const LoopStep& s = loop.step(img);
+    const LoopStep& s = loop.step(img, renderer->depth());
     // every command shaped to the robot's limits; a zero one (a verdict, a stall) given at once
     if (s.v.isZero(0.0))
     {

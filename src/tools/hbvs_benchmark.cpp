@@ -75,11 +75,17 @@ void servoIteration(benchmark::State& state, const std::string& type)
   const double d = M_PI / 180.0;
   r.render(scene(), cam, hbvs::poseFromXyzRpy(0, 0, -0.8, 0, 0, 0), img_type, desired);
   r.render(scene(), cam, hbvs::poseFromXyzRpy(0.02, -0.01, -0.78, 2 * d, -1 * d, 3 * d), img_type, current);
+  const bool depth = state.range(5) != 0;  // 1: each frame's depth image per pixel (interaction_depth current)
+  cv::Mat current_depth = r.depth().clone();
+  if (depth)
+    f->setDepth(current_depth, true);
   f->setDesired(desired);
   hbvs::FeatureResult res;
   hbvs::ControlParams cp;
   for (auto _ : state)
   {
+    if (depth)
+      f->setDepth(current_depth);
     f->compute(current, res);
     hbvs::Twist v = hbvs::computeVelocity(res.H, res.g, cp);
     benchmark::DoNotOptimize(v);
@@ -88,7 +94,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
                  " px, overlap " + hbvs::showNumber(fp.effectiveOverlap()) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
                  std::to_string(f->workCamera().height) +
                  (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +
-                 (fp.esm ? ", esm" : ""));
+                 (fp.esm ? ", esm" : "") + (depth ? ", per-pixel depth" : ""));
   cv::setNumThreads(1);
 }
 
@@ -233,14 +239,16 @@ int main(int argc, char** argv)
   cv::setNumThreads(1);  // single core, as the numbers in the README
   for (const std::string& name : hbvs::featureNames())
     benchmark::RegisterBenchmark(("servoIteration/" + name).c_str(), servoIteration, name)
-        ->ArgNames({"width", "pyramid", "parallel", "esm", "refined"})
-        ->Args({320, 0, 0, 0, 0})
-        ->Args({320, 0, 0, 1, 0})
-        ->Args({640, 0, 0, 0, 0})
-        ->Args({640, -1, 0, 0, 0})
-        ->Args({640, -1, 0, 0, 1})
-        ->Args({640, -1, 1, 0, 0})
-        ->Args({1280, -1, 0, 0, 0})
+        ->ArgNames({"width", "pyramid", "parallel", "esm", "refined", "depth"})
+        ->Args({320, 0, 0, 0, 0, 0})
+        ->Args({320, 0, 0, 1, 0, 0})
+        ->Args({640, 0, 0, 0, 0, 0})
+        ->Args({640, 0, 0, 0, 0, 1})
+        ->Args({640, -1, 0, 0, 0, 0})
+        ->Args({640, -1, 0, 0, 0, 1})
+        ->Args({640, -1, 0, 0, 1, 0})
+        ->Args({640, -1, 1, 0, 0, 0})
+        ->Args({1280, -1, 0, 0, 0, 0})
         ->Unit(benchmark::kMillisecond);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -90,6 +90,41 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   }
 }
 
+// Feature::setDepth (interaction_depth current): each frame's depth image into the working level's
+// inverse depth, then the per-pixel terms, once warm without an allocation (every feature, level 0 and 1).
+TEST(NoAllocation, PerPixelDepthEveryFrameDoesNotAllocate)
+{
+  const CameraIntrinsics cam = hbvs_test::camera();
+  const Scene s = hbvs_test::planeScene();
+  Renderer r;
+  cv::Mat desired, current, depth;
+  r.render(s, cam, hbvs_test::desiredPose(), CV_8UC3, desired);
+  r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC3, current);
+  r.depth().copyTo(depth);
+  for (const std::string& t : featureNames())
+    for (int level : {0, 1})
+    {
+      FeatureParams p;
+      p.type = t;
+      p.blur_sigma = 2.5;
+      p.pyramid_level = level;
+      auto f = Feature::create(p, cam);
+      f->setDepth(depth, true);
+      f->setDesired(desired);
+      FeatureResult res;
+      f->setDepth(depth);
+      f->compute(current, res);  // warm-up
+      const long before = g_allocs.load();
+      for (int k = 0; k < 5; ++k)
+      {
+        f->setDepth(depth);
+        f->compute(current, res);
+      }
+      EXPECT_EQ(g_allocs.load() - before, 0) << t << " at level " << level << ": heap allocations with per-pixel depth";
+      EXPECT_GT(res.cost, 0.0);
+    }
+}
+
 // FeatureParams::relight: a light that moves reloads the desired image under it, in the loop; once
 // warm, that does not allocate either (hog, its default, with the node's level and overlap).
 TEST(NoAllocation, RelightingUnderAMovingLightDoesNotAllocate)

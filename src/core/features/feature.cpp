@@ -26,6 +26,8 @@ void FeatureParams::validate() const
   const FeatureInfo& info = featureInfo(type);  // throws naming the valid features
   if (info.histogram)
     require(bins == 0 || (bins >= 2 && bins <= 256), "bins = " + std::to_string(bins) + ": valid range [2, 256] (0: paper default)");
+  require(interaction_depth == "constant" || interaction_depth == "desired" || interaction_depth == "current",
+          "interaction_depth = " + interaction_depth + ": valid constant, desired, current");
   requireRange("grid_rows", grid_rows, 1, 64);
   requireRange("grid_cols", grid_cols, 1, 64);
   require(stall_regrid >= -1 && stall_regrid <= 1,
@@ -453,6 +455,32 @@ const cv::Mat& Feature::workImage(const cv::Mat& image)
     pyrDownFloat(pyr_[l], pyr_[l + 1], pyr_tmp_[l]);  // a scratch buffer per level: no reallocation
   return pyr_[level_];
 }
+void Feature::setDepth(const cv::Mat& depth, bool desired)
+{
+  cv::Mat& iz = desired ? iz_desired_ : iz_;
+  cv::Mat& izx = desired ? izx_desired_ : izx_;
+  cv::Mat& izy = desired ? izy_desired_ : izy_;
+  if (depth.empty())
+  {
+    iz.release();
+    izx.release();
+    izy.release();
+    if (!desired)
+      depth_missing_ = 0;
+    return;
+  }
+  if (depth.cols != camera_.width || depth.rows != camera_.height)
+    throw std::invalid_argument("depth image is " + std::to_string(depth.cols) + "x" + std::to_string(depth.rows) +
+                                " but the camera is " + std::to_string(camera_.width) + "x" +
+                                std::to_string(camera_.height) + ": register the depth to the colour camera");
+  const int missing = inverseDepthAtLevel(depth, level_, cv::Size(work_.width, work_.height), 1.0 / params_.depth, iz);
+  centralDiff(iz, izx, izy);  // per pixel of the level: d iz / du, d iz / dv ...
+  izx *= work_.fx;            // ... in normalised coordinates: d / dx = fx d / du
+  izy *= work_.fy;
+  if (!desired)
+    depth_missing_ = missing;
+}
+
 void Feature::checkImage(const cv::Mat& image, const char* what) const
 {
   if (image.empty())

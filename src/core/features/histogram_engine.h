@@ -91,6 +91,23 @@ struct RowSums
 {
   double sa = 0, sax = 0, saxx = 0, sb = 0, sbx = 0;
   double sc1 = 0, sc1x = 0, sc2 = 0, sc2x = 0, sc3 = 0, sc4 = 0, sc4x = 0;
+  // per-pixel inverse depth (Feature::setDepth): the translational terms' sums weighted by it, and
+  // the flow terms' A = c1 izx + c2 izy, B = c3 izx + c4 izy of its derivatives izx, izy across the image
+  double sai = 0, saxi = 0, sbi = 0, sci = 0, sA = 0, sxA = 0, sB = 0;
+  inline void addDepth(const Coef& c, double x, double iz)
+  {
+    sai += c.a * iz;
+    saxi += c.a * x * iz;
+    sbi += c.b * iz;
+  }
+  inline void addFlowDepth(const Coef& c, double x, double iz, double izx, double izy)
+  {
+    sci += (c.c1 + c.c4) * iz;
+    const double A = c.c1 * izx + c.c2 * izy;
+    sA += A;
+    sxA += x * A;
+    sB += c.c3 * izx + c.c4 * izy;
+  }
   inline void add(const Coef& c, double x)
   {
     sa += c.a;
@@ -116,6 +133,21 @@ struct RowSums
     L[0] += -iz * sa;
     L[1] += -iz * sb;
     L[2] += iz * (sax + y * sb + sc1 + sc4);
+    foldRotation(y, L);
+  }
+  /// fold with each pixel's own inverse depth iz (addDepth, addFlowDepth). With iz varying across the
+  /// image the flow's derivatives gain its derivatives izx = d iz / dx, izy = d iz / dy:
+  ///   M1 = [-izx, 0, iz + x izx, y, -2x, 0], M2 = [-izy, 0, x izy, x, 0, 1],
+  ///   M3 = [0, -izx, y izx, 0, -y, -1],     M4 = [0, -izy, iz + y izy, 2y, -x, 0].
+  inline void foldDepth(double y, Vector6& L) const
+  {
+    L[0] += -sai - sA;
+    L[1] += -sbi - sB;
+    L[2] += saxi + y * sbi + sci + sxA + y * sB;
+    foldRotation(y, L);
+  }
+  inline void foldRotation(double y, Vector6& L) const
+  {
     L[3] += y * sax + (1.0 + y * y) * sb + y * sc1 + sc2x + 2.0 * y * sc4;
     L[4] += -(sa + saxx) - y * sbx - 2.0 * sc1x - y * sc3 - sc4x;
     L[5] += y * sa - sbx + sc2 - sc3;
@@ -125,9 +157,37 @@ struct RowSums
 /// Adds to `rs` a pixel's term a1 dv1/dr + a2 dv2/dr + b dw/dr, from the model's derivative
 /// coefficients (the terms M's flags rule out are skipped): the one assembly behind the
 /// current-image rows (cell) and the per-bin Jacobian (binJacobian).
+/// One image row of Feature::setDepth's inverse depth and its derivatives (empty: the constant depth).
+struct DepthRow
+{
+  const float *iz = nullptr, *izx = nullptr, *izy = nullptr;
+  DepthRow(const cv::Mat& z, const cv::Mat& zx, const cv::Mat& zy, int r)
+  {
+    if (!z.empty())
+    {
+      iz = z.ptr<float>(r);
+      izx = zx.ptr<float>(r);
+      izy = zy.ptr<float>(r);
+    }
+  }
+  explicit operator bool() const { return iz != nullptr; }
+  /// Pixel c's [iz, izx, izy] in `buf` (addPixelTerm's), or nullptr without a depth.
+  const double* at(int c, double* buf) const
+  {
+    if (!iz)
+      return nullptr;
+    buf[0] = iz[c];
+    buf[1] = izx[c];
+    buf[2] = izy[c];
+    return buf;
+  }
+};
+
+/// `iz`: the pixel's inverse depth and its derivatives across the image [iz, izx, izy]
+/// (Feature::setDepth), or nullptr for the constant depth.
 template <class M>
 inline void addPixelTerm(RowSums& rs, double a1, double a2, double b, const Coef& d1, const Coef& d2, const Coef& dw,
-                         double x)
+                         double x, const double* iz = nullptr)
 {
   Coef t;
   t.a = a1 * d1.a;
@@ -143,6 +203,8 @@ inline void addPixelTerm(RowSums& rs, double a1, double a2, double b, const Coef
     t.b += b * dw.b;
   }
   rs.add(t, x);
+  if (iz)
+    rs.addDepth(t, x, iz[0]);
   if constexpr (M::kFlow)
   {
     t.c1 = a1 * d1.c1 + b * dw.c1;
@@ -157,6 +219,8 @@ inline void addPixelTerm(RowSums& rs, double a1, double a2, double b, const Coef
       t.c4 += a2 * d2.c4;
     }
     rs.addFlow(t, x);
+    if (iz)
+      rs.addFlowDepth(t, x, iz[0], iz[1], iz[2]);
   }
 }
 
@@ -204,95 +268,12 @@ template <class M>
 class HistogramFeature : public Feature
 {
 public:
-  HistogramFeature(const FeatureParams& p, const CameraIntrinsics& cam) : Feature(p, cam)
-  {
-    const int nb = params_.effectiveBins();
-    near_bins_ = params_.effectiveNearBins();
-    ax1_.init(nb, M::kCyclic1);
-    ax2_.init(M::kJoint ? nb : 1, M::kCyclic2);
-    rest_ = M::kRestBin && params_.hs_achromatic;
-    nbins_ = (M::kJoint ? nb * nb : nb) + (rest_ ? 1 : 0);  // the rest bin last
-    // Padded bin grids: a pixel's three B-spline bins per axis, i0 .. i0 + 2 with i0 in [-1, n - 1],
-    // are at fixed offsets from i0 + 1 there, so the hot loops need no index map (Axis) per bin.
-    np2_ = M::kJoint ? nb + 3 : 1;
-    npad_ = (nb + 3) * np2_;
-    border_ = featureBorder(params_, level_);
-    const CameraIntrinsics& w = work_;
-    cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.effectiveOverlap(), border_);
-    const int n = static_cast<int>(cells_.size());
-    pstar_.assign(static_cast<size_t>(n) * nbins_, 0.0);
-    wstar_.assign(n, 0.0);
-    textured_.assign(n, 0);
-    // per-cell scratch, so that cells can run on several threads without sharing anything
-    p_.assign(static_cast<size_t>(n) * nbins_, 0.0);
-    gcoef_.assign(static_cast<size_t>(n) * nbins_, 0.0);
-    pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
-    rho_.assign(n, 0.0);
-    valid_.assign(n, 0);
-    robust_ = robustType(params_.effectiveRobust());
-    robust_engage_ = params_.effectiveRobustEngage();
-    robust_release_ = params_.effectiveRobustRelease();
-    robust_c_ = params_.effectiveRobustC();
-    dist_.assign(n, 0.0);
-    sens_.assign(n, 0.0);
-    w_.assign(n, 0.0);
-    sorted_.assign(n, 0.0);
-    if (params_.effectiveOverlap() > 0.0)
-      makeBlocks();
-    if (params_.esm || params_.desired_bins || near_bins_ || robust_)
-    {
-      dstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
-      rows_.assign(static_cast<size_t>(nbins_), RowSums());
-    }
-    if (params_.desired_bins || near_bins_ || robust_)
-    {
-      lstar_.assign(static_cast<size_t>(n) * nbins_ * 6, 0.0);
-      Hc_.assign(n, Matrix6::Zero());
-      gc_.assign(n, Vector6::Zero());
-    }
-    xs_.resize(w.width);
-    ys_.resize(w.height);
-    for (int u = 0; u < w.width; ++u)
-      xs_[u] = (u - w.cx) / w.fx;
-    for (int v = 0; v < w.height; ++v)
-      ys_[v] = (v - w.cy) / w.fy;
-  }
+  HistogramFeature(const FeatureParams& p, const CameraIntrinsics& cam);
 
   int size() const override { return static_cast<int>(cells_.size()); }
   const std::vector<cv::Rect>& cells() const override { return cells_; }
 
-  void loadDesired(const cv::Mat& image) override
-  {
-    notifyDesired(model_, 0);
-    model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
-    fillValues();
-    fillBlocks();
-    for (size_t k = 0; k < cells_.size(); ++k)
-    {
-      wstar_[k] = cellHistogram(static_cast<int>(k), &pstar_[k * nbins_], &pad_[k * npad_]);
-      textured_[k] = texture(cells_[k]) >= kMinCellTexture;
-      if (params_.esm || params_.desired_bins || near_bins_ || robust_)
-        binJacobian(cells_[k], &pstar_[k * nbins_], wstar_[k], &dstar_[k * nbins_ * 6]);
-      if (params_.desired_bins || near_bins_ || robust_)
-      {
-        // L* = d sqrt(p*)/dr = dp*/dr / (2 sqrt p*) (0 on empty bins), and the cell's H = L*' L*
-        const double* D = &dstar_[k * nbins_ * 6];
-        double* Ls = &lstar_[k * nbins_ * 6];
-        const double* ps = &pstar_[k * nbins_];
-        Matrix6 H = Matrix6::Zero();
-        for (int i = 0; i < nbins_; ++i)
-        {
-          Eigen::Map<Vector6> row(Ls + i * 6);
-          row = ps[i] > 1e-12 ? Vector6(Eigen::Map<const Vector6>(D + i * 6) / (2.0 * std::sqrt(ps[i])))
-                              : Vector6::Zero();
-          H.noalias() += row * row.transpose();
-        }
-        Hc_[k] = H;
-        if (robust_)
-          sens_[k] = std::sqrt(H.trace());
-      }
-    }
-  }
+  void loadDesired(const cv::Mat& image) override;
 
   void restart() override
   {
@@ -301,76 +282,7 @@ public:
     released_ = false;
   }
 
-  void computeFeature(const cv::Mat& image, FeatureResult& out) override
-  {
-    model_.prepare(workImage(image), work_sigma_, params_, work_, border_);
-    const int n = size();
-    out.error.resize(n);
-    out.valid_cells = 0;
-    out.cost = 0.0;
-    fillValues();
-    fillBlocks();
-    if (params_.desired_bins)
-    {
-      computeDesiredBins(out);
-      return;
-    }
-    out.L.resize(n, 6);
-    out.error_is_residual = true;
-    // Each cell writes only its own error, row and scratch: the cells may run on several threads
-    // (parallel_cells) and the result is the same to the last bit; the sums below run in order.
-    const auto cells = [&](const cv::Range& range) {
-      for (int k = range.start; k < range.end; ++k)
-      {
-        Vector6 row;
-        int valid = 0;
-        double rho = cell(static_cast<int>(k), &pstar_[k * nbins_], textured_[k] ? wstar_[k] : 0.0, &p_[k * nbins_],
-                          &gcoef_[k * nbins_], &pad_[k * npad_], row, valid);
-        rho_[k] = rho;
-        valid_[k] = static_cast<char>(valid);
-        if (near_bins_ || robust_)
-          nearTerms(k, valid != 0);
-        if (params_.hellinger)
-        {
-          // e = sqrt(rho + eps^2) - eps, de/dr = drho/dr / (2 sqrt(rho + eps^2)).
-          const double eps = params_.hellinger_epsilon;
-          const double s = std::sqrt(rho + eps * eps);
-          row = s > 1e-12 ? Vector6(row / (2.0 * s)) : Vector6::Zero();
-          rho = s - eps;
-        }
-        out.error[k] = rho;
-        out.L.row(k) = row.transpose();
-      }
-    };
-    runCells(cells, out);
-    if (robust_ && weigh(out))
-    {
-      // FeatureParams::robust: H = L' W L, g = L' W e, the residual e' W e
-      out.H.setZero();
-      out.g.setZero();
-      out.residual = 0.0;
-      for (int k = 0; k < n; ++k)
-      {
-        const double w = out.weights[k];
-        if (w <= 0.0)
-          continue;
-        const auto row = out.L.row(k);
-        out.H.noalias() += w * row.transpose() * row;
-        out.g.noalias() += (w * out.error[k]) * row.transpose();
-        out.residual += w * out.error[k] * out.error[k];
-      }
-    }
-    else
-    {
-      out.weights.resize(0);  // (also when robust is not engaged yet)
-      out.H.noalias() = out.L.transpose() * out.L;
-      out.g.noalias() = out.L.transpose() * out.error;
-      out.residual = out.error.squaredNorm();
-    }
-    out.has_near = near_bins_;
-    if (out.has_near)
-      sumNearTerms(out.H_near, out.g_near, out.weights.size() ? out.weights.data() : nullptr);
-  }
+  void computeFeature(const cv::Mat& image, FeatureResult& out) override;
 
   Eigen::MatrixXd desiredJacobian(int cell) const override
   {
@@ -412,35 +324,7 @@ private:
 
   /// FeatureParams::desired_bins: the histograms only, then per cell e = sqrt(p) - sqrt(p*) against
   /// the desired image's rows.
-  void computeDesiredBins(FeatureResult& out)
-  {
-    out.L.resize(0, 6);
-    out.error_is_residual = false;
-    const auto cells = [&](const cv::Range& range) {
-      for (int k = range.start; k < range.end; ++k)
-      {
-        const double W = cellHistogram(k, &p_[k * nbins_], &pad_[k * npad_]);
-        const bool valid = W > 1e-9 && textured_[k] && wstar_[k] > 1e-9;
-        const double rho = nearTerms(k, valid);
-        rho_[k] = rho;
-        valid_[k] = static_cast<char>(valid);
-        out.error[k] = rho;
-      }
-    };
-    runCells(cells, out);
-    if (robust_ && weigh(out))
-      sumNearTerms(out.H, out.g, out.weights.data());
-    else
-    {
-      out.weights.resize(0);
-      sumNearTerms(out.H, out.g, nullptr);
-    }
-    out.residual = out.cost;  // the squared norm of the per-bin residual (weighted by cell: weigh's cost)
-    // these are the near-goal terms themselves (NearGoalSwitch, the convergence rule's step)
-    out.H_near = out.H;
-    out.g_near = out.g;
-    out.has_near = true;
-  }
+  void computeDesiredBins(FeatureResult& out);
 
   /// Cell k's per-bin residual e = sqrt(p) - sqrt(p*) (p_ holds its histogram) against L*: gc_[k] =
   /// L*' e (0 for an invalid cell). Returns |e|^2, the cell's Matusita distance.
@@ -488,52 +372,7 @@ private:
   /// to robust_engage x the first frame's since setDesired (and then stays engaged) and not yet to
   /// robust_release x it (FeatureParams::robust_release; then they stop for the run); otherwise out
   /// is left unweighted (out.weights empty).
-  bool weigh(FeatureResult& out)
-  {
-    if (released_)
-    {
-      out.weights.resize(0);
-      return false;
-    }
-    const int n = size();
-    double* w = w_.data();
-    for (int k = 0; k < n; ++k)
-      dist_[k] = sens_[k] > 1e-12 ? std::sqrt(std::max(0.0, rho_[k])) / sens_[k] : 0.0;
-    robustCellWeights(robust_, robust_c_, dist_.data(), valid_.data(), n, w, sorted_.data());
-    for (int round = 0; round < 2; ++round)
-    {
-      Matrix6 H;
-      Vector6 g;
-      sumNearTerms(H, g, w);
-      const Eigen::LDLT<Matrix6> ldlt(H);
-      if (ldlt.info() != Eigen::Success || !(H.trace() > 0.0))
-        break;
-      const Vector6 d = ldlt.solve(g);
-      if (!d.allFinite())
-        break;
-      for (int k = 0; k < n; ++k)
-        dist_[k] = valid_[k] ? std::sqrt(std::max(0.0, rho_[k] - 2.0 * d.dot(gc_[k]) + d.dot(Hc_[k] * d))) : 0.0;
-      robustCellWeights(robust_, robust_c_, dist_.data(), valid_.data(), n, w, sorted_.data());
-    }
-    // the cost the weighted law descends (NearGoalSwitch compares it with the first frame's)
-    double cost = 0.0;
-    for (int k = 0; k < n; ++k)
-      cost += w[k] * rho_[k];
-    if (first_cost_ < 0.0)
-      first_cost_ = cost;
-    if (!engaged_ && (robust_engage_ >= 1.0 || cost <= robust_engage_ * first_cost_))
-      engaged_ = true;
-    if (robust_release_ > 0.0 && cost <= robust_release_ * first_cost_)
-      released_ = true;  // FeatureParams::robust_release: from here on, unweighted
-    if (!engaged_ || released_)
-    {
-      out.weights.resize(0);
-      return false;
-    }
-    out.weights = Eigen::Map<const Eigen::VectorXd>(w, n);  // allocates once, the first time
-    out.cost = cost;
-    return true;
-  }
+  bool weigh(FeatureResult& out);
 
   /// Bin coordinates and weights of every pixel of the grid, computed once per image (the two
   /// passes of every cell, and overlapping cells, read them): w = 0 marks an ignored pixel.
@@ -746,172 +585,11 @@ private:
 
   /// Distance of one cell, eq. (9), and its 1x6 interaction row.
   double cell(int k, const double* pstar, double wstar, double* p, double* gcoef, double* pad, Vector6& L,
-              int& valid) const
-  {
-    L.setZero();
-    const cv::Rect& rc = cells_[k];
-    const double W = cellHistogram(k, p, pad);
-    // A cell whose histogram is undefined in either image (hs: no saturated pixel; hog: no
-    // gradient) carries no information: zero error, zero row; counted out of valid_cells.
-    if (!(W > 1e-9) || !(wstar > 1e-9))
-      return 0.0;
-    ++valid;
-    double rho = 0.0, gamma = 0.0;
-    for (int i = 0; i < nbins_; ++i)
-    {
-      const double sp = std::sqrt(p[i]), sq = std::sqrt(pstar[i]);
-      rho += (sp - sq) * (sp - sq);
-      // Empty bin: p = 0 and every phi' = 0 with it, so the term vanishes; near-empty bins stay
-      // finite because dp/dr ~ sqrt(p) at the edge of the B-spline support.
-      gcoef[i] = p[i] > 1e-14 ? 1.0 - sq / sp : 0.0;
-      gamma += gcoef[i] * p[i];
-    }
-    if (rest_)
-      gamma = gcoef[nbins_ - 1];  // the rest bin's -dw/dr takes the normaliser's place (file comment)
-    // g on the padded grid (each padded bin holds the g of the bin it folds onto)
-    const int np2 = np2_, n1p = npad_ / np2_, n2 = ax2_.n;
-    for (int a = 0; a < n1p; ++a)
-      for (int b = 0; b < np2; ++b)
-        pad[a * np2 + b] = gcoef[ax1_(a - 1) * n2 + (M::kJoint ? ax2_(b - 1) : 0)];
-    const double* g = pad;
-    const double iz = 1.0 / params_.depth;
-    for (int r = rc.y; r < rc.y + rc.height; ++r)
-    {
-      RowSums rs;
-      const float* vr = vals_.ptr<float>(r);
-      for (int c = rc.x; c < rc.x + rc.width; ++c)
-      {
-        const double w = vr[3 * c + 2];
-        if (!(w > 0.0))
-          continue;
-        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
-        Coef d1, d2, dw;
-        model_.coef(r, c, d1, d2, dw);
-        const SplineWeights s1 = splineWeights(v1);
-        double alpha1 = 0, alpha2 = 0, beta = 0;
-        if constexpr (M::kJoint)
-        {
-          // alpha1 = s1.dw' G s2.w, alpha2 = s1.w' G s2.dw, beta = s1.w' G s2.w over the 3x3 bins G
-          const SplineWeights s2 = splineWeights(v2);
-          const double* q = g + (s1.i0 + 1) * np2 + (s2.i0 + 1);
-          for (int a = 0; a < 3; ++a, q += np2)
-          {
-            const double tw = q[0] * s2.w[0] + q[1] * s2.w[1] + q[2] * s2.w[2];
-            const double td = q[0] * s2.dw[0] + q[1] * s2.dw[1] + q[2] * s2.dw[2];
-            alpha1 += s1.dw[a] * tw;
-            beta += s1.w[a] * tw;
-            alpha2 += s1.w[a] * td;
-          }
-        }
-        else
-        {
-          const double* q = g + (s1.i0 + 1);
-          const double g0 = q[0], g1 = q[1], g2 = q[2];
-          alpha1 = g0 * s1.dw[0] + g1 * s1.dw[1] + g2 * s1.dw[2];
-          if constexpr (M::kWeighted)
-            beta = g0 * s1.w[0] + g1 * s1.w[1] + g2 * s1.w[2];
-        }
-        addPixelTerm<M>(rs, alpha1 * w, alpha2 * w, beta - gamma, d1, d2, dw, xs_[c]);
-      }
-      rs.fold(ys_[r], iz, L);
-    }
-    L /= rest_ ? static_cast<double>(rc.area()) : W;
-    if (params_.esm)
-    {
-      // ESM-like: the derivative of sqrt(p) replaced by the mean of the current one and the desired
-      // image's. drho/dr = sum_i 2 (sqrt p_i - sqrt p*_i) d sqrt(q_i)/dr; at the desired image
-      // d sqrt(p*_i)/dr = dp*_i/dr / (2 sqrt p*_i), so its part is sum_i (sqrt(p_i / p*_i) - 1) dp*_i/dr.
-      const double* D = dstar_.data() + (&pstar[0] - pstar_.data()) * 6;
-      Vector6 Ls = Vector6::Zero();
-      for (int i = 0; i < nbins_; ++i)
-        if (pstar[i] > 1e-14)
-        {
-          const double c = std::sqrt(p[i] / pstar[i]) - 1.0;
-          for (int j = 0; j < 6; ++j)
-            Ls[j] += c * D[i * 6 + j];
-        }
-      L = 0.5 * (L + Ls);
-    }
-    return rho;
-  }
+              int& valid) const;
 
   /// dp(i)/dr of a cell of the image the values were filled from, with its histogram p and W
   /// (bins x 6, row-major into D): 1/W sum_x [w phi'(v - i) dv/dr + phi(v - i) dw/dr] - p(i)/W dW/dr.
-  void binJacobian(const cv::Rect& rc, const double* p, double W, double* D)
-  {
-    std::fill(D, D + static_cast<size_t>(nbins_) * 6, 0.0);
-    if (!(W > 1e-9))
-      return;
-    const double iz = 1.0 / params_.depth;
-    const int n2 = ax2_.n;
-    // loadDesired only (setDesired, and FeatureParams::relight within a run): warm after the first
-    std::vector<Vector6>& Lb = lb_;
-    Lb.assign(nbins_, Vector6::Zero());
-    Vector6 LW = Vector6::Zero();
-    std::vector<char>& touched = touched_;
-    touched.assign(nbins_, 0);
-    for (int r = rc.y; r < rc.y + rc.height; ++r)
-    {
-      std::fill(rows_.begin(), rows_.end(), RowSums());
-      std::fill(touched.begin(), touched.end(), 0);
-      RowSums rw;
-      const float* vr = vals_.ptr<float>(r);
-      for (int c = rc.x; c < rc.x + rc.width; ++c)
-      {
-        const double w = vr[3 * c + 2];
-        if (!(w > 0.0))
-          continue;
-        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
-        Coef d1, d2, dw;
-        model_.coef(r, c, d1, d2, dw);
-        const SplineWeights s1 = splineWeights(v1);
-        const double x = xs_[c];
-        auto add = [&](int bin, double a1, double a2, double b) {
-          // per-pixel derivative of w phi(v - i)
-          addPixelTerm<M>(rows_[bin], a1, a2, b, d1, d2, dw, x);
-          touched[bin] = 1;
-        };
-        if constexpr (M::kJoint)
-        {
-          const SplineWeights s2 = splineWeights(v2);
-          for (int a = 0; a < 3; ++a)
-            for (int b = 0; b < 3; ++b)
-              add(ax1_(s1.i0 + a) * n2 + ax2_(s2.i0 + b), w * s1.dw[a] * s2.w[b], w * s1.w[a] * s2.dw[b],
-                  M::kWeighted ? s1.w[a] * s2.w[b] : 0.0);
-        }
-        else
-        {
-          for (int a = 0; a < 3; ++a)
-            add(ax1_(s1.i0 + a), w * s1.dw[a], 0.0, M::kWeighted ? s1.w[a] : 0.0);
-        }
-        if constexpr (M::kWeighted)
-        {
-          rw.add(dw, x);
-          if constexpr (M::kFlow)
-            rw.addFlow(dw, x);
-        }
-      }
-      for (int i = 0; i < nbins_; ++i)
-        if (touched[i])
-          rows_[i].fold(ys_[r], iz, Lb[i]);
-      if constexpr (M::kWeighted)
-        rw.fold(ys_[r], iz, LW);
-    }
-    if (rest_)
-    {
-      // normalised by the constant N; the rest bin's dq_a/dr = -1/N dW/dr
-      const double inv = 1.0 / rc.area();
-      for (int i = 0; i + 1 < nbins_; ++i)
-        for (int j = 0; j < 6; ++j)
-          D[i * 6 + j] = Lb[i][j] * inv;
-      for (int j = 0; j < 6; ++j)
-        D[(nbins_ - 1) * 6 + j] = -LW[j] * inv;
-      return;
-    }
-    for (int i = 0; i < nbins_; ++i)
-      for (int j = 0; j < 6; ++j)
-        D[i * 6 + j] = (Lb[i][j] - p[i] * LW[j]) / W;
-  }
+  void binJacobian(const cv::Rect& rc, const double* p, double W, double* D);
 
   M model_;
   Axis ax1_, ax2_;
@@ -956,3 +634,5 @@ std::unique_ptr<Feature> makeHistogramFeature(const FeatureParams& params, const
 }
 }  // namespace features
 }  // namespace hbvs
+
+#include "histogram_engine_impl.h"

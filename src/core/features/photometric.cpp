@@ -79,13 +79,14 @@ public:
         const float* Is = desired_.ptr<float>(r);
         const float* gu = du_.ptr<float>(r);
         const float* gv = dv_.ptr<float>(r);
+        const float* zr = iz_.empty() ? nullptr : iz_.ptr<float>(r);  // Feature::setDepth
         const double y = (r - work_.cy) / fy;
         for (int c = rc.x; c < rc.x + rc.width; ++c)
         {
           const double e = static_cast<double>(I[c]) - Is[c];
           const double ix = fx * gu[c], iy = fy * gv[c], x = xs_[c];
           double l[6];
-          photometricRow(ix, iy, x, y, iz, l);
+          photometricRow(ix, iy, x, y, zr ? zr[c] : iz, l);
           int q = 0;
           for (int i = 0; i < 6; ++i)
           {

@@ -307,6 +307,11 @@ const std::vector<Spec>& table()
        }},
       {"--verdict-frames", "N", "frames the verdict judges together (ConvergenceParams::window) (10)",
        integer(&Options::verdict_frames)},
+      {"--interaction-depth", "constant|desired|current",
+       "the depth in the interaction matrix: --depth everywhere (the paper's), or per pixel the\n"
+       "renderer's depth image of the desired pose, or of every frame (an RGB-D camera's; the scene's\n"
+       "background falls back to --depth) (FeatureParams::interaction_depth) (constant)",
+       choice("constant,desired,current", [](Options& o, const std::string& v) { o.interaction_depth = v; })},
       {"--accel", "A,B",
        "the commands' acceleration limits (CommandLimits::max_linear_acceleration,\n"
        "max_angular_acceleration; config/servo.yaml) [m/s^2], [rad/s^2] (0,0: none)",

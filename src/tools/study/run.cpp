@@ -35,6 +35,7 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
 {
   fp.type = method;
   fp.depth = o.depth;
+  fp.interaction_depth = o.interaction_depth;
   fp.blur_sigma = o.blur;
   fp.hellinger = o.hellinger;
   fp.grid_rows = o.grid_rows;

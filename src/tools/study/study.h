@@ -77,6 +77,7 @@ struct Options
   int verdict_frames = ConvergenceParams().window;
   std::string renderer = "raster";                          // PositioningParams::renderer
   std::vector<double> intrinsics;                           // fx, fy, cx, cy [px] instead of --hfov's
+  std::string interaction_depth = "constant";               // FeatureParams::interaction_depth
   CommandLimits limits;                                     // PositioningParams::limits
   int latency_frames = 0;                                   // PositioningParams::latency_frames
   double time_constant = 0.0;                               // PositioningParams::velocity_time_constant [s]
