@@ -312,6 +312,11 @@ const std::vector<Spec>& table()
        "renderer's depth image of the desired pose, or of every frame (an RGB-D camera's; the scene's\n"
        "background falls back to --depth) (FeatureParams::interaction_depth) (constant)",
        choice("constant,desired,current", [](Options& o, const std::string& v) { o.interaction_depth = v; })},
+      {"--feature-depth", "M",
+       "the feature's constant depth (FeatureParams::depth: eq. 22's Z, the witness's plane, the fallback\n"
+       "of a missing reading) when it is not the scene's distance --depth, e.g. a depth set 30 % off\n"
+       "(0: --depth) (0)",
+       real(&Options::feature_depth)},
       {"--accel", "A,B",
        "the commands' acceleration limits (CommandLimits::max_linear_acceleration,\n"
        "max_angular_acceleration; config/servo.yaml) [m/s^2], [rad/s^2] (0,0: none)",

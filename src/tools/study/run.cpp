@@ -34,7 +34,7 @@ void sampleOffset(const Options& o, int step, int run, int attempt, double off[6
 void lawParams(const Options& o, const std::string& method, FeatureParams& fp, ControlParams& cp)
 {
   fp.type = method;
-  fp.depth = o.depth;
+  fp.depth = o.feature_depth > 0.0 ? o.feature_depth : o.depth;
   fp.interaction_depth = o.interaction_depth;
   fp.blur_sigma = o.blur;
   fp.hellinger = o.hellinger;
