@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -351,20 +352,22 @@ int inverseDepthAtLevel(const cv::Mat& depth, int level, cv::Size size, double f
     float* out = inverse.ptr<float>(v);
     for (int u = 0; u < size.width; ++u)
     {
-      double sum = 0.0;
+      float sum = 0.0f;
       int n = 0;
+      const int x1 = std::min((u + 1) * s, depth.cols);
       for (int y = v * s; y < std::min((v + 1) * s, depth.rows); ++y)
       {
         const float* d = depth.ptr<float>(y);
-        for (int x = u * s; x < std::min((u + 1) * s, depth.cols); ++x)
-          if (d[x] > 0.0f && std::isfinite(d[x]))
-          {
-            sum += 1.0 / d[x];
-            ++n;
-          }
+        for (int x = u * s; x < x1; ++x)
+        {
+          const float z = d[x];
+          const bool valid = z > 0.0f && z < std::numeric_limits<float>::infinity();  // NaN fails both
+          sum += valid ? 1.0f / z : 0.0f;
+          n += valid;
+        }
       }
       if (n > 0)
-        out[u] = static_cast<float>(sum / n);
+        out[u] = sum / static_cast<float>(n);
       else
       {
         out[u] = static_cast<float>(fallback);
