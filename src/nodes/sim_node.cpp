@@ -1,4 +1,6 @@
 #include "sim_node.h"
+
+#include <limits>
 #include "ros_utils.h"
 
 #include <cv_bridge/cv_bridge.h>
@@ -103,6 +105,7 @@ SimNode::SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh)
   }
 
   cam_pub_ = it_.advertiseCamera("image_raw", 2);
+  depth_pub_ = it_.advertiseCamera("depth/image_raw", 2);
   pose_pub_ = pnh_.advertise<geometry_msgs::PoseStamped>("camera_pose", 10);
   error_pub_ = pnh_.advertise<hbvs::SimPoseError>("pose_error", 10);
   if (lockstep_)
@@ -198,6 +201,15 @@ void SimNode::publishFrame(const ros::Time& stamp)
   pe.delta = tf2::toMsg(reference_.inverse() * Tc);
   error_pub_.publish(pe);
   cam_pub_.publish(msg, info);
+  if (depth_pub_.getNumSubscribers() > 0)
+  {
+    // the renderer's depth of the same frame, registered to the colour camera (an RGB-D camera's
+    // depth_registered): metres, NaN where no plane is seen (REP 118's "no return")
+    cv::Mat depth = renderer_.depth().clone();
+    depth.setTo(std::numeric_limits<float>::quiet_NaN(), depth <= 0.0f);
+    sensor_msgs::CameraInfoPtr dinfo(new sensor_msgs::CameraInfo(*info));
+    depth_pub_.publish(cv_bridge::CvImage(h, sensor_msgs::image_encodings::TYPE_32FC1, depth).toImageMsg(), dinfo);
+  }
 }
 
 bool SimNode::onSetPose(hbvs::SetPose::Request& req, hbvs::SetPose::Response& res)

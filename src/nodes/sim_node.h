@@ -46,6 +46,7 @@ private:
   ros::NodeHandle nh_, pnh_;
   image_transport::ImageTransport it_;
   image_transport::CameraPublisher cam_pub_;
+  image_transport::CameraPublisher depth_pub_;  // depth/image_raw: 32FC1 [m], registered, NaN off the scene (REP 118)
   ros::Publisher clock_pub_, pose_pub_, error_pub_;
   ros::Subscriber cmd_sub_;
   ros::ServiceServer set_pose_srv_, set_illum_srv_, reset_srv_;

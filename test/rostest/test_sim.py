@@ -54,6 +54,8 @@ class TestSim(unittest.TestCase):
         rospy.Subscriber('camera_info', CameraInfo, lambda m: cls.infos.append(m))
         rospy.Subscriber('/hbvs_sim/camera_pose', PoseStamped, cls.on_pose)
         rospy.Subscriber('image_raw', Image, cls.on_image, queue_size=10)
+        cls.depths = []
+        rospy.Subscriber('depth/image_raw', Image, lambda m: cls.depths.append(m), queue_size=10)
         cls.tf = tf2_ros.Buffer()
         cls.tfl = tf2_ros.TransformListener(cls.tf)
 
@@ -88,6 +90,21 @@ class TestSim(unittest.TestCase):
         t = self.tf.lookup_transform('world', 'camera_optical', rospy.Time(0), rospy.Duration(5.0))
         self.assertAlmostEqual(t.transform.translation.z, -0.8, places=6)
         self.assertGreater(np.frombuffer(img.data, np.uint8).std(), 5.0)  # textured, not blank
+
+    def test_1b_registered_depth_image(self):
+        """depth/image_raw: the same frame's depth, 32FC1 in metres (REP 118), registered to image_raw."""
+        self.wait_images(3)
+        t0 = time.time()
+        while not self.depths:
+            self.assertLess(time.time() - t0, 10.0, 'no depth image from hbvs_sim')
+            time.sleep(0.01)
+        d = self.depths[-1]
+        self.assertEqual((d.width, d.height, d.encoding), (160, 120, '32FC1'))
+        self.assertEqual(d.header.frame_id, 'camera_optical')
+        z = np.frombuffer(d.data, np.float32).reshape(d.height, d.width)
+        # the gantry scene's wall, fronto-parallel 0.8 m ahead at the reference pose
+        self.assertAlmostEqual(float(z[60, 80]), 0.8, delta=0.05)
+        self.assertTrue(np.all(np.isfinite(z[40:80, 60:100])))
 
     def test_2_frame_period(self):
         n0 = len(self.images)
