@@ -125,7 +125,9 @@ public:
 
 private:
   void build(const FeatureParams& p);
-  /// A feature of `p` towards the desired image, with the depths FeatureParams::interaction_depth asks for.
+  /// The depth images FeatureParams::interaction_depth asks for, given to `f`.
+  void giveDepths(Feature& f) const;
+  /// A feature of `p` towards the desired image, with its depths (giveDepths).
   std::unique_ptr<Feature> makeFeature(const FeatureParams& p) const;
 
   FeatureParams configured_;

@@ -170,10 +170,10 @@ void CommandLimits::validate() const
   requireRange("ramp_time", ramp_time, 0.0, 60.0, "s (0: no ramp)");
 }
 
-CommandShaper::CommandShaper(const CommandLimits& limits, double gain) : limits_(limits), gain_(gain)
+CommandShaper::CommandShaper(const CommandLimits& limits, double gain) : limits_(limits)
 {
   limits_.validate();
-  requireRange("gain", gain, 0.0, 1e6, "1/s (0: no speed bound from the accelerations)");
+  setGain(gain);
 }
 
 void CommandShaper::setGain(double gain)

@@ -98,15 +98,21 @@ PositioningLoop::PositioningLoop(const FeatureParams& feature, const ControlPara
   restart();
 }
 
+void PositioningLoop::giveDepths(Feature& f) const
+{
+  if (configured_.interaction_depth == "constant")
+    return;
+  f.setDepth(desired_depth_, true);  // the desired image's per-bin terms
+  if (configured_.interaction_depth == "desired")
+    f.setDepth(desired_depth_);
+  else if (!depth_now_.empty())
+    f.setDepth(depth_now_);  // current: this frame's, when a stage is built within a frame
+}
+
 std::unique_ptr<Feature> PositioningLoop::makeFeature(const FeatureParams& p) const
 {
   std::unique_ptr<Feature> f = Feature::create(p, camera_);
-  if (configured_.interaction_depth != "constant")
-    f->setDepth(desired_depth_, true);  // the desired image's per-bin terms
-  if (configured_.interaction_depth == "desired")
-    f->setDepth(desired_depth_);
-  else if (configured_.interaction_depth == "current" && !depth_now_.empty())
-    f->setDepth(depth_now_);
+  giveDepths(*f);
   if (!desired_.empty())
     f->setDesired(desired_);
   return f;
@@ -128,17 +134,14 @@ void PositioningLoop::setDesired(const cv::Mat& desired, const cv::Mat& depth)
     throw std::invalid_argument("the desired image is " + std::to_string(desired.cols) + "x" +
                                 std::to_string(desired.rows) + ", the camera " + std::to_string(camera_.width) + "x" +
                                 std::to_string(camera_.height));
-  if (configured_.interaction_depth != "constant" && depth.empty())
-    throw std::invalid_argument("interaction_depth " + configured_.interaction_depth +
-                                " needs the desired image's depth image");
   if (configured_.interaction_depth != "constant")
+  {
+    if (depth.empty())
+      throw std::invalid_argument("interaction_depth " + configured_.interaction_depth +
+                                  " needs the desired image's depth image");
     depth.copyTo(desired_depth_);  // checked by the feature (type, size)
-  else
-    desired_depth_.release();
-  if (configured_.interaction_depth != "constant")
-    base_->setDepth(desired_depth_, true);
-  if (configured_.interaction_depth == "desired")
-    base_->setDepth(desired_depth_);
+  }
+  giveDepths(*base_);
   base_->setDesired(desired);
   witness_.setDesired(desired);
   desired.copyTo(desired_);

@@ -21,7 +21,7 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_), params_(readServoParams(pnh))
 {
   colour_input_ = hbvs::needsColour(fparams_.type);
-  shaper_ = hbvs::CommandShaper(params_.limits);
+  shaper_ = hbvs::CommandShaper(params_.limits, shaperGain());
   servo_requested_ = params_.autostart;
   if (!params_.desired_image.empty())
     loadDesiredFile(params_.desired_image);  // throws: a goal that cannot be read must not start silently
@@ -88,6 +88,7 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
   }
   cparams_.lambda = cfg.gain;
   cparams_.mu = cfg.mu;
+  shaper_.setGain(shaperGain());
   if (loop_)
     loop_->setGain(cfg.gain, cfg.mu);
   if (follower_)
@@ -157,9 +158,7 @@ void ServoNode::publishZero()
 void ServoNode::shapeCommand(geometry_msgs::Twist& cmd)
 {
   hbvs::Twist u;
-  u << cmd.linear.x, cmd.linear.y, cmd.linear.z, cmd.angular.x, cmd.angular.y, cmd.angular.z;
-  // the speed bound from the accelerations is the positioning law's (v = -gain e), not a unicycle's forward speed
-  shaper_.setGain(params_.pioneer ? 0.0 : cparams_.lambda);
+  tf2::fromMsg(cmd, u);
   cmd = tf2::toMsg(shaper_.apply(u, frame_dt_));
 }
 

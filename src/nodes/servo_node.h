@@ -105,6 +105,9 @@ private:
   /// params_.limits on the robot command, over the time since the previous image (shaper_; the speed
   /// bound from the law's gain in positioning mode on a gantry).
   void shapeCommand(geometry_msgs::Twist& cmd);
+  /// The gain behind the shaper's speed bound: the positioning law's (v = -gain e), none for a
+  /// unicycle, whose forward speed is no such law's.
+  double shaperGain() const { return params_.pioneer ? 0.0 : cparams_.lambda; }
   void publishStatus(const std_msgs::Header& header, const std::string& message);
   void publishErrorImage(const std_msgs::Header& header, const cv::Mat& current);
 
