@@ -9,6 +9,10 @@ blur_sigma: 6.0          # Gaussian pre-smoothing [px] before the central-differ
 law: hbvs                # hbvs: the parameters as set here; paper: the paper's literal law for reproductions
                          # (disjoint cells, HSV's hue, e = rho, the current image's matrix, mu fixed, no trust region, no near switch)
 depth: 0.8               # constant scene depth Z of eq. (22) [m]  (dynamic_reconfigure)
+interaction_depth: constant  # the depth in the interaction matrix: constant (`depth` everywhere, the paper's);
+                         # desired (the registered depth image taken with the desired image, per pixel) or
+                         # current (every frame's): both subscribe to depth/image_raw + depth/camera_info (an
+                         # RGB-D camera's registered depth, 32FC1 [m] or 16UC1 [mm]); positioning mode only
 gain: 5.0                # lambda of eq. (15) [1/s]                (dynamic_reconfigure)
 mu: 0.1                  # Levenberg-Marquardt damping of eq. (15) (paper: 1e-3; 0.1 widens the convergence domain) (dynamic_reconfigure)
 max_linear: 0.1          # saturation of the camera twist's linear part [m/s]

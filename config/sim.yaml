@@ -23,6 +23,9 @@ max_angular: 0.0         # [rad/s], 0: none
 illumination: 1.0        # global illumination gain
 illumination_ramp: 0.0   # its change per second [1/s]
 noise_sigma: 0.0         # additive Gaussian noise [gray levels]
+depth_noise: 0.0         # depth/image_raw (published while subscribed, 32FC1 [m], NaN: no reading): Gaussian noise of
+                         # sigma depth_noise Z^2 [m] (a structured-light camera: about 0.003) [0, 1]
+depth_holes: 0.0         # ... and the fraction of its 8x8-pixel blocks without a reading [0, 1]
 occluder: false          # a box crossing the view, like a pedestrian
 occluder_speed: 0.1      # [image widths / s]
 seed: 1                  # noise seed

@@ -5,6 +5,13 @@
      file (desired_image:=/path.png) or the services (~set_desired_image, ~load_desired_image); the
      servo moves only after ~start (or autostart:=true).
        roslaunch hbvs servo_camera.launch camera:=/my_cam robot:=gantry output_frame:=base_link
+     An RGB-D camera: its depth registered to the colour camera (32FC1 [m] or 16UC1 [mm]) gives every
+     pixel its depth in the interaction matrix, e.g. a RealSense (rs_camera.launch align_depth:=true):
+       roslaunch hbvs servo_camera.launch camera:=/camera image:=color/image_raw interaction_depth:=current
+                 depth_registered:=aligned_depth_to_color
+     (openni2 / freenect: depth_registered:=depth_registered, their default). The desired image then
+     takes its depth from the camera (~set_desired_image with an empty image) or from goal_depth.png beside
+     desired_image:=goal.png (~save_desired_image writes both).
      Stop: rosservice call /my_cam/hbvs_servo/start false (zero twist), or Ctrl-C (zero twist, then exit).
      Safety: max_linear / max_angular (servo_config) saturate every twist; no image for
      image_timeout seconds commands zero. -->
@@ -15,6 +22,8 @@
   <arg name="robot" default="gantry"/>               <!-- gantry: 6-DoF twist; pioneer: yaw rate of base_frame -->
   <arg name="feature" default="hog"/>                <!-- hog survives light changes; hs needs a colour image -->
   <arg name="depth" default="0.8"/>                  <!-- the scene's mean depth [m] -->
+  <arg name="interaction_depth" default="constant"/>  <!-- constant (depth above) | desired | current: an RGB-D camera's depth -->
+  <arg name="depth_registered" default="depth_registered"/>  <!-- the registered depth's namespace in the driver's: image_raw + camera_info -->
   <arg name="desired_image" default=""/>
   <arg name="output_frame" default=""/>              <!-- gantry: "" publishes the camera twist -->
   <arg name="base_frame" default="base_link"/>
@@ -43,6 +52,7 @@
       <param name="feature" value="$(arg feature)"/>
       <param name="robot" value="$(arg robot)"/>
       <param name="depth" value="$(arg depth)"/>
+      <param name="interaction_depth" value="$(arg interaction_depth)"/>
       <param name="desired_image" value="$(arg desired_image)"/>
       <param name="output_frame" value="$(arg output_frame)"/>
       <param name="base_frame" value="$(arg base_frame)"/>
@@ -53,6 +63,8 @@
       <remap if="$(arg rectify)" from="image_raw" to="image_rect"/>
       <remap unless="$(arg rectify)" from="image_raw" to="$(arg image)"/>
       <remap from="cmd_vel" to="$(arg cmd_vel)"/>
+      <remap from="depth/image_raw" to="$(arg depth_registered)/image_raw"/>
+      <remap from="depth/camera_info" to="$(arg depth_registered)/camera_info"/>
     </node>
   </group>
 </launch>

@@ -9,6 +9,10 @@
 #include <opencv2/imgproc.hpp>
 #include <sensor_msgs/image_encodings.h>
 
+#include <algorithm>
+#include <cstring>
+#include <limits>
+
 namespace enc = sensor_msgs::image_encodings;
 
 namespace hbvs_ros
@@ -73,27 +77,49 @@ cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour)
   return out;
 }
 
+std::string intrinsicsFromInfo(const sensor_msgs::CameraInfo& msg, hbvs::CameraIntrinsics& c)
+{
+  for (double k : msg.K)
+    if (!std::isfinite(k))
+      return "camera_info K contains NaN or Inf: fix the camera driver's calibration";
+  for (double d : msg.D)
+    if (!std::isfinite(d))
+      return "camera_info D (distortion) contains NaN or Inf: fix the camera driver's calibration";
+  // REP 104: K is for the full sensor; the images are the region of interest, then binned.
+  const int bx = std::max<int>(1, static_cast<int>(msg.binning_x)), by = std::max<int>(1, static_cast<int>(msg.binning_y));
+  const sensor_msgs::RegionOfInterest& roi = msg.roi;
+  const bool has_roi = roi.width > 0 && roi.height > 0;
+  if (has_roi && (roi.x_offset + roi.width > msg.width || roi.y_offset + roi.height > msg.height))
+    return "camera_info roi (" + std::to_string(roi.x_offset) + ", " + std::to_string(roi.y_offset) + ", " +
+           std::to_string(roi.width) + "x" + std::to_string(roi.height) + ") lies outside the " +
+           std::to_string(msg.width) + "x" + std::to_string(msg.height) + " sensor: fix the driver's roi";
+  if (msg.K[0] == 0.0)
+    return "camera_info is uncalibrated (K[0] = 0): calibrate the camera and publish its intrinsics";
+  const double ox = has_roi ? roi.x_offset : 0.0, oy = has_roi ? roi.y_offset : 0.0;
+  c.fx = msg.K[0] / bx;
+  c.fy = msg.K[4] / by;
+  c.cx = (msg.K[2] - ox + 0.5) / bx - 0.5;
+  c.cy = (msg.K[5] - oy + 0.5) / by - 0.5;
+  c.width = static_cast<int>((has_roi ? roi.width : msg.width) / bx);
+  c.height = static_cast<int>((has_roi ? roi.height : msg.height) / by);
+  try
+  {
+    c.validate();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    return std::string("camera_info unusable: ") + e.what();
+  }
+  return "";
+}
+
 void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
 {
-  bool finite = true;
-  for (double k : msg->K)
-    finite = finite && std::isfinite(k);
-  if (!finite)
-  {
-    info_error_ = "camera_info K contains NaN or Inf: fix the camera driver's calibration";
+  hbvs::CameraIntrinsics c;
+  info_error_ = intrinsicsFromInfo(*msg, c);
+  if (!info_error_.empty())
     return;
-  }
-  bool distorted = false;
-  for (double d : msg->D)
-  {
-    finite = finite && std::isfinite(d);
-    distorted = distorted || d != 0.0;
-  }
-  if (!finite)
-  {
-    info_error_ = "camera_info D (distortion) contains NaN or Inf: fix the camera driver's calibration";
-    return;
-  }
+  const bool distorted = std::any_of(msg->D.begin(), msg->D.end(), [](double d) { return d != 0.0; });
   const std::string topic = image_sub_.getTopic();
   const auto endsWith = [&](const std::string& tail) {
     return topic.size() >= tail.size() && topic.compare(topic.size() - tail.size(), tail.size(), tail) == 0;
@@ -103,40 +129,6 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
                   "interaction matrix assumes undistorted images. Rectify first (image_proc) and remap image_raw to "
                   "image_rect, e.g. roslaunch hbvs servo_camera.launch rectify:=true",
                   msg->distortion_model.c_str(), topic.c_str());
-  // REP 104: K is for the full sensor; the images are the region of interest, then binned.
-  const int bx = std::max<int>(1, static_cast<int>(msg->binning_x)), by = std::max<int>(1, static_cast<int>(msg->binning_y));
-  const sensor_msgs::RegionOfInterest& roi = msg->roi;
-  const bool has_roi = roi.width > 0 && roi.height > 0;
-  if (has_roi && (roi.x_offset + roi.width > msg->width || roi.y_offset + roi.height > msg->height))
-  {
-    info_error_ = "camera_info roi (" + std::to_string(roi.x_offset) + ", " + std::to_string(roi.y_offset) + ", " +
-                  std::to_string(roi.width) + "x" + std::to_string(roi.height) + ") lies outside the " +
-                  std::to_string(msg->width) + "x" + std::to_string(msg->height) + " sensor: fix the driver's roi";
-    return;
-  }
-  const double ox = has_roi ? roi.x_offset : 0.0, oy = has_roi ? roi.y_offset : 0.0;
-  hbvs::CameraIntrinsics c;
-  c.fx = msg->K[0] / bx;
-  c.fy = msg->K[4] / by;
-  c.cx = (msg->K[2] - ox + 0.5) / bx - 0.5;
-  c.cy = (msg->K[5] - oy + 0.5) / by - 0.5;
-  c.width = static_cast<int>((has_roi ? roi.width : msg->width) / bx);
-  c.height = static_cast<int>((has_roi ? roi.height : msg->height) / by);
-  if (msg->K[0] == 0.0)
-  {
-    info_error_ = "camera_info is uncalibrated (K[0] = 0): calibrate the camera and publish its intrinsics";
-    return;
-  }
-  try
-  {
-    c.validate();
-  }
-  catch (const std::invalid_argument& e)
-  {
-    info_error_ = std::string("camera_info unusable: ") + e.what();
-    return;
-  }
-  info_error_.clear();
   if (!have_info_ || c.fx != intrinsics_.fx || c.fy != intrinsics_.fy || c.cx != intrinsics_.cx ||
       c.cy != intrinsics_.cy || c.width != intrinsics_.width || c.height != intrinsics_.height)
   {
@@ -147,5 +139,122 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
       startPreparation();  // the set is prepared again for the new camera; the path restarts at key-frame 0
   }
   have_info_ = true;
+}
+
+int toDepthImage(const sensor_msgs::Image& msg, cv::Mat& out)
+{
+  const std::string& e = msg.encoding;
+  if (e != enc::TYPE_32FC1 && e != enc::TYPE_16UC1)
+    throw std::invalid_argument("depth image encoding '" + e + "': use 32FC1 [m] or 16UC1 [mm] (REP 118)");
+  if (msg.width == 0 || msg.height == 0)
+    throw std::invalid_argument("empty depth image (" + std::to_string(msg.width) + "x" + std::to_string(msg.height) + ")");
+  const size_t bpp = e == enc::TYPE_32FC1 ? 4 : 2;
+  if (msg.step < msg.width * bpp || msg.data.size() < static_cast<size_t>(msg.step) * msg.height)
+    throw std::invalid_argument("malformed depth image: " + std::to_string(msg.width) + "x" + std::to_string(msg.height) +
+                                " " + e + " needs step >= " + std::to_string(msg.width * bpp) + " and " +
+                                std::to_string(static_cast<size_t>(msg.step) * msg.height) + " bytes, got step " +
+                                std::to_string(msg.step) + " and " + std::to_string(msg.data.size()) + " bytes");
+  const uint16_t one = 1;
+  const bool host_big = *reinterpret_cast<const uint8_t*>(&one) == 0;
+  const bool swap = (msg.is_bigendian != 0) != host_big;
+  out.create(static_cast<int>(msg.height), static_cast<int>(msg.width), CV_32FC1);
+  int valid = 0;
+  for (int y = 0; y < out.rows; ++y)
+  {
+    const uint8_t* row = msg.data.data() + static_cast<size_t>(y) * msg.step;
+    float* o = out.ptr<float>(y);
+    if (bpp == 4 && !swap)
+      std::memcpy(o, row, 4 * static_cast<size_t>(out.cols));
+    else
+      for (int x = 0; x < out.cols; ++x)
+      {
+        uint8_t b[4];
+        for (size_t i = 0; i < bpp; ++i)
+          b[i] = row[bpp * x + (swap ? bpp - 1 - i : i)];
+        uint16_t mm;
+        std::memcpy(&mm, b, 2);
+        if (bpp == 4)
+          std::memcpy(&o[x], b, 4);
+        else
+          o[x] = 0.001f * static_cast<float>(mm);
+      }
+    for (int x = 0; x < out.cols; ++x)
+      valid += o[x] > 0.0f && o[x] < std::numeric_limits<float>::infinity();  // 0, NaN, inf: no reading
+  }
+  return valid;
+}
+
+std::string depthFileFor(const std::string& image_path)
+{
+  const size_t slash = image_path.find_last_of('/');
+  const size_t dot = image_path.find_last_of('.');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  return (has_ext ? image_path.substr(0, dot) : image_path) + "_depth.png";
+}
+
+void ServoNode::onDepth(const sensor_msgs::ImageConstPtr& msg)
+{
+  depth_ring_[depth_received_++ % depth_ring_.size()] = msg;
+}
+
+void ServoNode::onDepthInfo(const sensor_msgs::CameraInfoConstPtr& msg)
+{
+  depth_info_error_ = intrinsicsFromInfo(*msg, depth_intrinsics_);
+  if (!depth_info_error_.empty())
+    depth_info_error_ = "depth " + depth_info_error_;
+}
+
+void ServoNode::takeDepth(const std_msgs::Header& colour, cv::Size size)
+{
+  const std::string topic = depth_sub_.getTopic();
+  if (depth_received_ == 0)
+    throw std::invalid_argument("no depth image received yet on " + topic + " (interaction_depth " +
+                                fparams_.interaction_depth +
+                                "): publish the depth registered to the colour camera (32FC1 [m] or 16UC1 [mm]), "
+                                "or set interaction_depth constant");
+  if (!depth_info_error_.empty())
+    throw std::invalid_argument(depth_info_error_ + " (topic " + depth_info_sub_.getTopic() + ")");
+  const hbvs::CameraIntrinsics& d = depth_intrinsics_;
+  const hbvs::CameraIntrinsics& c = intrinsics_;
+  if (d.width != c.width || d.height != c.height || std::abs(d.fx - c.fx) > 5e-3 * c.fx ||
+      std::abs(d.fy - c.fy) > 5e-3 * c.fy || std::abs(d.cx - c.cx) > 1.0 || std::abs(d.cy - c.cy) > 1.0)
+  {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%dx%d, f %.1f/%.1f, c %.1f/%.1f against the colour camera's %dx%d, f %.1f/%.1f, c %.1f/%.1f",
+                  d.width, d.height, d.fx, d.fy, d.cx, d.cy, c.width, c.height, c.fx, c.fy, c.cx, c.cy);
+    throw std::invalid_argument(std::string("the depth camera_info (") + buf +
+                                ") is not the colour camera's: use the depth registered to it (depth_registered, "
+                                "aligned_depth_to_color)");
+  }
+  const sensor_msgs::ImageConstPtr* best = nullptr;
+  double gap = std::numeric_limits<double>::infinity();
+  for (const sensor_msgs::ImageConstPtr& m : depth_ring_)
+    if (m && std::abs((m->header.stamp - colour.stamp).toSec()) < gap)
+    {
+      gap = std::abs((m->header.stamp - colour.stamp).toSec());
+      best = &m;
+    }
+  if (best == nullptr || gap > kDepthSync)
+  {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "no depth image within %.2g s of this image (the nearest is %.3f s away, on ",
+                  kDepthSync, gap);
+    throw std::invalid_argument(buf + topic + "): has the depth stream stopped, or are the two cameras' clocks apart?");
+  }
+  const sensor_msgs::Image& m = **best;
+  const auto bare = [](const std::string& f) { return f.empty() || f[0] != '/' ? f : f.substr(1); };
+  if (!m.header.frame_id.empty() && !colour.frame_id.empty() && bare(m.header.frame_id) != bare(colour.frame_id))
+    throw std::invalid_argument("the depth image is in frame '" + m.header.frame_id + "' but the colour image in '" +
+                                colour.frame_id +
+                                "': use the depth registered to the colour camera (depth_registered, aligned_depth_to_color)");
+  if (static_cast<int>(m.width) != size.width || static_cast<int>(m.height) != size.height)
+    throw std::invalid_argument("the depth image is " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+                                " but the colour image " + std::to_string(size.width) + "x" +
+                                std::to_string(size.height) + ": use the depth registered to the colour camera");
+  const int valid = toDepthImage(m, depth_);
+  if (valid == 0)
+    throw std::invalid_argument("the depth image has no reading (every pixel 0 or NaN, on " + topic +
+                                "): is the depth camera covered, or the scene out of its range?");
+  depth_missing_ = 1.0f - static_cast<float>(valid) / static_cast<float>(depth_.total());
 }
 }  // namespace hbvs_ros

@@ -11,8 +11,17 @@
 
 namespace hbvs_ros
 {
-void ServoNode::setDesired(const cv::Mat& image)
+void ServoNode::setDesired(const cv::Mat& image, const cv::Mat& depth)
 {
+  if (depth_input_ && depth.empty())
+    throw std::invalid_argument("interaction_depth " + fparams_.interaction_depth +
+                                " needs the desired image's depth: take the desired image from the camera "
+                                "(~set_desired_image with an empty image), give it in SetImage's depth, or put its "
+                                "16UC1 [mm] depth beside the file (goal.png -> goal_depth.png)");
+  if (depth_input_ && depth.size() != image.size())
+    throw std::invalid_argument("the desired depth image is " + std::to_string(depth.cols) + "x" +
+                                std::to_string(depth.rows) + " but the desired image " + std::to_string(image.cols) +
+                                "x" + std::to_string(image.rows));
   if (have_info_ && (image.cols != intrinsics_.width || image.rows != intrinsics_.height))
     throw std::invalid_argument("desired image is " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
                                 " but the camera's images are " + std::to_string(intrinsics_.width) + "x" +
@@ -20,6 +29,7 @@ void ServoNode::setDesired(const cv::Mat& image)
   if (colour_input_ && image.channels() != 3)
     throw std::invalid_argument("feature " + fparams_.type + " needs a colour desired image");
   desired_ = image.clone();
+  desired_depth_ = depth_input_ ? depth.clone() : cv::Mat();
   feature_dirty_ = true;
   restart();
   if (state_ == CONVERGED || state_ == STALLED || state_ == AT_GOAL || state_ == LEFT_GOAL)
@@ -35,7 +45,18 @@ void ServoNode::loadDesiredFile(const std::string& path)
     img.convertTo(img, CV_32F, 1.0 / 256.0);  // as a mono16 camera's frames
   else if (img.depth() != CV_8U)
     throw std::invalid_argument("desired image '" + path + "' is neither 8-bit nor 16-bit");
-  setDesired(img);
+  cv::Mat depth;
+  if (depth_input_)
+  {
+    const std::string dpath = depthFileFor(path);
+    const cv::Mat mm = cv::imread(dpath, cv::IMREAD_ANYDEPTH);
+    if (mm.empty() || mm.type() != CV_16UC1)
+      throw std::invalid_argument("interaction_depth " + fparams_.interaction_depth + " needs the desired image's depth: '" +
+                                  dpath + "' (16-bit, [mm]; ~save_desired_image writes it) " +
+                                  (mm.empty() ? "cannot be read" : "is not 16-bit single-channel"));
+    mm.convertTo(depth, CV_32F, 0.001);  // 0: no reading, as the camera's
+  }
+  setDesired(img, depth);
 }
 
 bool ServoNode::onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Response& res)
@@ -59,7 +80,10 @@ bool ServoNode::onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Respo
   }
   try
   {
-    setDesired(toFeatureImage(req.image, colour_input_));
+    cv::Mat depth;
+    if (depth_input_ && req.depth.width > 0)
+      toDepthImage(req.depth, depth);
+    setDesired(toFeatureImage(req.image, colour_input_), depth);
     take_next_frame_ = false;
     res.success = true;
     res.message = "desired image set";
@@ -87,6 +111,21 @@ bool ServoNode::onSaveDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Resp
         desired_.convertTo(out, CV_16U, 256.0);  // a 16-bit camera's goal keeps its bits (PNG, TIFF)
       res.success = cv::imwrite(req.path, out);
       res.message = res.success ? "saved to " + req.path : "cannot write '" + req.path + "'";
+      if (res.success && !desired_depth_.empty())
+      {
+        // its depth beside it, as a 16UC1 camera's [mm] (0: no reading; NaN and beyond 65.5 m too)
+        cv::Mat mm(desired_depth_.size(), CV_16UC1);
+        for (int y = 0; y < mm.rows; ++y)
+          for (int x = 0; x < mm.cols; ++x)
+          {
+            const float z = desired_depth_.at<float>(y, x) * 1000.0f;
+            mm.at<uint16_t>(y, x) = z > 0.0f && z < 65535.5f ? static_cast<uint16_t>(std::lround(z)) : 0;
+          }
+        const std::string dpath = depthFileFor(req.path);
+        res.success = cv::imwrite(dpath, mm);
+        res.message = res.success ? "saved to " + req.path + " and its depth to " + dpath
+                                  : "cannot write the depth image '" + dpath + "'";
+      }
     }
     catch (const cv::Exception& e)
     {

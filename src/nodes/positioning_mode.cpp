@@ -10,7 +10,7 @@ bool ServoNode::positioningStep(const cv::Mat& img, const std_msgs::Header& head
   const State before = state_;
   try
   {
-    loop_->step(img);
+    loop_->step(img, depth_every_frame_ ? depth_ : cv::Mat());
   }
   catch (const std::exception& e)
   {

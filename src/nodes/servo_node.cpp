@@ -21,6 +21,8 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   : nh_(nh), pnh_(pnh), it_(nh), tf_listener_(tf_buffer_), params_(readServoParams(pnh))
 {
   colour_input_ = hbvs::needsColour(fparams_.type);
+  depth_input_ = fparams_.interaction_depth != "constant";
+  depth_every_frame_ = fparams_.interaction_depth == "current";
   shaper_ = hbvs::CommandShaper(params_.limits, shaperGain());
   servo_requested_ = params_.autostart;
   if (!params_.desired_image.empty())
@@ -45,6 +47,11 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   error_pub_ = image_transport::ImageTransport(pnh_).advertise("error_image", 1);
   image_sub_ = it_.subscribe("image_raw", 1, &ServoNode::onImage, this);
   info_sub_ = nh_.subscribe("camera_info", 1, &ServoNode::onCameraInfo, this);
+  if (depth_input_)
+  {
+    depth_sub_ = it_.subscribe("depth/image_raw", 2, &ServoNode::onDepth, this);
+    depth_info_sub_ = nh_.subscribe("depth/camera_info", 1, &ServoNode::onDepthInfo, this);
+  }
   set_srv_ = pnh_.advertiseService("set_desired_image", &ServoNode::onSetDesired, this);
   save_srv_ = pnh_.advertiseService("save_desired_image", &ServoNode::onSaveDesired, this);
   load_srv_ = pnh_.advertiseService("load_desired_image", &ServoNode::onLoadDesired, this);
@@ -58,10 +65,11 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   cfg.depth = fparams_.depth;
   reconfigure_->updateConfig(cfg);
   reconfigure_->setCallback([this](hbvs::ServoConfig& c, uint32_t l) { onReconfigure(c, l); });
-  ROS_INFO("hbvs_servo: feature %s (%d bins, %dx%d cells, blur %.3g px), robot %s, gain %.3g, mu %.3g, Z %.3g m%s",
+  ROS_INFO("hbvs_servo: feature %s (%d bins, %dx%d cells, blur %.3g px), robot %s, gain %.3g, mu %.3g, Z %.3g m%s%s%s",
            fparams_.type.c_str(), fparams_.effectiveBins(), fparams_.grid_cols, fparams_.grid_rows,
            fparams_.effectiveBlur(), params_.pioneer ? "pioneer" : "gantry", cparams_.lambda, cparams_.mu, fparams_.depth,
-           params_.autostart ? ", autostart" : "");
+           depth_input_ ? (", per-pixel depth (" + fparams_.interaction_depth + ") from ").c_str() : "",
+           depth_input_ ? depth_sub_.getTopic().c_str() : "", params_.autostart ? ", autostart" : "");
 }
 
 void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
@@ -119,7 +127,7 @@ void ServoNode::rebuildLoop()
                                 ": set a desired image taken with this camera (~set_desired_image)");
   auto loop = std::make_unique<hbvs::PositioningLoop>(fparams_, cparams_, params_.convergence, intrinsics_);
   if (!desired_.empty())
-    loop->setDesired(desired_);
+    loop->setDesired(desired_, desired_depth_);
   loop_ = std::move(loop);  // only once it is complete: a failure leaves it to be rebuilt next time
   feature_dirty_ = false;
 }
@@ -243,6 +251,8 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
       throw std::invalid_argument("image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                                   " but camera_info says " + std::to_string(intrinsics_.width) + "x" +
                                   std::to_string(intrinsics_.height));
+    if (depth_every_frame_ || (depth_input_ && take_next_frame_))
+      takeDepth(msg->header, img.size());  // current: every frame's; desired: the goal's
     if (take_next_frame_)
     {
       // the mean of desired_frames frames: the desired image's noise moves the goal itself
@@ -252,7 +262,7 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     if (take_next_frame_ && desired_count_ >= params_.desired_frames)
     {
       desired_count_ = 0;
-      setDesired(desired_mean_.clone());
+      setDesired(desired_mean_.clone(), depth_);  // the depth of the last of the still camera's frames
       take_next_frame_ = false;
       ROS_INFO("hbvs_servo: desired image taken from the camera (the mean of %d frames; frame %s, stamp %.3f)",
                params_.desired_frames, msg->header.frame_id.c_str(), msg->header.stamp.toSec());

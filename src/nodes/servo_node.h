@@ -39,6 +39,18 @@ namespace hbvs_ros
 /// gray feature, or a bgr8 one for a colour feature, is not copied: the result shares the message's
 /// pixels and is valid while the caller holds `msg` (setDesired copies what it keeps).
 cv::Mat toFeatureImage(const sensor_msgs::Image& msg, bool colour);
+/// Converts a registered depth image (REP 118: 32FC1 [m] or 16UC1 [mm], 0 / NaN where there is no
+/// reading; either byte order) into `out`, CV_32FC1 [m] (reused: no allocation once warm). Returns the
+/// number of pixels with a reading. Throws std::invalid_argument naming the encoding or the malformation.
+int toDepthImage(const sensor_msgs::Image& msg, cv::Mat& out);
+/// The intrinsics of the images a camera_info describes (REP 104: its region of interest, then binned).
+/// Returns "" or what is wrong with it (NaN, uncalibrated, an roi outside the sensor, ...).
+std::string intrinsicsFromInfo(const sensor_msgs::CameraInfo& msg, hbvs::CameraIntrinsics& c);
+/// Where a desired image file's depth image is (16UC1 [mm] PNG): "goal.png" -> "goal_depth.png".
+std::string depthFileFor(const std::string& image_path);
+/// interaction_depth desired / current: a colour image takes the depth image nearest to it in time,
+/// within this much [s] (a depth stream further away, or stopped, is a fault).
+constexpr double kDepthSync = 0.1;
 
 class ServoNode
 {
@@ -62,6 +74,13 @@ private:
   };
   void onImage(const sensor_msgs::ImageConstPtr& msg);
   void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg);
+  void onDepth(const sensor_msgs::ImageConstPtr& msg);
+  void onDepthInfo(const sensor_msgs::CameraInfoConstPtr& msg);
+  /// interaction_depth desired / current: the depth image of the colour image `colour` (of `size`) into
+  /// depth_, the received one nearest in time within kDepthSync, checked against the colour camera
+  /// (encoding, size, frame, camera_info, at least one reading); throws std::invalid_argument naming
+  /// what to fix.
+  void takeDepth(const std_msgs::Header& colour, cv::Size size);
   bool onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Response& res);
   bool onSaveDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res);
   bool onLoadDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Response& res);
@@ -70,8 +89,9 @@ private:
   void onReconfigure(hbvs::ServoConfig& cfg, uint32_t level);
   void onWatchdog(const ros::TimerEvent&);
 
-  /// Installs a desired image (already converted); throws std::invalid_argument.
-  void setDesired(const cv::Mat& image);
+  /// Installs a desired image (already converted) and, with interaction_depth desired / current, its
+  /// depth image [m] (required then); throws std::invalid_argument.
+  void setDesired(const cv::Mat& image, const cv::Mat& depth);
   void loadDesiredFile(const std::string& path);
   /// (Re)builds the positioning loop for the current intrinsics and parameters; re-applies the desired image.
   void rebuildLoop();
@@ -116,6 +136,8 @@ private:
   image_transport::Subscriber image_sub_;
   image_transport::Publisher error_pub_;
   ros::Subscriber info_sub_;
+  image_transport::Subscriber depth_sub_;  // interaction_depth desired / current
+  ros::Subscriber depth_info_sub_;
   ros::Publisher cmd_pub_, status_pub_;
   ros::ServiceServer set_srv_, save_srv_, load_srv_, start_srv_, keyframes_srv_;
   ros::Timer watchdog_;
@@ -154,6 +176,17 @@ private:
   size_t latency_count_ = 0;
   std::chrono::steady_clock::time_point t0_;       // when the current image was received
   bool colour_input_ = false;  // the feature needs colour
+
+  // interaction_depth desired / current: the registered depth stream
+  bool depth_input_ = false;    // interaction_depth is not constant: depth/image_raw is subscribed
+  bool depth_every_frame_ = false;  // current: every frame takes its depth (desired: only the goal's)
+  std::array<sensor_msgs::ImageConstPtr, 8> depth_ring_;  // the last depth images received (not copied)
+  size_t depth_received_ = 0;
+  hbvs::CameraIntrinsics depth_intrinsics_;
+  std::string depth_info_error_ = "no depth camera_info received yet";
+  cv::Mat depth_;           // this frame's depth image [m] (takeDepth)
+  cv::Mat desired_depth_;   // the desired image's [m]
+  float depth_missing_ = 0.0f;  // the fraction of depth_ without a reading
 
   // Path mode (key-frame navigation): the core's PathFollower, built once intrinsics and the
   // camera -> base transform are known.

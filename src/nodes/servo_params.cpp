@@ -13,6 +13,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   f.grid_cols = required<int>(pnh, "grid_cols");
   f.cell_overlap = required<double>(pnh, "cell_overlap");
   f.depth = required<double>(pnh, "depth");
+  f.interaction_depth = required<std::string>(pnh, "interaction_depth");
   f.blur_sigma = required<double>(pnh, "blur_sigma");
   f.pyramid_level = required<int>(pnh, "pyramid_level");
   f.parallel_cells = required<bool>(pnh, "parallel_cells");
@@ -128,6 +129,9 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   {
     throw std::invalid_argument(std::string("path mode (keyframe_* / recording_speed / forward_speed): ") + e.what());
   }
+  if (!p.keyframes.empty() && f.interaction_depth != "constant")
+    throw std::invalid_argument("parameter ~interaction_depth = " + f.interaction_depth +
+                                ": path mode (~keyframes) uses the constant ~depth; set interaction_depth constant");
   if (!p.keyframes.empty() && !p.pioneer)
     throw std::invalid_argument("parameter ~keyframes: path mode drives a unicycle, set ~robot to pioneer");
   return p;

@@ -44,6 +44,7 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.cost = result_.cost;
   s.cell_errors.assign(result_.error.data(), result_.error.data() + result_.error.size());
   s.valid_cells = result_.valid_cells;
+  s.depth_missing = depth_input_ ? depth_missing_ : 0.0f;
   if (loop_ && !path_mode_)
   {
     const hbvs::ConvergenceMonitor& m = loop_->monitor();

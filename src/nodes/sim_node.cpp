@@ -74,6 +74,16 @@ SimNode::SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh)
   requireRange("illumination_ramp", illum_ramp_, -10.0, 10.0);
   effects_.noise_sigma = required<double>(pnh, "noise_sigma");
   requireRange("noise_sigma", effects_.noise_sigma, 0.0, 100.0);
+  depth_effects_.noise = required<double>(pnh, "depth_noise");
+  depth_effects_.holes = required<double>(pnh, "depth_holes");
+  try
+  {
+    depth_effects_.validate();
+  }
+  catch (const std::invalid_argument& e)
+  {
+    throw std::invalid_argument(std::string("parameter ~") + e.what());
+  }
   effects_.occluder = required<bool>(pnh, "occluder");
   effects_.occluder_speed = required<double>(pnh, "occluder_speed");
   requireRange("occluder_speed", effects_.occluder_speed, -10.0, 10.0);
@@ -200,16 +210,16 @@ void SimNode::publishFrame(const ros::Time& stamp)
   pe.rotation = e.rotation;
   pe.delta = tf2::toMsg(reference_.inverse() * Tc);
   error_pub_.publish(pe);
-  cam_pub_.publish(msg, info);
   if (depth_pub_.getNumSubscribers() > 0)
   {
     // the renderer's depth of the same frame, registered to the colour camera (an RGB-D camera's
     // depth_registered): metres, NaN where no plane is seen (REP 118's "no return")
-    cv::Mat depth = renderer_.depth().clone();
-    depth.setTo(std::numeric_limits<float>::quiet_NaN(), depth <= 0.0f);
+    cv::Mat depth;
+    hbvs::depthReading(renderer_.depth(), depth_effects_, rng_, depth);  // with ~depth_noise and ~depth_holes
     sensor_msgs::CameraInfoPtr dinfo(new sensor_msgs::CameraInfo(*info));
     depth_pub_.publish(cv_bridge::CvImage(h, sensor_msgs::image_encodings::TYPE_32FC1, depth).toImageMsg(), dinfo);
   }
+  cam_pub_.publish(msg, info);  // after its depth: a servo that takes both finds the depth there
 }
 
 bool SimNode::onSetPose(hbvs::SetPose::Request& req, hbvs::SetPose::Response& res)

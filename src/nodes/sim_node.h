@@ -56,6 +56,7 @@ private:
   hbvs::CameraIntrinsics cam_;
   hbvs::Renderer renderer_;
   hbvs::ImageEffects effects_;
+  hbvs::DepthEffects depth_effects_;  // depth/image_raw's noise and holes
   std::mt19937 rng_;
   bool pioneer_ = false;
   bool lockstep_ = true;

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <stdexcept>
 
 namespace hbvs
@@ -370,5 +371,39 @@ bool projectPoint(const CameraIntrinsics& cam, const Pose& T_world_cam, const Ei
     return false;
   uv << cam.fx * p.x() / p.z() + cam.cx, cam.fy * p.y() / p.z() + cam.cy;
   return true;
+}
+void DepthEffects::validate() const
+{
+  if (!(noise >= 0.0 && noise <= 1.0))
+    throw std::invalid_argument("depth noise = " + std::to_string(noise) + ": valid [0, 1] (sigma = noise Z^2 [m])");
+  if (!(holes >= 0.0 && holes <= 1.0))
+    throw std::invalid_argument("depth holes = " + std::to_string(holes) + ": valid [0, 1] (a fraction of 8x8 blocks)");
+}
+
+void depthReading(const cv::Mat& depth, const DepthEffects& fx, std::mt19937& rng, cv::Mat& out)
+{
+  if (depth.type() != CV_32FC1)
+    throw std::invalid_argument("depthReading: the depth must be CV_32FC1 [m]");
+  fx.validate();
+  out.create(depth.size(), CV_32FC1);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::normal_distribution<float> gauss(0.0f, 1.0f);
+  std::bernoulli_distribution hole(fx.holes);
+  constexpr int kBlock = 8;
+  for (int by = 0; by < depth.rows; by += kBlock)
+    for (int bx = 0; bx < depth.cols; bx += kBlock)
+    {
+      const bool missing = fx.holes > 0.0 && hole(rng);
+      for (int y = by; y < std::min(by + kBlock, depth.rows); ++y)
+      {
+        const float* z = depth.ptr<float>(y);
+        float* o = out.ptr<float>(y);
+        for (int x = bx; x < std::min(bx + kBlock, depth.cols); ++x)
+        {
+          const float noise = fx.noise > 0.0 ? static_cast<float>(fx.noise) * z[x] * z[x] * gauss(rng) : 0.0f;
+          o[x] = missing || !(z[x] > 0.0f) ? nan : std::max(z[x] + noise, 1e-3f);
+        }
+      }
+    }
 }
 }  // namespace hbvs

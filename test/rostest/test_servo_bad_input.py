@@ -56,35 +56,52 @@ def info_msg(K=None, w=W, h=H, D=None):
 class Node:
     """One servo instance under test."""
 
-    def __init__(self, ns):
+    def __init__(self, ns, depth=False):
         self.status, self.cmds = None, []
         self.img = rospy.Publisher(ns + '/image_raw', Image, queue_size=1)
         self.info = rospy.Publisher(ns + '/camera_info', CameraInfo, queue_size=1, latch=True)
+        self.depth = rospy.Publisher(ns + '/depth/image_raw', Image, queue_size=2) if depth else None
+        self.depth_info = rospy.Publisher(ns + '/depth/camera_info', CameraInfo, queue_size=1,
+                                          latch=True) if depth else None
         rospy.Subscriber(ns + '/hbvs_servo/status', ServoStatus, self.on_status)
         rospy.Subscriber(ns + '/cmd_vel', Twist, lambda m: self.cmds.append(m))
         rospy.wait_for_service(ns + '/hbvs_servo/set_desired_image', 30)
         self.set_desired = rospy.ServiceProxy(ns + '/hbvs_servo/set_desired_image', SetImage)
         self.start = rospy.ServiceProxy(ns + '/hbvs_servo/start', SetBool)
         t0 = time.time()
-        while self.img.get_num_connections() == 0 or self.info.get_num_connections() == 0:
+        while self.img.get_num_connections() == 0 or self.info.get_num_connections() == 0 or (
+                depth and (self.depth.get_num_connections() == 0 or self.depth_info.get_num_connections() == 0)):
             assert time.time() - t0 < 30, 'servo did not subscribe'
             time.sleep(0.05)
 
     def on_status(self, m):
         self.status = m
 
-    def send(self, msg, n=3):
-        """Publishes an image n times; returns the last status seen for it."""
+    def send(self, msg, n=3, depth=None, depth_age=0.0):
+        """Publishes an image n times (each after `depth`, stamped `depth_age` [s] before it, when given);
+        returns the last status seen for it."""
         for _ in range(n):
             self.status = None
             self.cmds = []
             msg.header.stamp = rospy.Time.now()
+            if depth is not None:
+                depth.header.stamp = msg.header.stamp - rospy.Duration(depth_age)
+                self.depth.publish(depth)
+                time.sleep(0.05)
             self.img.publish(msg)
             t0 = time.time()
             while (self.status is None or not self.cmds) and time.time() - t0 < 10:
                 time.sleep(0.005)
         assert self.status is not None, 'no status: is the node alive?'
         return self.status, self.cmds[-1]
+
+
+def depth_msg(z, encoding='32FC1', frame='camera_optical'):
+    """A depth image: z [m] as 32FC1, or as 16UC1 [mm]."""
+    a = np.ascontiguousarray(z.astype(np.float32) if encoding == '32FC1' else np.round(z * 1000).astype(np.uint16))
+    m = image_msg(a, encoding)
+    m.header.frame_id = frame
+    return m
 
 
 def is_zero(t):
@@ -97,21 +114,23 @@ class TestBadInput(unittest.TestCase):
         rospy.init_node('test_servo_bad_input')
         cls.gray = Node('/gray')   # feature intensity
         cls.col = Node('/colour')  # feature hs
+        cls.rgbd = Node('/rgbd', depth=True)  # feature intensity, interaction_depth current
         cls.good = image_msg(texture(0))
         cls.shifted = image_msg(texture(3))
 
-    def expect_fault(self, node, msg, words):
-        s, cmd = node.send(msg)
+    def expect_fault(self, node, msg, words, **depth):
+        s, cmd = node.send(msg, **depth)
         self.assertEqual(s.state, ServoStatus.FAULT, 'state %s (%s), expected FAULT' % (s.state_name, s.message))
         for w in words:
             self.assertIn(w, s.message)
         self.assertTrue(is_zero(cmd), 'non-zero twist in FAULT: %s' % cmd)
 
-    def expect_servoing(self, node):
-        s, cmd = node.send(self.shifted)
+    def expect_servoing(self, node, **depth):
+        s, cmd = node.send(self.shifted, **depth)
         self.assertEqual(s.state, ServoStatus.SERVOING, '%s: %s' % (s.state_name, s.message))
         self.assertFalse(is_zero(cmd), 'servoing on a shifted image must command motion')
         self.assertTrue(all(math.isfinite(v) for v in (cmd.linear.x, cmd.angular.y)))
+        return s
 
     def test_1_missing_camera_info(self):
         self.expect_fault(self.gray, self.good, ['no camera_info'])
@@ -236,6 +255,51 @@ class TestBadInput(unittest.TestCase):
         after = client.update_configuration({'gain': 2.0})
         self.assertEqual(after['gain'], 2.0)
         self.expect_servoing(n)
+
+    def test_10_depth_input(self):
+        """interaction_depth current: every kind of bad depth is a fault naming what to fix, with zero
+        twist; good depth servoes, the readings missing counted in ~status."""
+        n = self.rgbd
+        n.info.publish(info_msg())
+        time.sleep(0.3)
+        relief = np.tile(np.linspace(0.8, 1.6, W), (H, 1))  # a wall turned away: 0.8 to 1.6 m
+        good = depth_msg(relief)
+        self.expect_fault(n, self.good, ['no depth image received', 'depth/image_raw'])
+        self.expect_fault(n, self.good, ['no depth camera_info'], depth=good)
+        n.depth_info.publish(info_msg(w=2 * W, h=2 * H))
+        time.sleep(0.3)
+        self.expect_fault(n, self.good, ['depth camera_info', 'not the colour camera'], depth=good)
+        n.depth_info.publish(info_msg())
+        time.sleep(0.3)
+        # the desired image: without its depth refused, with it taken
+        r = n.set_desired(image=self.good)
+        self.assertFalse(r.success)
+        self.assertIn("needs the desired image's depth", r.message)
+        r = n.set_desired(image=self.good, depth=good)
+        self.assertTrue(r.success, r.message)
+        self.assertTrue(n.start(True).success)
+        self.expect_servoing(n, depth=good)
+        holes = relief.copy()
+        holes[:, :W // 4] = np.nan    # a quarter without a reading (REP 118: NaN ...
+        holes[:H // 2, W // 4:W // 2] = 0.0  # ... or 0): an eighth more
+        s = self.expect_servoing(n, depth=depth_msg(holes))
+        self.assertAlmostEqual(s.depth_missing, 0.375, places=3)
+        s = self.expect_servoing(n, depth=depth_msg(relief, '16UC1'))  # [mm]
+        self.assertEqual(s.depth_missing, 0.0)
+        cases = [
+            (dict(depth=depth_msg(relief.astype(np.uint8), 'mono8')), ['depth image encoding', '16UC1']),
+            (dict(depth=depth_msg(relief[:60, :80])), ['depth image is 80x60', '160x120']),
+            (dict(depth=depth_msg(relief, frame='other_frame')), ["frame 'other_frame'", 'registered']),
+            (dict(depth=depth_msg(np.full((H, W), np.nan))), ['no reading']),
+            (dict(depth=good, depth_age=0.5), ['no depth image within 0.1 s', 'stopped']),  # a stream that stopped
+        ]
+        for depth, words in cases:
+            self.expect_fault(n, self.good, words, **depth)
+            self.expect_servoing(n, depth=good)  # recovers as soon as good depth returns
+        # the desired depth of another size is refused
+        r = n.set_desired(image=self.good, depth=depth_msg(relief[:60, :80]))
+        self.assertFalse(r.success)
+        self.assertIn('80x60', r.message)
 
 
 if __name__ == '__main__':

@@ -162,3 +162,41 @@ TEST(Depth, TheLoopTakesTheDepthItsModeNeeds)
     EXPECT_LE(res.final_error.translation, 1e-3) << mode;
   }
 }
+
+// The simulator's depth camera (hbvs_sim ~depth_noise, ~depth_holes): no plane and holes are NaN
+// (REP 118), the noise's spread is noise Z^2, the holes are the asked fraction of 8x8 blocks.
+TEST(Depth, TheSimulatedDepthCameraHasTheNoiseAndHolesAsked)
+{
+  cv::Mat truth(240, 320, CV_32FC1, cv::Scalar(2.0f)), out;
+  truth(cv::Rect(0, 0, 320, 8)).setTo(0.0f);  // no plane seen
+  std::mt19937 rng(3);
+  depthReading(truth, DepthEffects{}, rng, out);
+  EXPECT_TRUE(std::isnan(out.at<float>(0, 0)));
+  EXPECT_EQ(out.at<float>(100, 100), 2.0f);  // no effect: the true depth
+  DepthEffects fx;
+  fx.noise = 0.01;  // sigma 0.04 m at 2 m
+  fx.holes = 0.25;
+  depthReading(truth, fx, rng, out);
+  double sum = 0.0, sum2 = 0.0;
+  int n = 0, holes = 0;
+  for (int y = 8; y < out.rows; ++y)
+    for (int x = 0; x < out.cols; ++x)
+    {
+      const float z = out.at<float>(y, x);
+      if (std::isnan(z))
+        ++holes;
+      else
+      {
+        sum += z - 2.0;
+        sum2 += (z - 2.0) * (z - 2.0);
+        ++n;
+      }
+    }
+  const double mean = sum / n, sigma = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 0.002);
+  EXPECT_NEAR(sigma, 0.04, 0.002);
+  EXPECT_NEAR(static_cast<double>(holes) / (holes + n), 0.25, 0.04);  // 1160 blocks
+  DepthEffects bad;
+  bad.holes = 1.5;
+  EXPECT_THROW(depthReading(truth, bad, rng, out), std::invalid_argument);
+}

@@ -22,6 +22,20 @@ struct ImageEffects
   double occluder_speed = 0.1;               ///< horizontal speed [image widths / s]
 };
 
+/// What a depth camera makes of the true depth (hbvs_sim's depth/image_raw).
+struct DepthEffects
+{
+  double noise = 0.0;  ///< Gaussian noise of sigma `noise` Z^2 [m] at depth Z [m] (stereo and structured light grow as Z^2), >= 0
+  double holes = 0.0;  ///< the fraction of 8x8-pixel blocks without a reading (dark, specular or occluded patches), [0, 1]
+  /// Throws std::invalid_argument naming a value out of its range.
+  void validate() const;
+};
+
+/// The depth camera's reading of the true depth `depth` [m] (CV_32FC1, 0 where no plane is seen):
+/// NaN where there is no reading (no plane, a hole: REP 118), the noise of `fx` elsewhere. `out` is
+/// CV_32FC1 of the same size (no allocation once warm); `rng` drives noise and holes.
+void depthReading(const cv::Mat& depth, const DepthEffects& fx, std::mt19937& rng, cv::Mat& out);
+
 /// Renders scenes into images; keeps its buffers between calls (no allocation once warm).
 class Renderer
 {
