@@ -17,6 +17,13 @@
   <arg name="pyramid_level" default="-1"/>     <!-- -1: automatic (config/servo.yaml's); 0: full resolution -->
   <arg name="parallel_cells" default="false"/>
   <arg name="interaction_matrix" default="current"/>  <!-- current | esm | desired_bins -->
+  <!-- the scene (config/scenes/<scene>.yaml; corner: two walls at an edge, 0.8 to 1.9 m) and the depth in the
+       interaction matrix: constant (config/servo.yaml's depth), or the simulated RGB-D camera's per pixel
+       (desired | current), with its noise [m at 1 m, as Z^2] and holes (config/sim.yaml's: none) -->
+  <arg name="scene" default="gantry"/>
+  <arg name="interaction_depth" default="constant"/>
+  <arg name="depth_noise" default="0.0"/>
+  <arg name="depth_holes" default="0.0"/>
   <!-- the robot's command limits (config/servo.yaml's: 0, none) and the simulated robot's latency and lag
        (config/sim.yaml's: 0, none), e.g. max_linear_acceleration:=0.5 max_angular_acceleration:=1.5 ramp_time:=0.5
        latency_frames:=2 velocity_time_constant:=0.1 -->
@@ -28,7 +35,9 @@
   <param name="/use_sim_time" value="true"/>
   <node pkg="hbvs" type="hbvs_sim" name="hbvs_sim" output="log" required="true">
     <rosparam command="load" file="$(find hbvs)/config/sim.yaml"/>
-    <param name="scene" value="$(find hbvs)/config/scenes/gantry.yaml"/>
+    <param name="scene" value="$(find hbvs)/config/scenes/$(arg scene).yaml"/>
+    <param name="depth_noise" value="$(arg depth_noise)"/>
+    <param name="depth_holes" value="$(arg depth_holes)"/>
     <param name="data_dir" value="$(find hbvs)/data"/>
     <param name="lockstep" value="true"/>
     <param name="width" value="$(arg width)"/>
@@ -49,6 +58,7 @@
     <param name="pyramid_level" value="$(arg pyramid_level)"/>
     <param name="parallel_cells" value="$(arg parallel_cells)"/>
     <param name="interaction_matrix" value="$(arg interaction_matrix)"/>
+    <param name="interaction_depth" value="$(arg interaction_depth)"/>
     <param name="max_linear_acceleration" value="$(arg max_linear_acceleration)"/>
     <param name="max_angular_acceleration" value="$(arg max_angular_acceleration)"/>
     <param name="ramp_time" value="$(arg ramp_time)"/>

@@ -52,13 +52,16 @@ def gray(a):
 
 
 class PositioningRun:
-    def __init__(self, sim='/hbvs_sim', servo='/hbvs_servo', image_topic='image_raw'):
+    def __init__(self, sim='/hbvs_sim', servo='/hbvs_servo', image_topic='image_raw', depth_topic=None):
         self.sim_ns, self.servo_ns = sim, servo
         self.last_image, self.frames = None, 0
+        self.last_depth, self.desired_depth = None, None  # the camera's depth (depth_topic), the desired image's
         self.status, self.error = None, None
         self.log = []  # (iteration, cost, twist[6], translation_error, rotation_error, computation_time)
         self.recording = False
         rospy.Subscriber(image_topic, Image, self._on_image, queue_size=1)
+        if depth_topic:
+            rospy.Subscriber(depth_topic, Image, self._on_depth, queue_size=1)
         rospy.Subscriber(servo + '/status', ServoStatus, self._on_status, queue_size=50)
         rospy.Subscriber(sim + '/pose_error', SimPoseError, self._on_error, queue_size=50)
         for s in (sim + '/set_pose', servo + '/set_desired_image', servo + '/start', servo + '/save_desired_image'):
@@ -72,6 +75,9 @@ class PositioningRun:
     def _on_image(self, msg):
         self.last_image = msg
         self.frames += 1
+
+    def _on_depth(self, msg):
+        self.last_depth = msg
 
     def _on_error(self, msg):
         self.error = msg
@@ -112,6 +118,7 @@ class PositioningRun:
     def take_desired(self, reference, mode='next_frame'):
         self.move(reference, set_reference=True)
         self.desired_image = self.last_image
+        self.desired_depth = self.last_depth
         if mode == 'next_frame':
             r = self.set_desired(image=Image())
         else:
@@ -187,7 +194,14 @@ class PositioningRun:
         diff = lambda a: np.clip(128 + 0.5 * (gray(a) - gray(des)), 0, 255)
         show(ax[1, 0], diff(ini), '(e) I - I* at the initial pose')
         show(ax[1, 1], diff(fin), '(f) I - I* at the end')
-        show(ax[1, 2], fin, '(g) final image')
+        if self.desired_depth is not None:
+            z = np.frombuffer(self.desired_depth.data, np.float32).reshape(self.desired_depth.height, -1)
+            im = ax[1, 2].imshow(z[:, :self.desired_depth.width], cmap='viridis')
+            ax[1, 2].set_title("(g) the desired image's depth [m]")
+            ax[1, 2].axis('off')
+            fig.colorbar(im, ax=ax[1, 2], fraction=0.035)
+        else:
+            show(ax[1, 2], fin, '(g) final image')
         te = [1e3 * l[3] for l in self.log]
         re = [math.degrees(l[4]) for l in self.log]
         ax[1, 3].semilogy(it, np.maximum(te, 1e-6), label='translation [mm]')
@@ -228,7 +242,10 @@ def main():
     time_limit = float(rospy.get_param('~time_limit', 60.0))
     results = rospy.get_param('~results_dir', '')
     feature = rospy.get_param('~feature', 'intensity')
-    run = PositioningRun()
+    # interaction_depth desired / current (an RGB-D camera): the depth shown, the results named for it
+    depth_mode = rospy.get_param('/hbvs_servo/interaction_depth', 'constant')
+    name = feature if depth_mode == 'constant' else '%s_depth_%s' % (feature, depth_mode)
+    run = PositioningRun(depth_topic='depth/image_raw' if depth_mode != 'constant' else None)
     run.take_desired(reference)
     res = run.servo(start, time_limit=time_limit)
     line = 'converged=%s state=%s iterations=%d translation_error_mm=%.3f rotation_error_deg=%.4f' % (
@@ -240,16 +257,17 @@ def main():
               % (' '.join(str(r) for r in rev), max(jump[:3]), max(jump[3:])))
     if results:
         os.makedirs(results, exist_ok=True)
-        png = os.path.join(results, 'positioning_%s.png' % feature)
-        run.figure(png, 'hbvs positioning, feature %s: %s' % (feature, line))
-        with open(os.path.join(results, 'positioning_%s.txt' % feature), 'w') as f:
+        png = os.path.join(results, 'positioning_%s.png' % name)
+        run.figure(png, 'hbvs positioning, feature %s%s: %s' % (
+            feature, '' if depth_mode == 'constant' else ', per-pixel depth (%s)' % depth_mode, line))
+        with open(os.path.join(results, 'positioning_%s.txt' % name), 'w') as f:
             f.write(line + '\n' + smooth + '\n')
-        with open(os.path.join(results, 'positioning_%s.csv' % feature), 'w') as f:
+        with open(os.path.join(results, 'positioning_%s.csv' % name), 'w') as f:
             f.write('iteration,cost,vx,vy,vz,wx,wy,wz,translation_error_m,rotation_error_rad,computation_time_s\n')
             for l in run.log:
                 f.write('%d,%.9g,%s,%.9g,%.9g,%.6g\n' % (l[0], l[1], ','.join('%.9g' % x for x in l[2]), l[3], l[4],
                                                         l[5]))
-        rospy.loginfo('figure written to %s', png)
+        print('figure: %s' % png, flush=True)
     times = sorted(l[5] for l in run.log if l[5] > 0)
     if times:
         print('servo computation per image (image received -> twist published): median %.2f ms, 90%% %.2f ms'

@@ -10,6 +10,8 @@
 
 #include "hbvs/wide_loops.h"
 
+#include <opencv2/core/hal/intrin.hpp>
+
 namespace hbvs
 {
 namespace
@@ -337,6 +339,34 @@ void pyrDown8u(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
   pyrDownImpl<uchar, ushort>(in, out, tmp, CV_16U, 1.f / 256.f);
 }
 
+namespace
+{
+/// One row of a depth image [m] added to per-column sums of its valid readings' inverses and their
+/// count (0, NaN and inf are no reading): four columns at a time (OpenCV's universal intrinsics;
+/// the same bits as the scalar tail: IEEE division and addition).
+void addInverseDepthRow(const float* z, int n, float* sum, float* count)
+{
+  int x = 0;
+#if CV_SIMD128
+  const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f),
+                        inf = cv::v_setall_f32(std::numeric_limits<float>::infinity());
+  for (; x + 4 <= n; x += 4)
+  {
+    const cv::v_float32x4 d = cv::v_load(z + x);
+    const cv::v_float32x4 valid = (d > zero) & (d < inf);  // NaN fails both
+    cv::v_store(sum + x, cv::v_load(sum + x) + cv::v_select(valid, one / cv::v_select(valid, d, one), zero));
+    cv::v_store(count + x, cv::v_load(count + x) + cv::v_select(valid, one, zero));
+  }
+#endif
+  for (; x < n; ++x)
+  {
+    const bool valid = z[x] > 0.0f && z[x] < std::numeric_limits<float>::infinity();
+    sum[x] += valid ? 1.0f / z[x] : 0.0f;
+    count[x] += valid ? 1.0f : 0.0f;
+  }
+}
+}  // namespace
+
 int inverseDepthAtLevel(const cv::Mat& depth, int level, cv::Size size, double fallback, cv::Mat& inverse)
 {
   if (depth.type() != CV_32FC1)
@@ -346,28 +376,27 @@ int inverseDepthAtLevel(const cv::Mat& depth, int level, cv::Size size, double f
   if (size.width <= 0 || size.height <= 0 || (size.width - 1) * s >= depth.cols || (size.height - 1) * s >= depth.rows)
     throw std::invalid_argument("inverseDepthAtLevel: the level's size does not fit the depth image");
   inverse.create(size, CV_32FC1);
+  thread_local std::vector<float> columns;  // per column of the depth image: the sums and the counts
+  columns.resize(2 * static_cast<size_t>(depth.cols));
+  float* sum = columns.data();
+  float* count = sum + depth.cols;
   int missing = 0;
   for (int v = 0; v < size.height; ++v)
   {
+    std::fill(columns.begin(), columns.end(), 0.0f);
+    for (int y = v * s; y < std::min((v + 1) * s, depth.rows); ++y)
+      addInverseDepthRow(depth.ptr<float>(y), depth.cols, sum, count);
     float* out = inverse.ptr<float>(v);
     for (int u = 0; u < size.width; ++u)
     {
-      float sum = 0.0f;
-      int n = 0;
-      const int x1 = std::min((u + 1) * s, depth.cols);
-      for (int y = v * s; y < std::min((v + 1) * s, depth.rows); ++y)
+      float block_sum = 0.0f, n = 0.0f;
+      for (int x = u * s; x < std::min((u + 1) * s, depth.cols); ++x)
       {
-        const float* d = depth.ptr<float>(y);
-        for (int x = u * s; x < x1; ++x)
-        {
-          const float z = d[x];
-          const bool valid = z > 0.0f && z < std::numeric_limits<float>::infinity();  // NaN fails both
-          sum += valid ? 1.0f / z : 0.0f;
-          n += valid;
-        }
+        block_sum += sum[x];
+        n += count[x];
       }
-      if (n > 0)
-        out[u] = sum / static_cast<float>(n);
+      if (n > 0.0f)
+        out[u] = block_sum / n;
       else
       {
         out[u] = static_cast<float>(fallback);
