@@ -44,6 +44,7 @@ add_library(hbvs_core
   src/core/positioning_loop.cpp
   src/core/se3.cpp
   src/core/path_follower.cpp
+  src/core/path_localiser.cpp
   src/core/keyframes.cpp)
 target_include_directories(hbvs_core PUBLIC include)
 target_include_directories(hbvs_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})

@@ -6,6 +6,7 @@ uint8 FAULT=3      # bad input or parameters, or the feature sees too little; ze
 uint8 STALLED=4    # settled, and the witness puts the camera beyond the tolerance (a minimum elsewhere); zero twist until ~start or a new goal
 uint8 AT_GOAL=5    # settled at the goal as far as the images can tell, to within delta_linear / delta_angular (> the tolerance); zero twist
 uint8 LEFT_GOAL=6  # a verdict held, then the view left the goal (hold: false); zero twist until ~start
+uint8 LOST=7       # path mode: no key-frame matches the view (keyframe_confidence below keyframe_lost_confidence for 0.5 s); zero twist, the whole path searched each image
 
 Header header
 uint8 state
@@ -29,3 +30,6 @@ geometry_msgs/Twist command          # what was published on cmd_vel (robot fram
 bool converged
 int32 keyframe_index         # path mode: current key-frame (-1 otherwise)
 int32 keyframe_count
+float64 keyframe_confidence  # path mode: how well the view matches its best key-frame, in [0, 1] (hbvs::PlaceMatch)
+int32 keyframe_match         # ... that key-frame (-1: none)
+bool keyframe_ambiguous      # ... and another place more than 2 key-frames away matches within 0.05 of it

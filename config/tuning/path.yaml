@@ -10,5 +10,8 @@ keyframe_lookahead: 1.0  # yaw law on cost(k) + this x cost(k+1) (0: the current
 keyframe_feedforward: true   # add the key-frames' own yaw change / stamp interval (needs 'stamp' per key-frame)
 keyframe_min_yaw_confidence: 0.5  # an interval's yaw feeds forward only with this confidence [0, 1] (a moving
                          # foreground, a textureless or repetitive view score low; those intervals get feedback only)
+keyframe_lost_confidence: 0.5  # where on the path: at the start (and when lost) the whole key-frame set is searched;
+                         # below this match confidence [0, 1) the robot stops, 0.5 s below it it is lost (state lost, zero
+                         # twist) until a view matches again; the command grows to all of it at halfway to 1 (0: never lost)
 keyframe_compensate_forward: true  # solve the yaw for the image change the forward motion does not explain
 recording_speed: 0.0     # forward speed of the recording [m/s] (0: forward_speed); scales the feed-forward

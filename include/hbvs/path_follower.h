@@ -4,6 +4,7 @@
 
 #include "hbvs/control_law.h"
 #include "hbvs/feature.h"
+#include "hbvs/path_localiser.h"
 
 #include <atomic>
 #include <string>
@@ -46,6 +47,13 @@ struct PathParams
   /// A key-frame interval's yaw estimate feeds forward only when its confidence (YawEstimate) is
   /// at least this; below it the interval gets no feed-forward (the feedback law alone). [0, 1]
   double min_yaw_confidence = 0.5;
+  /// Where the robot is on the path (PathLocaliser): at the first image (and after being lost) the
+  /// whole set is searched and the follower starts at the best key-frame; while following, the
+  /// key-frames k - 2 .. k + 3 are. Below this match confidence ([0, 1], PlaceMatch::confidence) the
+  /// robot does not drive forward, and after kLostTime below it the follower is lost: a zero command
+  /// until a view matches again. Above it the forward speed grows linearly to forward_speed at halfway
+  /// to 1. 0: never lost, always full speed. [0, 1)
+  double lost_confidence = 0.5;
   /// Throws std::invalid_argument naming the bad value and its range.
   void validate() const;
 };
@@ -108,6 +116,14 @@ PreparedKeyframes prepareKeyframes(const std::vector<cv::Mat>& keyframes, const 
                                    const FeatureParams& feature, const CameraIntrinsics& camera, bool feedforward,
                                    PrepareProgress* progress = nullptr);
 
+/// PathParams::lost_confidence: this long below it [s] and the follower is lost.
+constexpr double kLostTime = 0.5;
+/// While following, the whole set is searched every this long [s]: a place more than 2 key-frames
+/// away that matches better by kJumpMargin, unambiguously, in two searches in a row is where the robot
+/// is (it was carried there, or started on a place that looks alike).
+constexpr double kRecheckTime = 0.25;
+constexpr double kJumpMargin = 0.05;
+
 /// One step of the follower.
 struct PathCommand
 {
@@ -116,6 +132,11 @@ struct PathCommand
   int keyframe = 0;      ///< current key-frame index after this step
   bool switched = false; ///< this step moved on to a new key-frame
   bool finished = false; ///< the last key-frame was reached: the command is zero
+  /// No key-frame matches the view with PathParams::lost_confidence (for kLostTime, or at the start):
+  /// the command is zero and the follower searches the whole set each image until one does.
+  bool lost = false;
+  bool located = false;  ///< this step found the place on the path (the start, after being lost, or a better place elsewhere): keyframe jumped there
+  PlaceMatch match;      ///< the view's best match this step (the whole set when searching, else k - 2 .. k + 3)
 };
 
 /// Follows a chain of key-frames. Control law: the base moves with the twist (v, w) of base_link
@@ -144,7 +165,7 @@ public:
   double feedforwardRate(int k) const { return ff_rate_.empty() ? 0.0 : ff_rate_.at(k); }
   /// Key-frame intervals whose yaw estimate was not trusted (PathParams::min_yaw_confidence).
   int untrustedIntervals() const { return untrusted_; }
-  /// Back to key-frame 0.
+  /// Starts over: the next image searches the whole set for its place (PathParams::lost_confidence).
   void reset();
   /// One image taken at `stamp` [s] (the image's time stamp: the pacing follows it): error against
   /// key-frame k (and k+1), the switch decision, then the command. A stamp earlier than the
@@ -159,6 +180,7 @@ public:
   const ControlParams& control() const { return control_; }
   const PathParams& params() const { return path_; }
   int keyframe() const { return keyframe_; }
+  bool lost() const { return !located_; }
   int size() const { return static_cast<int>(keyframes_.size()); }
   bool finished() const { return finished_; }
   const cv::Mat& currentKeyframe() const { return keyframes_.at(keyframe_); }
@@ -180,6 +202,13 @@ private:
   std::unique_ptr<Feature> feature_, next_feature_;
   FeatureResult current_, next_;
   double trimmedCost(const FeatureResult& r);
+  /// Key-frame k becomes the current one, its timers start at `stamp`.
+  void jumpTo(int k, double stamp);
+  PathLocaliser localiser_;
+  bool located_ = false;        // the place on the path is known (else each image searches the whole set)
+  double low_since_ = -1.0;     // stamp since which the match is below lost_confidence (-1: it is not)
+  double last_search_ = 0.0;    // stamp of the last whole-set search while following
+  int elsewhere_ = -1;          // the place elsewhere that matched better in the last search (-1: none)
   std::vector<double> scratch_;
   double current_cost_ = 0.0, next_cost_ = 0.0;
   int keyframe_ = 0;

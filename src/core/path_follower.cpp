@@ -23,6 +23,8 @@ void PathParams::validate() const
   requireRange("lookahead", lookahead, 0.0, 10.0);
   requireRange("recording_speed", recording_speed, -5.0, 5.0);
   requireAbove("decision_cells", decision_cells, 0.0, 1.0);
+  if (!(lost_confidence >= 0.0 && lost_confidence < 1.0))
+    throw std::invalid_argument("lost_confidence = " + std::to_string(lost_confidence) + ": valid [0, 1)");
 }
 
 namespace
@@ -239,6 +241,7 @@ void PathFollower::setPreparedKeyframes(PreparedKeyframes prepared)
   if (path_.feedforward && n > 1 && (prepared.yaws.size() != n - 1 || prepared.stamps.size() != n))
     throw std::invalid_argument("the feed-forward needs the key-frames' stamps and yaws: prepare them with it");
   keyframes_ = std::move(prepared.images);
+  localiser_.setKeyframes(keyframes_);
   ff_rate_.clear();
   untrusted_ = 0;
   if (path_.feedforward && n > 1)
@@ -273,6 +276,9 @@ void PathFollower::reset()
   keyframe_ = 0;
   started_ = false;
   finished_ = false;
+  located_ = false;
+  low_since_ = -1.0;
+  elsewhere_ = -1;
   best_last_cost_ = 0.0;
   next_cost_ = 0.0;
   if (keyframes_.empty())
@@ -280,6 +286,18 @@ void PathFollower::reset()
   feature_->setDesired(keyframes_[0]);
   if (keyframes_.size() > 1)
     next_feature_->setDesired(keyframes_[1]);
+}
+
+void PathFollower::jumpTo(int k, double stamp)
+{
+  keyframe_ = k;
+  entered_ = stamp;
+  best_last_stamp_ = stamp;
+  best_last_cost_ = 0.0;
+  finished_ = false;
+  feature_->setDesired(keyframes_[k]);
+  if (k + 1 < size())
+    next_feature_->setDesired(keyframes_[k + 1]);
 }
 
 double PathFollower::trimmedCost(const FeatureResult& r)
@@ -321,6 +339,59 @@ PathCommand PathFollower::step(const cv::Mat& image, double stamp)
     return cmd;
   }
   const int n = size();
+  // Where on the path: the whole set while the place is unknown, else around the current key-frame.
+  const double lost_at = path_.lost_confidence;
+  cmd.match = located_ ? localiser_.match(image, keyframe_ - 2, keyframe_ + 3) : localiser_.locate(image);
+  if (!located_)
+  {
+    if (cmd.match.confidence < lost_at || cmd.match.keyframe < 0)
+    {
+      cmd.lost = true;  // not on the path as far as the key-frames tell: no command
+      return cmd;
+    }
+    located_ = true;
+    low_since_ = -1.0;
+    last_search_ = stamp;
+    elsewhere_ = -1;
+    cmd.located = true;
+    jumpTo(cmd.match.keyframe, stamp);
+    cmd.keyframe = keyframe_;
+  }
+  else if (stamp - last_search_ + 1e-9 >= kRecheckTime || stamp < last_search_)
+  {
+    // the whole set now and then: a place elsewhere that matches clearly better, twice, is where the robot is
+    last_search_ = stamp;
+    const PlaceMatch around = cmd.match;
+    const PlaceMatch all = localiser_.locate(image);
+    const bool better = (all.keyframe < keyframe_ - 2 || all.keyframe > keyframe_ + 3) && !all.ambiguous &&
+                        all.confidence > around.confidence + kJumpMargin;
+    if (better && elsewhere_ >= 0 && std::abs(all.keyframe - elsewhere_) <= 2)
+    {
+      jumpTo(all.keyframe, stamp);
+      cmd.located = true;
+      cmd.keyframe = keyframe_;
+      cmd.match = all;
+      low_since_ = -1.0;
+      elsewhere_ = -1;
+    }
+    else
+      elsewhere_ = better ? all.keyframe : -1;
+  }
+  if (!cmd.located && cmd.match.confidence < lost_at)
+  {
+    if (low_since_ < 0.0)
+      low_since_ = stamp;
+    if (stamp - low_since_ + 1e-9 >= kLostTime)
+    {
+      located_ = false;  // the next images search the whole set
+      cmd.lost = true;
+      return cmd;
+    }
+  }
+  else if (!cmd.located)
+    low_since_ = -1.0;
+  // the command, from none at lost_confidence to all of it halfway to 1 (a poor match slows the robot)
+  const double speed = lost_at > 0.0 ? std::clamp((cmd.match.confidence - lost_at) / (0.5 * (1.0 - lost_at)), 0.0, 1.0) : 1.0;
   feature_->compute(image, current_);
   current_cost_ = trimmedCost(current_);
   const bool has_next = keyframe_ + 1 < n;
@@ -384,8 +455,9 @@ PathCommand PathFollower::step(const cv::Mat& image, double stamp)
   const double h = J_w_.dot(H * J_w_);
   if (!H.allFinite() || !g.allFinite())
     throw std::invalid_argument("the error or interaction matrix is not finite (NaN in the image?)");
-  cmd.linear = path_.forward_speed;
-  cmd.angular = feedforwardRate(keyframe_);
+  // The law at the full forward speed; a poor match scales the whole command (the same path, slower)
+  cmd.linear = speed * path_.forward_speed;
+  cmd.angular = speed * feedforwardRate(keyframe_);
   if (g.isZero(0.0))
     return cmd;  // the image is the key-frame exactly: nothing to correct (H vanishes there too)
   if (!(h > 0.0))
@@ -395,7 +467,7 @@ PathCommand PathFollower::step(const cv::Mat& image, double stamp)
   double w = feedforwardRate(keyframe_) - (control_.lambda * J_w_.dot(g) + ff) / ((1.0 + control_.mu) * h);
   if (control_.max_angular > 0.0 && std::abs(w) > control_.max_angular)
     w = std::copysign(control_.max_angular, w);
-  cmd.angular = w;
+  cmd.angular = speed * w;
   return cmd;
 }
 }  // namespace hbvs

@@ -115,9 +115,34 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
                  f->untrustedIntervals(), f->size() - 1, params_.path.min_yaw_confidence);
       follower_ = std::move(f);
     }
+    const State before = state_;
     const hbvs::PathCommand c = follower_->step(img, stampOf(header));
+    match_ = c.match;
     result_ = follower_->result();
     desired_ = follower_->currentKeyframe();
+    char where[160];
+    std::snprintf(where, sizeof where, "key-frame %d of %d matches best, confidence %.2f", c.match.keyframe + 1,
+                  follower_->size(), c.match.confidence);
+    if (c.lost)
+    {
+      state_ = LOST;
+      const std::string why = std::string("lost: no key-frame matches the view (") + where + " < keyframe_lost_confidence " +
+                              std::to_string(params_.path.lost_confidence).substr(0, 4) +
+                              "): zero twist, searching the whole path";
+      if (before != LOST)
+        ROS_WARN("hbvs_servo: %s", why.c_str());
+      publishZero();
+      publishStatus(header, why);
+      return false;
+    }
+    if (c.located)
+    {
+      if (c.match.ambiguous)
+        ROS_WARN("hbvs_servo: on the path at key-frame %d (%s); key-frame %d looks alike (confidence %.2f)",
+                 c.keyframe + 1, where, c.match.runner_up + 1, c.match.runner_up_confidence);
+      else
+        ROS_INFO("hbvs_servo: on the path at key-frame %d (%s)", c.keyframe + 1, where);
+    }
     if (c.finished)
     {
       state_ = CONVERGED;

@@ -70,7 +70,8 @@ private:
     FAULT = hbvs::ServoStatus::FAULT,
     STALLED = hbvs::ServoStatus::STALLED,
     AT_GOAL = hbvs::ServoStatus::AT_GOAL,
-    LEFT_GOAL = hbvs::ServoStatus::LEFT_GOAL
+    LEFT_GOAL = hbvs::ServoStatus::LEFT_GOAL,
+    LOST = hbvs::ServoStatus::LOST
   };
   void onImage(const sensor_msgs::ImageConstPtr& msg);
   void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg);
@@ -194,6 +195,7 @@ private:
   std::string path_error_;  // non-empty: the key-frame set is unusable, permanent fault
   hbvs::KeyframeSet keyframes_;
   std::unique_ptr<hbvs::PathFollower> follower_;
+  hbvs::PlaceMatch match_;  // the last image's place on the path
   struct PrepareJob
   {
     hbvs::PrepareProgress progress;

@@ -117,6 +117,7 @@ ServoParams readServoParams(const ros::NodeHandle& pnh)
   k.end_time = required<double>(pnh, "keyframe_end_time");
   k.min_yaw_confidence = required<double>(pnh, "keyframe_min_yaw_confidence");
   k.lookahead = required<double>(pnh, "keyframe_lookahead");
+  k.lost_confidence = required<double>(pnh, "keyframe_lost_confidence");
   k.decision_cells = required<double>(pnh, "keyframe_decision_cells");
   k.feedforward = required<bool>(pnh, "keyframe_feedforward");
   k.compensate_forward = required<bool>(pnh, "keyframe_compensate_forward");

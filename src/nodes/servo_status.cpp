@@ -34,7 +34,7 @@ void ServoNode::publishErrorImage(const std_msgs::Header& header, const cv::Mat&
 
 void ServoNode::publishStatus(const std_msgs::Header& header, const std::string& message)
 {
-  static const char* names[] = {"idle", "servoing", "converged", "fault", "stalled", "at_goal", "left_goal"};
+  static const char* names[] = {"idle", "servoing", "converged", "fault", "stalled", "at_goal", "left_goal", "lost"};
   hbvs::ServoStatus s;
   s.header = header;
   s.state = state_;
@@ -72,6 +72,9 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.converged = state_ == CONVERGED;
   s.keyframe_index = path_mode_ ? (follower_ ? follower_->keyframe() : 0) : -1;
   s.keyframe_count = static_cast<int>(keyframes_.images.size());
+  s.keyframe_confidence = path_mode_ ? match_.confidence : 0.0;
+  s.keyframe_match = path_mode_ ? match_.keyframe : -1;
+  s.keyframe_ambiguous = path_mode_ && match_.ambiguous;
   status_pub_.publish(s);
 }
 

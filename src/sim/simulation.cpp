@@ -252,11 +252,15 @@ PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics&
   PathFollowingResult res;
   const double dt = 1.0 / params.rate;
   follower.reset();
-  int last = 0;
+  int last = -1;  // the key-frame of the previous frame, -1 until located (and after a re-location)
   for (int k = 0; k < params.max_steps; ++k)
   {
+    if (k == params.kidnap_at)
+      robot.set(params.kidnap_to[0], params.kidnap_to[1], params.kidnap_to[2]);
     res.trajectory.push_back(basePose(robot));
-    renderer.render(scene, cam, robot.cameraPose(), params.image_type, img, params.effects, k * dt, rng);
+    const bool elsewhere = params.other_scene != nullptr && k >= params.other_from && k < params.other_to;
+    renderer.render(elsewhere ? *params.other_scene : scene, cam, robot.cameraPose(), params.image_type, img,
+                    params.effects, k * dt, rng);
     PathCommand c;
     try
     {
@@ -269,11 +273,20 @@ PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics&
     }
     res.keyframes.push_back(c.keyframe);
     res.angular.push_back(c.angular);
+    res.lost.push_back(c.lost ? 1 : 0);
+    res.matches.push_back(c.match);
+    if (res.located_at < 0 && !c.lost)
+      res.located_at = k;
+    if (c.located)
+      last = -1;
     res.costs.push_back(follower.decisionCost());
     res.next_costs.push_back(follower.nextCost());
-    if (c.keyframe != last && c.keyframe != last + 1)
-      res.in_order = false;
-    last = c.keyframe;
+    if (!c.lost)
+    {
+      if (last >= 0 && c.keyframe != last && c.keyframe != last + 1)
+        res.in_order = false;
+      last = c.keyframe;
+    }
     res.reached = std::max(res.reached, c.keyframe + 1);
     if (c.finished)
     {

@@ -221,14 +221,14 @@ TEST(PathFollower, SwitchesOneKeyframeAtATimeAndNeverBeforeMinTime)
   pp.min_time = 0.3;
   PathFollower f(hogParams(), kCam, yawControl(), pp, kMount);
   f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
-  // At 10 Hz the camera shows key-frame 1 for 5 frames: the follower moves on to it once 0.3 s have
-  // passed, and stays (nothing matches better than an exact match). Then it shows key-frame 3: the
-  // index may only grow one at a time, min_time apart, up to 3 and not beyond.
+  // At 10 Hz the camera shows key-frame 1 for 5 frames: the follower finds it is there (PathLocaliser)
+  // and stays (nothing matches better than an exact match). Then it shows key-frame 3: the index may only
+  // grow one at a time, min_time apart, up to 3 and not beyond.
   std::vector<int> seq;
   for (int i = 0; i < 5; ++i)
     seq.push_back(f.step(rec.keyframes[1], 0.1 * i).keyframe);
-  EXPECT_EQ(seq, (std::vector<int>{0, 0, 0, 1, 1}));
-  int last_switch = 3;
+  EXPECT_EQ(seq, (std::vector<int>{1, 1, 1, 1, 1}));
+  int last_switch = 0;
   for (int i = 5; i < 40; ++i)
   {
     seq.push_back(f.step(rec.keyframes[3], 0.1 * i).keyframe);
@@ -428,4 +428,88 @@ TEST(PathFollower, OpenLoopReplayOfTheRecordingCommandsTheRecordedTurnRate)
               turn_mean, straight_worst);
   EXPECT_NEAR(turn_mean, 0.3, 0.06);
   EXPECT_LT(straight_worst, 0.1);
+}
+
+// Where on the path (PathLocaliser): each key-frame finds itself; a view between two key-frames, yawed
+// and off to the side, finds a neighbour, with a confidence above keyframe_lost_confidence's 0.5;
+// a view of another corridor (the same walls, other textures) matches nothing that well.
+TEST(PathLocaliser, FindsTheKeyframeOfAViewAndNotOfAnotherScene)
+{
+  const RecordedPath& rec = turnPath();
+  PathLocaliser loc;
+  loc.setKeyframes(rec.keyframes);
+  const int n = loc.size();
+  for (int k = 0; k < n; k += 5)
+  {
+    const PlaceMatch m = loc.locate(rec.keyframes[k]);
+    EXPECT_EQ(m.keyframe, k);
+    EXPECT_GT(m.confidence, 0.999);
+  }
+  for (int k : {5, 20, 33})
+  {
+    const BasePose2 a = rec.keyframe_poses[k], b = rec.keyframe_poses[k + 1];
+    const BasePose2 mid = 0.5 * (a + b);
+    const PlaceMatch m = loc.locate(view(mid[0] - 0.05 * std::sin(mid[2]), mid[1] + 0.05 * std::cos(mid[2]), mid[2] + 3 * kDeg));
+    EXPECT_LE(std::abs(m.keyframe - k), 1) << k;
+    EXPECT_GT(m.confidence, 0.5) << k;
+  }
+  const Scene other = loadScene(std::string(HBVS_SOURCE_DIR) + "/config/scenes/corridor_other.yaml", hbvs_test::dataDir());
+  Renderer r;
+  for (int k : {5, 20, 33})
+  {
+    cv::Mat img;
+    const BasePose2 p = rec.keyframe_poses[k];
+    r.render(other, kCam, UnicycleRobot(p[0], p[1], p[2], kMount).cameraPose(), CV_8UC1, img);
+    EXPECT_LT(loc.locate(img).confidence, 0.5) << k;
+  }
+  EXPECT_THROW(loc.locate(cv::Mat(10, 10, CV_8UC1, cv::Scalar(0))), std::invalid_argument);
+  EXPECT_THROW(loc.locate(cv::Mat(kCam.height, kCam.width, CV_32FC1, cv::Scalar(std::nan("")))), std::invalid_argument);
+  EXPECT_THROW(loc.setKeyframes({}), std::invalid_argument);
+}
+
+// The follower started part-way along the path begins at the key-frame it sees; a view of another
+// scene stops it (zero command at once, lost after kLostTime); the path's view again, and it goes on
+// from there.
+TEST(PathFollower, StartsWhereItIsAndIsLostOffThePath)
+{
+  const RecordedPath& rec = turnPath();
+  PathFollower f(hogParams(), kCam, yawControl(), pathParams(), kMount);
+  f.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  const BasePose2 p = rec.keyframe_poses[20];
+  PathCommand c = f.step(view(p[0], p[1], p[2] + 2 * kDeg), 0.0);
+  EXPECT_TRUE(c.located);
+  EXPECT_FALSE(c.lost);
+  EXPECT_LE(std::abs(c.keyframe - 20), 1);
+  EXPECT_GT(c.linear, 0.0);
+  const Scene other = loadScene(std::string(HBVS_SOURCE_DIR) + "/config/scenes/corridor_other.yaml", hbvs_test::dataDir());
+  Renderer r;
+  cv::Mat elsewhere;
+  r.render(other, kCam, UnicycleRobot(p[0], p[1], p[2], kMount).cameraPose(), CV_8UC1, elsewhere);
+  double t = 0.1;
+  c = f.step(elsewhere, t);
+  EXPECT_FALSE(c.lost);  // not yet: kLostTime
+  EXPECT_EQ(c.linear, 0.0);
+  EXPECT_EQ(c.angular, 0.0);
+  while (!c.lost && t < 2.0)
+    c = f.step(elsewhere, t += 0.1);
+  EXPECT_TRUE(c.lost);
+  EXPECT_NEAR(t, 0.1 + kLostTime, 1e-9);
+  EXPECT_EQ(c.linear, 0.0);
+  EXPECT_EQ(c.angular, 0.0);
+  EXPECT_TRUE(f.step(elsewhere, t += 0.1).lost);
+  const BasePose2 q = rec.keyframe_poses[30];
+  c = f.step(view(q[0], q[1], q[2]), t += 0.1);
+  EXPECT_TRUE(c.located);
+  EXPECT_FALSE(c.lost);
+  EXPECT_LE(std::abs(c.keyframe - 30), 1);
+  // lost_confidence 0: never lost
+  PathParams never = pathParams();
+  never.lost_confidence = 0.0;
+  PathFollower g(hogParams(), kCam, yawControl(), never, kMount);
+  g.setKeyframes(rec.keyframes, rec.keyframe_stamps);
+  for (int i = 0; i < 10; ++i)
+    EXPECT_FALSE(g.step(elsewhere, 0.1 * i).lost);
+  PathParams bad = pathParams();
+  bad.lost_confidence = 1.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
 }

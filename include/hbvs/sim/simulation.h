@@ -149,6 +149,13 @@ struct PathFollowingParams
   ImageEffects effects;   ///< applied to the followed images (the key-frames are clean)
   unsigned seed = 1;
   int max_steps = 5000;
+  /// A view off the path: on frames [other_from, other_to) the camera sees this scene instead (a
+  /// lost robot: it must stop); nullptr: never.
+  const Scene* other_scene = nullptr;
+  int other_from = 0, other_to = 0;
+  /// A kidnapped robot: at frame kidnap_at (-1: never) the base is moved to kidnap_to.
+  int kidnap_at = -1;
+  BasePose2 kidnap_to = BasePose2::Zero();
 };
 
 struct PathFollowingResult
@@ -159,7 +166,10 @@ struct PathFollowingResult
   std::vector<double> costs;          ///< decision cost against the current key-frame at every frame
   std::vector<double> next_costs;     ///< decision cost against the next key-frame at every frame (0 at the last)
   bool finished = false;              ///< the follower reached the last key-frame and stopped
-  bool in_order = true;               ///< the key-frame index never skipped or went back
+  bool in_order = true;               ///< the key-frame index never skipped or went back (from where it was first located, and after each re-location)
+  std::vector<char> lost;             ///< the follower was lost at every frame (PathCommand::lost)
+  std::vector<PlaceMatch> matches;    ///< the view's match at every frame (PathCommand::match)
+  int located_at = -1;                ///< the first frame the follower knew its place (-1: never)
   int reached = 0;                    ///< highest key-frame index reached + 1
   double final_position_error = 0.0;  ///< [m] base position at the end vs the recorded end
   double max_lateral_deviation = 0.0; ///< [m] largest distance from the recorded trajectory
