@@ -133,7 +133,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # rostests start the nodes: make sure they are built (catkin_make run_tests builds tests only).
   add_custom_target(hbvs_rostest_deps DEPENDS hbvs_sim hbvs_servo hbvs_nodelets)
-  foreach(t sim sim_realtime servo_bad_input servo_shutdown servo_nodelets servo_camera servo_pioneer servo_output_frame keyframes servo_keyframes_bad visual_path servo_noisy_camera servo_command_limits servo_depth)
+  foreach(t sim sim_realtime servo_bad_input servo_shutdown servo_nodelets servo_camera servo_pioneer servo_output_frame keyframes servo_keyframes_bad visual_path servo_noisy_camera servo_command_limits servo_depth visual_path_lost)
     add_rostest(test/rostest/${t}.test DEPENDENCIES hbvs_rostest_deps)
   endforeach()
   foreach(r 30 60)

@@ -206,6 +206,7 @@ private:
   void jumpTo(int k, double stamp);
   PathLocaliser localiser_;
   bool located_ = false;        // the place on the path is known (else each image searches the whole set)
+  bool started_located_ = false;  // it was known once since reset() (a search after being lost: keyframe_ is the last known)
   double low_since_ = -1.0;     // stamp since which the match is below lost_confidence (-1: it is not)
   double last_search_ = 0.0;    // stamp of the last whole-set search while following
   int elsewhere_ = -1;          // the place elsewhere that matched better in the last search (-1: none)

@@ -23,6 +23,14 @@ struct PlaceMatch
   /// that passes a place twice, a repetitive corridor).
   bool ambiguous = false;
   int shift = 0;            ///< the best horizontal shift [px of the reduced image]
+  /// The places that look alike: the key-frames whose match is a local peak within 0.05 of the best,
+  /// in increasing order (the best among them), at most kMaxAlike.
+  static constexpr int kMaxAlike = 8;
+  int alike[kMaxAlike] = {};
+  int alike_count = 0;
+  /// Of the places alike, the first at or after key-frame `from` (else the last before it): where a
+  /// robot that was at `from` most likely is.
+  int alikeFrom(int from) const;
 };
 
 /// Reduces the key-frames once (setKeyframes), then matches views against any range of them.

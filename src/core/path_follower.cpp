@@ -273,10 +273,11 @@ void PathFollower::setPreparedKeyframes(PreparedKeyframes prepared)
 
 void PathFollower::reset()
 {
-  keyframe_ = 0;
+  keyframe_ = 0;  // the place known so far: the path's start
   started_ = false;
   finished_ = false;
   located_ = false;
+  started_located_ = false;
   low_since_ = -1.0;
   elsewhere_ = -1;
   best_last_cost_ = 0.0;
@@ -354,7 +355,10 @@ PathCommand PathFollower::step(const cv::Mat& image, double stamp)
     last_search_ = stamp;
     elsewhere_ = -1;
     cmd.located = true;
-    jumpTo(cmd.match.keyframe, stamp);
+    // Places alike: at the start the best; once lost, the one the path so far points to, the first at
+    // or after the last key-frame known
+    jumpTo(cmd.match.ambiguous && started_located_ ? cmd.match.alikeFrom(keyframe_) : cmd.match.keyframe, stamp);
+    started_located_ = true;
     cmd.keyframe = keyframe_;
   }
   else if (stamp - last_search_ + 1e-9 >= kRecheckTime || stamp < last_search_)

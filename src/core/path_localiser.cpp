@@ -141,6 +141,18 @@ double PathLocaliser::correlate(int k, int& shift) const
   return std::max(0.0, best);
 }
 
+int PlaceMatch::alikeFrom(int from) const
+{
+  int before = keyframe;
+  for (int i = 0; i < alike_count; ++i)
+  {
+    if (alike[i] >= from)
+      return alike[i];
+    before = alike[i];
+  }
+  return before;
+}
+
 PlaceMatch PathLocaliser::match(const cv::Mat& view, int first, int last)
 {
   if (small_.empty())
@@ -168,6 +180,12 @@ PlaceMatch PathLocaliser::match(const cv::Mat& view, int first, int last)
       m.runner_up_confidence = scores_[k];
     }
   m.ambiguous = m.runner_up >= 0 && m.runner_up_confidence > m.confidence - kAmbiguity;
+  for (int k = first; k <= last && m.alike_count < PlaceMatch::kMaxAlike; ++k)
+  {
+    const bool peak = (k == first || scores_[k] >= scores_[k - 1]) && (k == last || scores_[k] >= scores_[k + 1]);
+    if (peak && scores_[k] > m.confidence - kAmbiguity)
+      m.alike[m.alike_count++] = k;
+  }
   return m;
 }
 }  // namespace hbvs
