@@ -32,8 +32,10 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
       renderer->render(scene, cam, desired, type, frame, camera, 0.0, desired_rng);
       meanOfFrames(frame, k, sum, desired_img, params.desired_frames);  // one frame: that frame
     }
-    renderer->depth().copyTo(desired_depth);  // the registered depth of an RGB-D camera, exact
   }
+  std::mt19937 depth_rng(params.seed ^ 0x5bd1e995u);  // the depth camera's own draws
+  cv::Mat depth;
+  depthReading(renderer->depth(), params.depth_camera, depth_rng, desired_depth);  // an RGB-D camera's registered depth
   loop.setDesired(desired_img, desired_depth);
   GantryCamera camera(start);
   std::mt19937 rng(params.seed);
@@ -46,7 +48,9 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
   for (int k = 0; k < params.max_iterations; ++k)
   {
     renderer->render(scene, cam, camera.pose(), type, img, params.effects, k * params.dt, rng);
-    const LoopStep& s = loop.step(img, renderer->depth());
+    if (feature.interaction_depth == "current")
+      depthReading(renderer->depth(), params.depth_camera, depth_rng, depth);
+    const LoopStep& s = loop.step(img, depth);
     // every command shaped to the robot's limits; a zero one (a verdict, a stall) given at once
     if (s.v.isZero(0.0))
     {

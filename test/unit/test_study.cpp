@@ -148,6 +148,8 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--occlusion 1.5").find("--occlusion"), std::string::npos);
   EXPECT_NE(run("--accel 0.5").find("--accel"), std::string::npos);
   EXPECT_NE(run("--interaction-depth median").find("constant,desired,current"), std::string::npos);
+  EXPECT_NE(run("--depth-camera 0.003,1.5").find("depth holes"), std::string::npos);
+  EXPECT_NE(run("--depth-camera 0.003").find("--depth-camera"), std::string::npos);
   EXPECT_NE(run("--accel -1,1").find("max_linear_acceleration"), std::string::npos);
   EXPECT_NE(run("--latency 99").find("latency_frames"), std::string::npos);
   EXPECT_NE(run("--time-constant -1").find("velocity_time_constant"), std::string::npos);

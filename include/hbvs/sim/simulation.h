@@ -40,6 +40,9 @@ struct PositioningParams
   /// velocity's first-order time constant [s]. 0, 0: the lockstep loop's instant, exact response.
   int latency_frames = 0;
   double velocity_time_constant = 0.0;
+  /// What the RGB-D camera makes of the renderer's exact depth images, desired and current (its
+  /// noise and holes; its own draws, so the images are those without it).
+  DepthEffects depth_camera;
 };
 
 /// How smooth a run's commands were: per component (Twist order), the sign reversals between

@@ -317,6 +317,14 @@ const std::vector<Spec>& table()
        "of a missing reading) when it is not the scene's distance --depth, e.g. a depth set 30 % off\n"
        "(0: --depth) (0)",
        real(&Options::feature_depth)},
+      {"--depth-camera", "NOISE,HOLES",
+       "the RGB-D camera's depth images with --interaction-depth desired|current: Gaussian noise of\n"
+       "sigma NOISE Z^2 [m] and the fraction HOLES of 8x8 blocks without a reading (DepthEffects) (0,0)",
+       [](Options& o, const std::string& v, const std::string& n) {
+         const std::vector<double> d = numbers(v, n, 2, "NOISE,HOLES, e.g. 0.003,0.05");
+         o.depth_noise = d[0];
+         o.depth_holes = d[1];
+       }},
       {"--accel", "A,B",
        "the commands' acceleration limits (CommandLimits::max_linear_acceleration,\n"
        "max_angular_acceleration; config/servo.yaml) [m/s^2], [rad/s^2] (0,0: none)",
@@ -420,6 +428,7 @@ void prepare(Options& o)
   ruleParams(o).validate();
   o.limits.validate();
   VelocityResponse(o.latency_frames, o.time_constant);  // throws on a bad value
+  DepthEffects{o.depth_noise, o.depth_holes}.validate();
   {
     ControlParams law;
     law.near_linear = o.near_linear;

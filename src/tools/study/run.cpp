@@ -134,6 +134,8 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   pp.desired_frames = o.desired_frames;
   pp.limits = o.limits;
   pp.latency_frames = o.latency_frames;
+  pp.depth_camera.noise = o.depth_noise;
+  pp.depth_camera.holes = o.depth_holes;
   pp.velocity_time_constant = o.time_constant;
   if (o.float_images)
     pp.image_type = needsColour(r.method) ? CV_32FC3 : CV_32FC1;

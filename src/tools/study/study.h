@@ -79,6 +79,7 @@ struct Options
   std::vector<double> intrinsics;                           // fx, fy, cx, cy [px] instead of --hfov's
   std::string interaction_depth = "constant";               // FeatureParams::interaction_depth
   double feature_depth = 0.0;                               // FeatureParams::depth if > 0 (else --depth)
+  double depth_noise = 0.0, depth_holes = 0.0;              // PositioningParams::depth_camera
   CommandLimits limits;                                     // PositioningParams::limits
   int latency_frames = 0;                                   // PositioningParams::latency_frames
   double time_constant = 0.0;                               // PositioningParams::velocity_time_constant [s]
