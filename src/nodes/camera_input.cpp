@@ -157,28 +157,39 @@ int toDepthImage(const sensor_msgs::Image& msg, cv::Mat& out)
   const uint16_t one = 1;
   const bool host_big = *reinterpret_cast<const uint8_t*>(&one) == 0;
   const bool swap = (msg.is_bigendian != 0) != host_big;
-  out.create(static_cast<int>(msg.height), static_cast<int>(msg.width), CV_32FC1);
-  int valid = 0;
-  for (int y = 0; y < out.rows; ++y)
+  const int rows = static_cast<int>(msg.height), cols = static_cast<int>(msg.width);
+  out.create(rows, cols, CV_32FC1);
+  if (!swap)
   {
-    const uint8_t* row = msg.data.data() + static_cast<size_t>(y) * msg.step;
-    float* o = out.ptr<float>(y);
-    if (bpp == 4 && !swap)
-      std::memcpy(o, row, 4 * static_cast<size_t>(out.cols));
-    else
-      for (int x = 0; x < out.cols; ++x)
+    // the host's byte order: the message's pixels as they are (32FC1 copied, 16UC1 [mm] scaled to m)
+    const cv::Mat in(rows, cols, bpp == 4 ? CV_32FC1 : CV_16UC1, const_cast<uint8_t*>(msg.data.data()), msg.step);
+    in.convertTo(out, CV_32F, bpp == 4 ? 1.0 : 0.001);
+  }
+  else
+    for (int y = 0; y < rows; ++y)
+    {
+      const uint8_t* row = msg.data.data() + static_cast<size_t>(y) * msg.step;
+      float* o = out.ptr<float>(y);
+      for (int x = 0; x < cols; ++x)
       {
         uint8_t b[4];
         for (size_t i = 0; i < bpp; ++i)
-          b[i] = row[bpp * x + (swap ? bpp - 1 - i : i)];
-        uint16_t mm;
-        std::memcpy(&mm, b, 2);
+          b[i] = row[bpp * x + bpp - 1 - i];
         if (bpp == 4)
           std::memcpy(&o[x], b, 4);
         else
+        {
+          uint16_t mm;
+          std::memcpy(&mm, b, 2);
           o[x] = 0.001f * static_cast<float>(mm);
+        }
       }
-    for (int x = 0; x < out.cols; ++x)
+    }
+  int valid = 0;
+  for (int y = 0; y < rows; ++y)
+  {
+    const float* o = out.ptr<float>(y);
+    for (int x = 0; x < cols; ++x)
       valid += o[x] > 0.0f && o[x] < std::numeric_limits<float>::infinity();  // 0, NaN, inf: no reading
   }
   return valid;
