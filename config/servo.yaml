@@ -33,6 +33,4 @@ tolerance_angular: 0.00175 # ... and on rotation [rad] (0.1 deg) (0, pi]
 hold: true                # after converged / at_goal, a view that leaves the goal is servoed back (false: left_goal, zero twist)
 autostart: false         # start servoing without a ~start call
 desired_image: ""        # a file to load the desired image from at start ("" : none)
-desired_frames: 8        # a desired image taken from the camera (~set_desired_image with an empty image) is the
-                         # mean of this many frames of the still camera: its noise / sqrt(N), which moves the goal
 keyframes: ""            # keyframes.yaml written by scripts/hbvs_keyframes.py ("" : no path mode at start)

@@ -36,3 +36,5 @@ verdict_frames: 10        # frames judged together [2, 64]
 settled_linear: 0.00005   # settled: the window's mean twist <= this [m/s] (or within twice its standard error) ...
 settled_angular: 0.0001   # ... and <= this [rad/s]
 min_valid_fraction: 0.5   # fewer cells with a defined histogram than this fraction of the grid is a fault [0, 1]
+desired_frames: 8        # [1, 100]: a desired image taken from the camera (~set_desired_image with an empty image) is the
+                         # mean of this many frames of the still camera: its noise / sqrt(N), which moves the goal
