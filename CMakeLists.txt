@@ -12,7 +12,7 @@ add_compile_options(-Wall -Wextra -Werror)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp std_msgs std_srvs sensor_msgs geometry_msgs rosgraph_msgs image_transport cv_bridge
-  tf2 tf2_ros tf2_eigen rosbag message_generation dynamic_reconfigure nodelet pluginlib)
+  tf2 tf2_ros tf2_eigen rosbag message_generation dynamic_reconfigure nodelet pluginlib roslib)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
@@ -45,7 +45,8 @@ add_library(hbvs_core
   src/core/se3.cpp
   src/core/path_follower.cpp
   src/core/path_localiser.cpp
-  src/core/keyframes.cpp)
+  src/core/keyframes.cpp
+  src/core/config.cpp)
 target_include_directories(hbvs_core PUBLIC include)
 target_include_directories(hbvs_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(hbvs_core PUBLIC ${OpenCV_LIBS} yaml-cpp)
@@ -119,7 +120,8 @@ if(CATKIN_ENABLE_TESTING)
     test/unit/test_closed_loop.cpp
     test/unit/test_loop_policies.cpp
     test/unit/test_loop_light.cpp
-    test/unit/test_path.cpp)
+    test/unit/test_path.cpp
+    test/unit/test_config.cpp)
   target_link_libraries(hbvs_unit_tests hbvs_sim_core)
   target_compile_definitions(hbvs_unit_tests PRIVATE HBVS_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                  HBVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

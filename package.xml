@@ -30,6 +30,7 @@
   <depend>dynamic_reconfigure</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
+  <depend>roslib</depend>
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>

@@ -9,4 +9,5 @@ blur_sigma: 2.0          # [px] at 320x240
 blur_scale: 1.0          # hog's 4/3 (config/servo.yaml) doubles the yaw jitter on the straight legs of the
                          # 30 Hz replay (gtest PathFollower.OpenLoopReplay...: 0.144 rad/s against < 0.1)
 cell_overlap: 0.0        # the paper's disjoint cells: the path results were measured with them (docs/results.md)
+robust: none             # no cell weights (hog's own, Huber's far from a positioning goal, are not a path's)
 max_angular: 1.0         # [rad/s]

@@ -27,11 +27,6 @@ mu_min: 0.0001
 mu_max: 1.0
 mu_decrease: 0.7
 mu_increase: 4.0
-trust_angular: -1.0      # > 0: the law's step (before the gain) is scaled, its direction kept, to turn at most this
-                         # [rad] (0.5236: 30 deg); far from the goal a histogram cost's step can ask for tens of degrees
-                         # that the interaction matrix cannot vouch for. 0: none. -1 (default): the feature's, 30 deg
-                         # for hs (its far first steps leave the scene), none for the others (their first large turns
-                         # also bring starts home on the held-out textures; docs/results.md "a trust region on the step")
 verdict_frames: 10        # frames judged together [2, 64]
 settled_linear: 0.00005   # settled: the window's mean twist <= this [m/s] (or within twice its standard error) ...
 settled_angular: 0.0001   # ... and <= this [rad/s]

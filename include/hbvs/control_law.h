@@ -45,12 +45,8 @@ struct ControlParams
   /// cost can ask for a turn of tens of degrees in one step, along the x-translation / y-rotation
   /// valley, where the interaction matrix cannot vouch for it: hs at the default study's largest noise
   /// was told to turn 69 deg by its first step and left the scene in two frames. Scaling the whole step, not
-  /// its parts, keeps the translation that compensates the turn. 0 (this struct's default): none, the
-  /// paper's law. Range [0, pi], or -1 (config/servo.yaml's): the feature's (FeatureInfo::trust_angular,
-  /// resolved by lawFor (positioning_loop.h)): 30 deg for hs, whose far first steps ask for the impossible (the default
-  /// study's largest noise 85 -> 90 %), none for the others, whose first large turns also bring some
-  /// starts home (hog and intensity lose runs on the held-out textures with it; docs/archive/results-3f770bd.md "a
-  /// trust region on the step"). computeVelocity refuses an unresolved -1.
+  /// its parts, keeps the translation that compensates the turn. 0 (default): none, the paper's law.
+  /// Range [0, pi]. Each feature's measured value: config/features/<feature>.yaml (30 deg for hs).
   double trust_angular = 0.0;
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
   /// frame's, the twist comes from the per-bin residual with the desired image's matrix

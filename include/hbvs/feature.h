@@ -17,7 +17,7 @@ class Feature;
 struct FeatureParams;
 
 /// One row of the feature registry (src/core/features/registry.cpp): a new feature is one file
-/// in src/core/features/ plus one row there. Tests, the study, the benchmark and the scripts
+/// in src/core/features/ plus one row there, and its measured defaults config/features/<name>.yaml. Tests, the study, the benchmark and the scripts
 /// iterate the registry instead of spelling names.
 struct FeatureInfo
 {
@@ -25,42 +25,6 @@ struct FeatureInfo
   bool colour;            ///< needs a colour (BGR) image
   bool histogram;         ///< a histogram feature (false: the photometric baseline)
   int default_bins;       ///< the paper's bins per axis (0: no bins)
-  /// FeatureParams::cell_overlap when it is -1 (automatic): measured per feature (docs/archive/results-3f770bd.md)
-  double default_overlap;
-  /// FeatureParams::near_bins when it is -1: the near-goal terms suit the feature (measured)
-  bool near_terms;
-  /// FeatureParams::stall_regrid when it is -1: going on with a finer grid after a stall wins
-  /// for the feature (measured)
-  bool stall_regrid;
-  /// FeatureParams::blur_scale when it is -1: the factor on blur_sigma the feature works with
-  /// (measured: 4/3 for hog, whose gradients of an 8-bit image need more smoothing than a
-  /// histogram of the image itself; 1 for the others)
-  double blur_scale;
-  /// FeatureParams::robust when it is "auto", and robust_engage when it is -1 (measured: Tukey's
-  /// weights near the goal settle hs_synth, whose cells' law jitters there; Huber's far from the goal
-  /// keep hog's law from turning away from it; none for the others)
-  const char* robust;
-  double robust_engage;
-  /// FeatureParams::robust_release when it is -1 and robust "auto" (measured: hog's Huber weights
-  /// far from the goal only)
-  double robust_release;
-  /// ControlParams::trust_angular when it is -1 [deg] (measured: 30 for hs, whose first steps from far
-  /// starts ask for turns of tens of degrees and leave the scene; 0, none, for the others, whose first
-  /// large turns also bring starts home on the held-out textures)
-  double trust_angular_deg;
-  /// FeatureParams::relight when it is -1 (measured: 1/3 for hog, whose gradients of a dim 8-bit
-  /// image are the rounding's as much as the scene's, and for hs_synth; 0, off, for the others)
-  double relight;
-  /// FeatureParams::refine_rows / refine_cols when they are -1: the finer grid's cells each way near
-  /// the goal (measured: 10 for hs_synth, hs and hog, whose 6x6 cells tell the goal 0.2-1 mm from it
-  /// on some scenes at 0.8 m; 0, off, for intensity, which stalls with them on a brick wall, and
-  /// photometric)
-  int refine;
-  /// FeatureParams::refine_light when it is -1 (measured: any light, 1, for hs_synth, hs and hog: the
-  /// coarser grid's confirmation turns a finer minimum that the dimmer light's rounding moved off the
-  /// goal into a stall, and the finer cells find the goal more often than not: docs/archive/results-3f770bd.md; the
-  /// rest 0.02, unused: they do not refine)
-  double refine_light;
   const char* summary;    ///< one line, with the paper's section or equations
   std::unique_ptr<Feature> (*create)(const FeatureParams&, const CameraIntrinsics&);
 };
@@ -83,11 +47,8 @@ struct FeatureParams
   int bins = 0;              ///< bins per axis; 0 picks the registry's default_bins. Range [2, 256].
   int grid_rows = 6;         ///< cells along the image height, section III-D. Range [1, 64].
   int grid_cols = 6;         ///< cells along the image width. Range [1, 64].
-  /// Each cell grows by this fraction of its size on every side (0, default: the paper's disjoint
-  /// cells; 0.5: every cell twice as wide and high, so that a cell keeps more of its pixels under
-  /// larger motions). -1: the registry's default_overlap for the feature (0.5 for intensity, hs
-  /// and hog, 0.25 for hs_synth: measured, docs/archive/results-3f770bd.md; config/servo.yaml's default).
-  /// Range -1 or [0, 0.5].
+  /// Each cell grows by this fraction of its size on every side, so that a cell keeps more of its
+  /// pixels under larger motions (0: the paper's disjoint cells). Range [0, 0.5].
   double cell_overlap = 0.0;
   double depth = 0.8;        ///< constant scene depth Z of eq. (22) [m]. Range (0, inf).
   /// The depth in the interaction matrix (PositioningLoop): "constant" (`depth` everywhere, the
@@ -120,48 +81,28 @@ struct FeatureParams
   /// error is then the cells' distances (for display), its L empty. Not with esm.
   bool desired_bins = false;
   /// Histogram features: also compute desired_bins' terms of each image (FeatureResult::H_near,
-  /// g_near) next to the paper's: the convergence rule's step to the goal
-  /// (ConvergenceParams::goal_near) and the law that switches to them near the goal
-  /// (ControlParams::near_switch) use them. Costs one bins x 6 product per cell. 1: on, 0: off,
-  /// -1 (default): the registry's near_terms for the feature (on for intensity, hs and hog; off
-  /// for hs_synth: with them it settles within ~55 iterations instead of jittering at the goal, but
-  /// under falling light it settles at the 8-bit camera's rounding floor 0.10-0.15 deg from the goal
-  /// and at 20 deg in the valley 1-2 mm away, and the rule calls both converged: docs/archive/results-3f770bd.md).
-  /// With desired_bins, whose own terms they are, it changes nothing. Range -1, 0, 1.
-  int near_bins = -1;
-  /// A servo loop that the convergence rule calls Stalled goes on once, from where it is, with a
-  /// grid one cell finer each way (stallRegrid; 6x6 -> 7x7) and the same desired image, before it
-  /// reports the stall: a false minimum of one grid's cost is seldom one of the other's (hog on
-  /// chelsea stalls 1.0-1.1 mm / 0.56 deg from the goal with 6x6 and not with 7x7). 1: on, 0: off,
-  /// -1 (default): the registry's stall_regrid for the feature (on for intensity, hog and hs_synth; off for hs, which stalls
-  /// at the rounding floor under falling light and then loses the goal: docs/archive/results-3f770bd.md).
-  int stall_regrid = -1;
-  /// Coarse to fine: once the law's undamped Gauss-Newton step to the goal has said the verdict's
-  /// tolerance for 5 frames (PositioningLoop), the loop goes on from that frame, once, with a grid of
-  /// refine_rows x refine_cols cells and the same desired image (refineGrid): the coarse grid's few large cells keep the basin far from the
-  /// goal, the finer grid's many small ones tell the goal more precisely near it (at 0.8 m and
-  /// 640x480, hog on retina.jpg ends 0.07-0.25 mm from the goal with 6x6 cells, 0.04-0.08 mm with
-  /// 10x10: docs/archive/results-3f770bd.md). 0 (either): off; a grid no finer than grid_rows x grid_cols: off.
-  /// -1 (default): the registry's refine for the feature (10 for hs_synth, hs and hog; off for
-  /// intensity and photometric). Range -1, 0 or [1, 64].
-  int refine_rows = -1;
-  int refine_cols = -1;
-  /// ... and only while the light gain of the current image against the desired one (lightGain)
-  /// is within this of 1. Under another light the 8-bit rounding biases every cell's histogram and
-  /// moves the cost's minimum, each grid's differently: hs on astronaut.png at 60 % light settles
-  /// 0.2 mm / 0.11 deg from the goal with 6x6 cells, 0.07 mm / 0.04 deg with 10x10; hog there at
-  /// 40 % light 0.6 mm / 0.33 deg with 6x6, 1.8 mm / 0.96 deg with 10x10 (a stall: the coarser
-  /// grid's confirmation). -1 (default): the registry's refine_light for the feature (1, any light,
-  /// for hs_synth, hs and hog). Range -1 or [0, 10].
-  double refine_light = -1.0;
-  /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid
-  /// level that blur_sigma chooses (every feature works at the same resolution; a scale below 1
-  /// lowers the level so as not to blur more than asked). -1 (default): the registry's blur_scale
-  /// for the feature: 4/3 for hog (its gradients and their derivatives come from an 8-bit image,
-  /// whose rounding grows as the light falls: falling light 77.5 -> 88.2 %, no false success left;
-  /// chelsea 84.5 -> 88.5 %), 1 for the others (hs with 2 px under falling light: 3 runs called
-  /// converged away from the goal: docs/archive/results-3f770bd.md). Range -1 or (0, 4].
-  double blur_scale = -1.0;
+  /// g_near) next to the paper's, for the convergence rule's step to the goal and the law's switch near
+  /// it (ControlParams::near_switch). Costs one bins x 6 product per cell; with desired_bins, whose own
+  /// terms they are, it changes nothing.
+  bool near_bins = false;
+  /// A loop that the rule calls stalled goes on once, from where it is, with a grid one cell finer
+  /// each way (stallRegrid; 6x6 -> 7x7) and the same desired image, before it reports the stall: a
+  /// false minimum of one grid's cost is seldom one of the other's.
+  bool stall_regrid = false;
+  /// Coarse to fine: once the law's undamped step to the goal has said the verdict's tolerance for 5
+  /// frames (PositioningLoop), the loop goes on once with a grid of refine_rows x refine_cols cells
+  /// (refineGrid): the coarse grid's large cells keep the basin, the finer grid's small ones tell the
+  /// goal more precisely. 0 (either), or a grid no finer than grid_rows x grid_cols: off. Range [0, 64].
+  int refine_rows = 0;
+  int refine_cols = 0;
+  /// ... and only while the light gain of the current image against the desired one (lightGain) is
+  /// within this of 1 (under another light the 8-bit rounding moves each grid's minimum differently).
+  /// Range [0, 10].
+  double refine_light = 0.02;
+  /// The feature smooths its input with blur_sigma x blur_scale (effectiveBlur) at the pyramid level
+  /// that blur_sigma chooses (a scale below 1 lowers the level so as not to blur more than asked).
+  /// Range (0, 4].
+  double blur_scale = 1.0;
   /// Error of a cell. false: its Matusita distance rho, eq. (9), as eq. (15) writes it, so the
   /// law minimises sum rho^2. true (default): the Hellinger distance sqrt(rho) smoothed at the
   /// origin, e = sqrt(rho + eps^2) - eps, so that far from the goal the law minimises sum rho --
@@ -234,78 +175,40 @@ struct FeatureParams
   /// above the median lose weight), and the law and the rule work with the weighted terms: H = L' W L,
   /// g = L' W e, the residual e' W e, the cost, and the per-bin near terms weighted by cell.
   /// "none" (the paper's), "tukey" (Tukey's biweight: a cell beyond the cut-off has weight 0),
-  /// "huber" (weight c s / (d - median) beyond c s: never 0), "auto" (default): the registry's
-  /// robust for the feature (tukey for hs_synth from 0.1 % of its first cost on, whose cells' law
-  /// jitters at the goal: a median of 213 -> 48 iterations on the study's chelsea; none for the others:
-  /// under falling light hs and hog are then called converged 0.25-0.3 mm / 0.13-0.16 deg from the
-  /// goal, and intensity stalls from the paper's start: docs/archive/results-3f770bd.md).
-  std::string robust = "auto";
+  /// "huber" (weight c s / (d - median) beyond c s: never 0).
+  std::string robust = "none";
   /// The M-estimator's constant c, in units of the distances' robust scale (robustCellWeights).
   /// -1 (default): the estimator's usual, 4.685 for Tukey's, 1.345 for Huber's (95 % efficiency for
   /// Gaussian residuals). Range -1 or (0, 100].
   double robust_c = -1.0;
-  /// The weights apply once the weighted cost has fallen to this fraction of the first frame's
-  /// since setDesired (and from then on): far from the goal every cell is far, and weighing them
-  /// there changes the basin (hs_synth from the paper's start: 288 iterations unweighted, 310 weighted
-  /// throughout, 298 from 0.1 %). An occluder needs them from the start (1). -1 (default): the registry's
-  /// robust_engage for the feature (1e-3 for hs_synth, 1 for the others). Range -1 or (0, 1].
-  double robust_engage = -1.0;
-  /// The weights stop once the weighted cost has fallen to this fraction of the first frame's since
-  /// setDesired (and from then on), and a loop that goes on with a finer grid after a stall
-  /// (stallRegrid) goes on without them: far from the goal a few cells that see other content (at
-  /// 0.6x scale, or tilted away) can turn the law away from the goal, and near it the unweighted
-  /// cost is the one whose minimum is the goal's. 0: never (an occluder needs the weights to the
-  /// end). -1 (default): the registry's robust_release for the feature when robust is "auto" (0.01
-  /// for hog, with Huber's weights from the start: the default study's largest step 70 -> 90 %;
-  /// 0 for the others), 0 when robust is set. Range -1 or [0, 1), below the effective robust_engage.
-  double robust_release = -1.0;
+  /// The weights apply once the weighted cost has fallen to this fraction of the first frame's since
+  /// setDesired (and from then on): far from the goal every cell is far, and weighing them there
+  /// changes the basin; an occluder needs them from the start (1). Range (0, 1].
+  double robust_engage = 1.0;
+  /// The weights stop once the weighted cost has fallen to this fraction of the first frame's (and
+  /// from then on), and a loop that goes on with a finer grid after a stall goes on without them: far
+  /// from the goal a few cells that see other content can turn the law away, near it the unweighted
+  /// cost is the one whose minimum is the goal's. 0: never (an occluder needs the weights to the end).
+  /// Range [0, 1), below robust_engage.
+  double robust_release = 0.0;
   /// The desired image under the current image's light: below a light gain of `relight` (lightGain,
-  /// the ratio of the images' means), the feature compares each image with the desired image as the
-  /// camera would see it under that gain (relightImage: an 8-bit desired image's value is the scene's
-  /// within +-0.5, and the relit value is the expected rounding of gain x that), derived again whenever
-  /// the gain moves by more than 0.5 %. A dim 8-bit image's rounding is a bias, not noise: the
-  /// histograms of a desired image taken under full light do not see it, and the cost's minimum moves
-  /// off the goal (hog at 10 % light stalls 0.6-0.9 mm / 0.4-0.5 deg away). The relit image is the
-  /// camera's only in expectation: where g x the interval straddles a rounding boundary (about g / 2 of
-  /// the pixels) the camera's value is one of two; this costs less than the rounding it removes below
-  /// a gain of ~1/3 (the hard-rounded relit image lost at 40 % light: 15 of 40 runs called converged
-  /// 0.10-0.14 deg from the goal). For intensity and photometric, whose features are not invariant to
-  /// the light, it would also compensate the light change itself. 0: off (the paper's). -1 (default):
-  /// the registry's relight for the feature (1/3 for hog and hs_synth, off for the others, hs losing
-  /// precision with it: docs/archive/results-3f770bd.md "the desired image under the current light"). Range -1 or [0, 1].
-  double relight = -1.0;
+  /// the ratio of the images' means) the feature compares each image with the desired image as the
+  /// camera would see it under that gain (relightImage: the expected rounding of gain x its value),
+  /// derived again whenever the gain moves by more than 0.5 %: a dim 8-bit image's rounding is a bias
+  /// the desired image's histograms do not see. For intensity and photometric, which are not invariant
+  /// to the light, it would also compensate the light change itself. 0: off (the paper's). Range [0, 1].
+  double relight = 0.0;
 
   /// Throws std::invalid_argument naming the first bad value and its valid range.
   void validate() const;
   int effectiveBins() const;
-  /// stall_regrid, or the registry's stall_regrid for the feature when it is -1.
-  bool effectiveStallRegrid() const;
   /// Whether the loop goes on with a finer grid near the goal (refine_rows x refine_cols finer than
   /// grid_rows x grid_cols).
   bool refines() const;
-  /// refine_rows / refine_cols, or the registry's refine for the feature where they are -1.
-  int effectiveRefineRows() const;
-  int effectiveRefineCols() const;
-  /// refine_light, or the registry's where it is -1.
-  double effectiveRefineLight() const;
-  /// near_bins, or the registry's near_terms for the feature when it is -1.
-  bool effectiveNearBins() const;
-  /// relight, or the registry's relight for the feature when it is -1.
-  double effectiveRelight() const;
-  /// cell_overlap, or the registry's default for the feature when it is -1.
-  double effectiveOverlap() const;
-  /// blur_sigma x blur_scale (the registry's blur_scale when it is -1) [px]: the blur the feature
-  /// applies.
+  /// blur_sigma x blur_scale [px]: the blur the feature applies.
   double effectiveBlur() const;
-  /// robust, or the registry's robust for the feature when it is "auto" ("none" for photometric).
-  std::string effectiveRobust() const;
-  /// robust_c, or the effective estimator's usual constant when it is -1.
+  /// robust_c, or the estimator's usual constant when it is -1.
   double effectiveRobustC() const;
-  /// robust_engage, or the registry's robust_engage for the feature when it is -1.
-  double effectiveRobustEngage() const;
-  /// robust_release, or when it is -1 the registry's robust_release for the feature if robust is
-  /// "auto" (0 otherwise).
-  double effectiveRobustRelease() const;
 };
 
 /// The robust scale's floor, as a fraction of the median distance (robustCellWeights): when the
@@ -321,8 +224,7 @@ constexpr double kRobustScaleFloor = 0.25;
 /// the median is never an outlier. Fewer than 3 valid cells: weight 1 each. `scratch` holds n
 /// values (no allocation). type 0 none (all 1), 1 tukey, 2 huber (robustType).
 void robustCellWeights(int type, double c, const double* d, const char* valid, int n, double* w, double* scratch);
-/// 0 for "none", 1 for "tukey", 2 for "huber"; throws std::invalid_argument naming the valid names
-/// (and "auto", which FeatureParams::effectiveRobust resolves first).
+/// 0 for "none", 1 for "tukey", 2 for "huber"; throws std::invalid_argument naming the valid names.
 int robustType(const std::string& name);
 
 /// The parameters a loop goes on with after a stall (FeatureParams::stall_regrid): one more row and

@@ -69,10 +69,6 @@ private:
 /// blur, saturation) stays as set.
 void usePaperLaw(FeatureParams& feature, ControlParams& control);
 
-/// This law for the feature `type`: trust_angular -1 resolved to the feature's
-/// (FeatureInfo::trust_angular_deg); a value set is kept.
-ControlParams lawFor(const ControlParams& control, const std::string& type);
-
 /// What one frame of the loop gives.
 struct LoopStep
 {

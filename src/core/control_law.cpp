@@ -17,8 +17,7 @@ void ControlParams::validate() const
   requireRange("mu", mu, 0.0, 1e6);
   requireRange("max_linear", max_linear, 0.0, 1e3, "m/s (0: no limit)");
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
-  if (trust_angular != -1.0)
-    requireRange("trust_angular", trust_angular, 0.0, M_PI, "rad (0: no trust region, -1: the feature's)");
+  requireRange("trust_angular", trust_angular, 0.0, M_PI, "rad (0: no trust region)");
   requireRange("near_switch", near_switch, 0.0, 1.0, "(0: the paper's law throughout)");
   requireRange("near_release", near_release, 1.0, 1e6, "(1: no hysteresis)");
   requireRange("near_linear", near_linear, 0.0, 10.0, "m (0: near_switch alone)");
@@ -113,9 +112,6 @@ bool reduced(const Matrix6& H, const Vector6& g, const DofMask& mask, MatR& Hr, 
 Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved)
 {
   params.validate();
-  if (params.trust_angular < 0.0)
-    throw std::invalid_argument("trust_angular = -1 (the feature's) reached the control law unresolved: "
-                                "hbvs::lawFor resolves it");
   Twist v = Twist::Zero();
   if (solved)
     *solved = false;

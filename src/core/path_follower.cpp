@@ -30,13 +30,10 @@ void PathParams::validate() const
 namespace
 {
 /// Path following uses neither the near-goal law nor the positioning convergence rule: no
-/// near-goal terms (they cost a bin Jacobian per cell at every key-frame switch), and no robust
-/// weights unless asked for (the feature's, "auto", are a positioning choice: near the goal).
+/// near-goal terms (they cost a bin Jacobian per cell at every key-frame switch).
 FeatureParams pathFeature(FeatureParams f)
 {
-  f.near_bins = 0;
-  if (f.robust == "auto")
-    f.robust = "none";
+  f.near_bins = false;
   return f;
 }
 

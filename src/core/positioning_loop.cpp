@@ -80,20 +80,12 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   control.near_linear = control.near_angular = 0.0;
 }
 
-ControlParams lawFor(const ControlParams& control, const std::string& type)
-{
-  ControlParams p = control;
-  if (p.trust_angular == -1.0)
-    p.trust_angular = featureInfo(type).trust_angular_deg * M_PI / 180.0;
-  return p;
-}
-
 PositioningLoop::PositioningLoop(const FeatureParams& feature, const ControlParams& control,
                                  const ConvergenceParams& rule, const CameraIntrinsics& camera)
   : configured_(feature), control_(control), camera_(camera), monitor_(rule), damping_(control.damping), near_(control)
 {
   control_.validate();
-  law_ = lawFor(control_, feature.type);
+  law_ = control_;
   build(feature);
   restart();
 }
@@ -171,7 +163,7 @@ void PositioningLoop::setGain(double lambda, double mu)
   c.mu = mu;
   c.validate();
   control_ = c;
-  law_ = lawFor(control_, configured_.type);
+  law_ = control_;
   damping_.reset(mu);
 }
 
@@ -245,7 +237,7 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
     return step_;
   }
   const FeatureParams& live = active_->params();
-  if (step_.outcome == ServoOutcome::Stalled && !regridded_ && live.effectiveStallRegrid())
+  if (step_.outcome == ServoOutcome::Stalled && !regridded_ && live.stall_regrid)
   {
     // FeatureParams::stall_regrid: once, go on from here with a grid one cell finer each way (a false
     // minimum of one grid's cost is seldom another's)
@@ -279,7 +271,7 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
       mean += step_ring_[i] / kRefineFrames;
     const bool near = near_frames_ >= kRefineFrames && mean.head<3>().norm() <= rule.tolerance_linear &&
                       mean.tail<3>().norm() <= rule.tolerance_angular;
-    if (near && std::abs(lightGain(desired_, image) - 1.0) <= live.effectiveRefineLight())
+    if (near && std::abs(lightGain(desired_, image) - 1.0) <= live.refine_light)
     {
       refined_ = true;
       auto fine = makeFeature(refineGrid(live));

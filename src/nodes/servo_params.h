@@ -1,12 +1,9 @@
-// hbvs_servo's parameters: read from the private namespace, where config/servo.yaml and config/tuning/*.yaml put them.
-// There are no defaults in code: a missing key is an error that names it.
+// hbvs_servo's parameters: read from the private namespace, where config/servo.yaml and config/tuning/*.yaml put them,
+// and from config/features/<feature>.yaml for the feature's keys the namespace does not set. No defaults in code:
+// a missing key is an error that names it.
 #pragma once
 
-#include "hbvs/control_law.h"
-#include "hbvs/convergence.h"
-#include "hbvs/positioning_loop.h"
-#include "hbvs/feature.h"
-#include "hbvs/path_follower.h"
+#include "hbvs/config.h"
 
 #include <ros/ros.h>
 
@@ -14,22 +11,21 @@
 
 namespace hbvs_ros
 {
-struct ServoParams
+/// hbvs_servo's parameters: the method's (hbvs::ServoSettings, read by the core's hbvs::readSettings)
+/// and the node's own.
+struct ServoParams : hbvs::ServoSettings
 {
-  hbvs::FeatureParams feature;
-  hbvs::ControlParams control;
-  hbvs::ConvergenceParams convergence;
-  hbvs::PathParams path;
-  hbvs::CommandLimits limits;  ///< applied to every published command (robot frame)
-  bool pioneer = false;       ///< robot: pioneer (else gantry)
   std::string output_frame;   ///< gantry: frame of the published twist ("" : camera optical frame)
   std::string base_frame;     ///< pioneer: the base frame
   double image_timeout = 0;   ///< [s]
   bool autostart = false;
   std::string desired_image;  ///< file loaded at start ("" : none)
-  int desired_frames = 8;     ///< a desired image from the camera is the mean of this many frames
   std::string keyframes;      ///< path mode key-frame index ("" : none)
 };
+
+/// The directory of the feature files (config/features/<feature>.yaml): ~config_dir when set, else
+/// the package's config/ (ros::package). Throws std::invalid_argument when neither is found.
+std::string configDir(const ros::NodeHandle& pnh);
 
 /// Reads and validates every parameter; throws std::invalid_argument naming a missing, mistyped
 /// or out-of-range one and, for a missing one, that config/servo.yaml and config/tuning/*.yaml hold them all.

@@ -3,6 +3,7 @@
 // converted to the feature's input (8-bit gray or BGR), single thread.
 //   hbvs_benchmark [--benchmark_filter=...]
 #include "hbvs/check.h"
+#include "hbvs/config.h"
 #include "hbvs/control_law.h"
 #include "hbvs/convergence.h"
 #include "hbvs/feature.h"
@@ -13,7 +14,6 @@
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
-#include <yaml-cpp/yaml.h>
 
 #include <cstdlib>
 #include <string>
@@ -33,35 +33,21 @@ const hbvs::Scene& scene()
   return s;
 }
 
-// The node's blur at 640x480 (config/servo.yaml's blur_sigma, the one source of the defaults),
-// scaled with the image width so that every size sees the same scene detail.
-const YAML::Node& servoDefaults()
+// `type` as the node runs it (hbvs::defaultFeature: config/servo.yaml, config/tuning/*.yaml,
+// config/features/<type>.yaml), with the node's blur at 640x480 scaled to an image `width` px wide,
+// so that every size sees the same scene detail.
+hbvs::FeatureParams nodeFeature(const std::string& type, int width = 640)
 {
-  static const YAML::Node y = YAML::LoadFile(dataDir() + "/../config/servo.yaml");
-  return y;
-}
-
-double defaultBlur640()
-{
-  static const double b = servoDefaults()["blur_sigma"].as<double>();
-  return b;
-}
-
-// ... and its cell overlap (config/tuning/features.yaml's; -1: each feature's default).
-double defaultOverlap()
-{
-  static const double o = YAML::LoadFile(dataDir() + "/../config/tuning/features.yaml")["cell_overlap"].as<double>();
-  return o;
+  hbvs::FeatureParams fp = hbvs::defaultFeature(dataDir() + "/../config", type);
+  fp.blur_sigma *= width / 640.0;
+  return fp;
 }
 
 void servoIteration(benchmark::State& state, const std::string& type)
 {
   const int w = static_cast<int>(state.range(0)), h = w * 3 / 4;
   const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(w, h, 60.0);
-  hbvs::FeatureParams fp;
-  fp.type = type;
-  fp.blur_sigma = defaultBlur640() * w / 640.0;
-  fp.cell_overlap = defaultOverlap();
+  hbvs::FeatureParams fp = nodeFeature(type, w);
   fp.pyramid_level = static_cast<int>(state.range(1));  // 0: full resolution, -1: automatic
   fp.parallel_cells = state.range(2) != 0;               // 1: the cells on every core
   fp.esm = state.range(3) != 0;                          // 1: the ESM-like interaction matrix
@@ -91,7 +77,7 @@ void servoIteration(benchmark::State& state, const std::string& type)
     benchmark::DoNotOptimize(v);
   }
   state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + ", blur " + hbvs::showNumber(fp.effectiveBlur()) +
-                 " px, overlap " + hbvs::showNumber(fp.effectiveOverlap()) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
+                 " px, overlap " + hbvs::showNumber(fp.cell_overlap) + ", worked at " + std::to_string(f->workCamera().width) + "x" +
                  std::to_string(f->workCamera().height) +
                  (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +
                  (fp.esm ? ", esm" : "") + (depth ? ", per-pixel depth" : ""));
@@ -101,20 +87,10 @@ void servoIteration(benchmark::State& state, const std::string& type)
 // FeatureParams::relight for hog at 640x480 (the node's blur, the automatic level, one thread): what a
 // frame pays for the light's check (relight 0: none; 1/3, the default, with a current image under full
 // light: the means only; at 10 % light: the means, the desired image relit once before the loop).
-/// `type` with the node's blur and cell overlap at 640x480.
-hbvs::FeatureParams nodeFeature640(const std::string& type)
-{
-  hbvs::FeatureParams fp;
-  fp.type = type;
-  fp.blur_sigma = defaultBlur640();
-  fp.cell_overlap = defaultOverlap();
-  return fp;
-}
-
 void relight(benchmark::State& state)
 {
   const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(640, 480, 60.0);
-  hbvs::FeatureParams fp = nodeFeature640("hog");
+  hbvs::FeatureParams fp = nodeFeature("hog");
   fp.relight = state.range(0) != 0 ? -1.0 : 0.0;
   cv::setNumThreads(1);
   auto f = hbvs::Feature::create(fp, cam);
@@ -192,14 +168,13 @@ void pathStep(benchmark::State& state)
   r.render(s, cam, hbvs::UnicycleRobot(2.0, 0.0, 0.0, mount).cameraPose(), CV_8UC1, kfs[0]);
   r.render(s, cam, hbvs::UnicycleRobot(2.2, 0.0, 0.0, mount).cameraPose(), CV_8UC1, kfs[1]);
   r.render(s, cam, hbvs::UnicycleRobot(2.05, 0.02, 0.03, mount).cameraPose(), CV_8UC1, current);
-  hbvs::FeatureParams fp;
-  fp.type = "hog";
-  fp.depth = 2.0;
-  hbvs::PathParams pp;
+  hbvs::YamlParams cfg = hbvs::defaultParams(dataDir() + "/../config");
+  cfg.load(dataDir() + "/../config/visual_path_servo.yaml");
+  const hbvs::ServoSettings node = hbvs::readSettings(cfg, dataDir() + "/../config");
+  hbvs::PathParams pp = node.path;
   pp.min_time = 3600.0;  // stay on key-frame 0
   pp.max_time = 0.0;
-  pp.lookahead = 1.0;
-  hbvs::PathFollower f(fp, cam, hbvs::ControlParams(), pp, mount);
+  hbvs::PathFollower f(node.feature, cam, node.control, pp, mount);
   f.setKeyframes(kfs, {0.0, 0.7});
   double t = 0.0;
   for (auto _ : state)

@@ -1,11 +1,12 @@
 // hbvs_path_study: visual-path following in process (core + renderer, no roscore). Records the
 // corridor path of visual_path_demo.launch (or a shorter one), extracts key-frames at 1.5 Hz and
 // follows them from a grid of start offsets, under the demo's conditions by default; one line per
-// run with the demo's metrics, then the worst and median. The settings default to
-// config/visual_path_{servo,sim}.yaml and config/servo.yaml's path-mode block.
+// run with the demo's metrics, then the worst and median. The settings default to the node's path
+// mode (hbvs::readSettings of config/servo.yaml, config/tuning/*.yaml, config/visual_path_servo.yaml)
+// and config/visual_path_sim.yaml's conditions.
 //
 //   hbvs_path_study [name value ...]
-//     speed 0.3        forward speed of recording and following [m/s]
+//     speed            forward speed of recording and following [m/s] (forward_speed)
 //     short 0          1: 4 m, the turn, 3 m (the rostest's path) instead of the demo's 9 m, turn, 8 m
 //     grid 1           1: starts at lateral {-0.1, 0, 0.1} m x yaw {-5, 0, 5} deg; 0: one start
 //     y0 0.05 yaw0 3   the start when grid is 0 [m], [deg]
@@ -14,11 +15,12 @@
 //     other 0          1: each run sees another corridor (config/scenes/corridor_other.yaml) for 3 s
 //                      from 2 s on: the follower must be lost within 1 s and find its place again
 //     kidnap 0         1: at 3 s each run's robot is moved 3 m further along the path
-//     lost_confidence 0.5 seed 1
+//     lost_confidence  (keyframe_lost_confidence)   seed 1
 //     trace 0          1: a line per frame (key-frame, the true one, match confidence, lost)
 //     illumination 0.6 occluder 1
-//     gain 5 mu 0.1 max_angular 1 switch_ratio 0.9 min_time 0.3 max_time 1 end_time 0.3
-//     lookahead 1 decision_cells 0.75 feedforward 1 compensate_forward 1 depth 2 blur 2 blur_scale 1
+//     gain mu max_angular depth blur (blur_sigma) blur_scale, and switch_ratio min_time max_time end_time
+//     lookahead decision_cells feedforward compensate_forward (keyframe_*): the node's path mode by default
+#include "hbvs/config.h"
 #include "hbvs/sim/simulation.h"
 
 #include <random>
@@ -36,13 +38,30 @@ using namespace hbvs;
 
 int main(int argc, char** argv)
 {
-  std::map<std::string, double> a{{"speed", 0.3},        {"short", 0},        {"grid", 1},          {"y0", 0.05},
-                                  {"yaw0", 3},           {"illumination", 0.6}, {"occluder", 1},    {"gain", 5},
-                                  {"mu", 0.1},           {"max_angular", 1},  {"switch_ratio", 0.9}, {"min_time", 0.3},
-                                  {"max_time", 1.0},     {"end_time", 0.3},   {"lookahead", 1},     {"decision_cells", 0.75},
-                                  {"feedforward", 1},    {"compensate_forward", 1}, {"depth", 2},   {"blur", 2},
-                                  {"blur_scale", 1},     {"starts", 0},       {"other", 0},         {"kidnap", 0},
-                                  {"lost_confidence", 0.5}, {"seed", 1},     {"trace", 0}};
+  // The node's path mode: config/servo.yaml, config/tuning/*.yaml, then config/visual_path_servo.yaml.
+  const std::string src = HBVS_SOURCE_DIR;
+  ServoSettings node;
+  try
+  {
+    YamlParams cfg = defaultParams(src + "/config");
+    cfg.load(src + "/config/visual_path_servo.yaml");
+    node = readSettings(cfg, src + "/config");
+  }
+  catch (const std::invalid_argument& e)
+  {
+    std::fprintf(stderr, "hbvs_path_study: %s\n", e.what());
+    return 2;
+  }
+  std::map<std::string, double> a{{"speed", node.path.forward_speed}, {"short", 0}, {"grid", 1}, {"y0", 0.05},
+                                  {"yaw0", 3}, {"illumination", 0.6}, {"occluder", 1}, {"gain", node.control.lambda},
+                                  {"mu", node.control.mu}, {"max_angular", node.control.max_angular},
+                                  {"switch_ratio", node.path.switch_ratio}, {"min_time", node.path.min_time},
+                                  {"max_time", node.path.max_time}, {"end_time", node.path.end_time},
+                                  {"lookahead", node.path.lookahead}, {"decision_cells", node.path.decision_cells},
+                                  {"feedforward", node.path.feedforward}, {"compensate_forward", node.path.compensate_forward},
+                                  {"depth", node.feature.depth}, {"blur", node.feature.blur_sigma},
+                                  {"blur_scale", node.feature.blur_scale}, {"starts", 0}, {"other", 0}, {"kidnap", 0},
+                                  {"lost_confidence", node.path.lost_confidence}, {"seed", 1}, {"trace", 0}};
   if (argc % 2 == 0)
   {
     std::fprintf(stderr, "usage: %s [name value ...]  (see the source's header for the names)\n", argv[0]);
@@ -65,7 +84,6 @@ int main(int argc, char** argv)
   }
   try
   {
-    const std::string src = HBVS_SOURCE_DIR;
     const Scene scene = loadScene(src + "/config/scenes/corridor.yaml", src + "/data");
     const CameraIntrinsics cam = CameraIntrinsics::fromFov(320, 240, 60.0);
     const Pose mount = forwardCameraMount(0.1, 0.3);
@@ -73,16 +91,15 @@ int main(int argc, char** argv)
     const ScriptedPath drive = loadScenePath(src + "/config/scenes/corridor.yaml", shortPath ? "turn" : "full");
     const RecordedPath rec =
         recordPath(scene, cam, mount, drive.segments, drive.origin, a["speed"], 10.0, 1.5, CV_8UC1, true);
-    FeatureParams fp;
-    fp.type = "hog";
+    FeatureParams fp = node.feature;  // hog
     fp.depth = a["depth"];
     fp.blur_sigma = a["blur"];
-    fp.blur_scale = a["blur_scale"];  // config/visual_path_servo.yaml's
-    ControlParams cp;
+    fp.blur_scale = a["blur_scale"];
+    ControlParams cp = node.control;
     cp.lambda = a["gain"];
     cp.mu = a["mu"];
     cp.max_angular = a["max_angular"];
-    PathParams pp;
+    PathParams pp = node.path;
     pp.forward_speed = a["speed"];
     pp.switch_ratio = a["switch_ratio"];
     pp.min_time = a["min_time"];

@@ -24,8 +24,7 @@ inline const std::vector<std::string> kHistograms = histogramFeatureNames();
 
 inline FeatureParams paramsFor(const std::string& t)
 {
-  FeatureParams p;
-  p.type = t;
+  FeatureParams p = disjointFeature(t);
   p.depth = 0.8;
   return p;
 }

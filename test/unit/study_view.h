@@ -31,14 +31,12 @@ struct StudyView
   Pose desired = poseFromXyzRpy(0, 0, -0.1, 0, 0, 0);
 };
 
-/// ... and its feature: `type` at that depth, blur 1.5 px, the registry's cell overlap.
+/// ... and its feature: `type` at that depth, blur 1.5 px, its own measured defaults (config/features/).
 inline FeatureParams studyFeature(const std::string& type)
 {
-  FeatureParams fp;
-  fp.type = type;
+  FeatureParams fp = ownFeature(type);
   fp.depth = 0.1;
   fp.blur_sigma = 1.5;
-  fp.cell_overlap = -1.0;
   return fp;
 }
 
@@ -65,7 +63,7 @@ inline FeatureParams noRefine(FeatureParams fp)
 /// hbvs_study's default law (gain 10, the paper's mu 1e-3, the adaptive damping, the per-bin law
 /// below 0.1 % of the first cost, until 1 %, or below 1 % where the cost stopped falling and the
 /// per-bin step says the goal is near, the feature's trust region) ...
-inline ControlParams studyLaw()
+inline ControlParams studyLaw(const std::string& type)
 {
   ControlParams cp;
   cp.lambda = 10.0;
@@ -76,7 +74,7 @@ inline ControlParams studyLaw()
   cp.near_step_switch = 0.01;
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * hbvs_test::kDeg;
-  cp.trust_angular = -1.0;
+  cp.trust_angular = ownTrust(type);
   return cp;
 }
 

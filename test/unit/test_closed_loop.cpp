@@ -26,8 +26,7 @@ TEST_P(ClosedLoop, ConvergesFromModerateOffset)
   const Scene s = hbvs_test::planeScene();
   const Pose desired = hbvs_test::desiredPose();
   const Pose start = desired * poseFromXyzRpy(0.03, -0.02, 0.03, 3 * kDeg, -3 * kDeg, 5 * kDeg);
-  FeatureParams fp;
-  fp.type = t;
+  FeatureParams fp = hbvs_test::disjointFeature(t);
   fp.depth = 0.8;
   auto f = Feature::create(fp, cam);
   ControlParams cp;
@@ -69,20 +68,19 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
   PositioningResult r[2];
   for (int overlap = 0; overlap < 2; ++overlap)
   {
-    FeatureParams fp;
-    fp.type = t;
+    FeatureParams fp = hbvs_test::disjointFeature(t);
     fp.depth = 0.8;
     fp.blur_sigma = 6.0;
-    fp.cell_overlap = overlap ? -1.0 : 0.0;
+    fp.cell_overlap = overlap ? hbvs_test::ownFeature(t).cell_overlap : 0.0;
     auto f = Feature::create(fp, cam);
-    const ControlParams cp = hbvs_test::servoYamlLaw();
+    const ControlParams cp = hbvs_test::servoYamlLaw(f->params().type);
     PositioningParams pp;
     pp.max_iterations = 300;
     pp.stop_when_settled = true;
     r[overlap] = runPositioning(s, cam, f->params(), cp, desired, start, pp);
     std::printf("[ %-11s ] paper's start %.1f mm %.2f deg, overlap %.2f -> %s, %.4f mm %.5f deg after %d iterations\n",
                 t.c_str(), 1e3 * r[overlap].initial_error.translation, r[overlap].initial_error.rotation / kDeg,
-                fp.effectiveOverlap(), toString(r[overlap].outcome), 1e3 * r[overlap].final_error.translation,
+                fp.cell_overlap, toString(r[overlap].outcome), 1e3 * r[overlap].final_error.translation,
                 r[overlap].final_error.rotation / kDeg, r[overlap].iterations);
   }
   EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
@@ -170,7 +168,7 @@ TEST_P(NearStart, ConvergesAtTheGoalAndSaysSo)
   for (int on = 0; on < 2; ++on)
   {
     auto f = Feature::create(t == "hs" ? paperHs(studyFeature(t)) : studyFeature(t), v.cam);
-    ControlParams cp = studyLaw();
+    ControlParams cp = studyLaw(f->params().type);
     PositioningParams pp = studyRun();
     if (!on)
     {

@@ -230,12 +230,11 @@ TEST(CommandClosedLoop, ALateLaggingRobotWithLimitedCommandsStillReachesTheGoal)
   const CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
   const Pose desired = hbvs_test::desiredPose(0.8);
   const Pose start = desired * poseFromXyzRpy(0.144, -0.177, 0.013, -28 * kDeg, -18 * kDeg, -2.4 * kDeg);
-  FeatureParams fp;
-  fp.type = "hs";
+  FeatureParams fp = hbvs_test::disjointFeature("hs");
   fp.depth = 0.8;
   fp.blur_sigma = 6.0;
-  fp.cell_overlap = -1.0;
-  const ControlParams cp = hbvs_test::servoYamlLaw();
+  fp.cell_overlap = hbvs_test::ownFeature(fp.type).cell_overlap;
+  const ControlParams cp = hbvs_test::servoYamlLaw(fp.type);
   PositioningParams pp;
   pp.max_iterations = 400;
   pp.stop_when_settled = true;

@@ -1,6 +1,7 @@
 #include "hbvs/control_law.h"
 #include "hbvs/positioning_loop.h"
 #include "hbvs/feature.h"
+#include "test_helpers.h"
 
 #include <gtest/gtest.h>
 
@@ -118,17 +119,11 @@ TEST(ControlLaw, TrustRegionScalesTheWholeStep)
   usePaperLaw(fp, paper);
   EXPECT_EQ(paper.trust_angular, 0.0) << "the paper's literal law has no trust region";
   EXPECT_FALSE(fp.hs_achromatic) << "nor hs's rest bin: eq. (18) normalises over the saturated pixels";
-  // -1: the feature's (FeatureInfo::trust_angular_deg), resolved by lawFor; unresolved, refused
-  ControlParams a;
-  a.trust_angular = -1.0;
-  EXPECT_NO_THROW(a.validate());
-  EXPECT_NEAR(lawFor(a, "hs").trust_angular, 30.0 * M_PI / 180.0, 1e-15);
+  // Each feature's trust region is its own file's (config/features/<feature>.yaml): 30 deg for hs.
+  EXPECT_NEAR(defaultSettings(hbvs_test::configDir(), "hs").control.trust_angular, 30.0 * M_PI / 180.0, 1e-15);
   for (const char* t : {"intensity", "hs_synth", "hog", "photometric"})
-    EXPECT_EQ(lawFor(a, t).trust_angular, 0.0) << t;
-  EXPECT_EQ(lawFor(p, "hs").trust_angular, p.trust_angular) << "a value set is kept";
-  EXPECT_THROW(computeVelocity(H, g, a), std::invalid_argument);
-  EXPECT_THROW(lawFor(a, "sift"), std::invalid_argument);
-  for (double bad : {-0.1, -2.0, 4.0, std::nan("")})
+    EXPECT_EQ(defaultSettings(hbvs_test::configDir(), t).control.trust_angular, 0.0) << t;
+  for (double bad : {-0.1, -1.0, -2.0, 4.0, std::nan("")})
   {
     ControlParams q;
     q.trust_angular = bad;

@@ -267,10 +267,9 @@ TEST(PositioningLoop, ACameraMovedOffTheGoalIsNoLongerConverged)
   Renderer r;
   cv::Mat img;
   r.render(s, cam, desired, CV_8UC1, img);
-  FeatureParams fp;
-  fp.type = "intensity";
+  FeatureParams fp = hbvs_test::disjointFeature("intensity");
   fp.depth = 0.8;
-  fp.cell_overlap = -1.0;
+  fp.cell_overlap = hbvs_test::ownFeature(fp.type).cell_overlap;
   ControlParams cp;
   cp.lambda = 10.0;
   cp.mu = 0.01;
@@ -336,8 +335,7 @@ TEST(PositioningLoop, TheInProcessLoopReportsTheVerdict)
   cp.lambda = 10.0;
   PositioningParams pp;
   pp.stop_when_settled = true;
-  FeatureParams fp;
-  fp.type = "hs";
+  FeatureParams fp = hbvs_test::disjointFeature("hs");
   fp.depth = 0.8;
   const Scene colour = hbvs_test::planeScene();
   const PositioningResult ok =
@@ -366,7 +364,6 @@ TEST(VerdictContract, NoFalseSuccessAndTheGoalIsCalledSo)
   const hbvs_test::StudyView view;
   const CameraIntrinsics& cam = view.cam;
   const Pose& desired = view.desired;
-  const ControlParams cp = hbvs_test::studyLaw();
   int within = 0, called = 0, false_successes = 0, runs = 0, tuning_within = 0, tuning_called = 0;
   for (const char* texture : {"chelsea.png", "camera.png", "rocket.jpg"})
   {
@@ -391,7 +388,7 @@ TEST(VerdictContract, NoFalseSuccessAndTheGoalIsCalledSo)
             pp.effects.illumination = condition == 1 ? 0.4 : 1.0;
             pp.effects.noise_sigma = condition == 2 ? 0.5 : 0.0;
             pp.seed = 1 + run;
-            const PositioningResult r = runPositioning(s, cam, fp, cp, desired, start, pp);
+            const PositioningResult r = runPositioning(s, cam, fp, hbvs_test::studyLaw(type), desired, start, pp);
             const bool at = !r.diverged && r.final_error.translation <= 1e-3 && r.final_error.rotation <= 0.1 * kDeg;
             const bool says = r.outcome == ServoOutcome::Converged;
             ++runs;

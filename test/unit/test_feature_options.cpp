@@ -328,7 +328,7 @@ TEST(Robust, AnOccludedPatchStopsPullingAtTheGoal)
     for (int robust = 0; robust < 2; ++robust)
     {
       FeatureParams p = paramsFor(t);
-      p.cell_overlap = -1.0;
+      p.cell_overlap = hbvs_test::ownFeature(p.type).cell_overlap;
       p.pyramid_level = 0;
       p.robust = robust ? "tukey" : "none";
       p.robust_engage = 1.0;  // from the first frame (hs_synth's own: from 0.1 % of its first cost)
@@ -382,17 +382,17 @@ static void renderFarAndNear(const CameraIntrinsics& cam, int type, cv::Mat& des
 
 // FeatureParams::robust_release: hog's default weights (Huber's, from the first frame) stop once the
 // weighted cost has fallen to 1 % of the first frame's, for the rest of the run; restart() starts over,
-// a regrid after a stall goes on without them, and weights set by hand (robust: tukey, an occluder's)
+// a regrid after a stall goes on without them, and weights that never release (an occluder's)
 // do not stop.
 TEST(Robust, HogsWeightsStopOnceTheCostHasFallen)
 {
   const CameraIntrinsics cam = hbvs_test::camera();
   cv::Mat desired, far, near;
   renderFarAndNear(cam, CV_8UC1, desired, far, near);
-  const FeatureParams p = paramsFor("hog");  // robust auto: the registry's
-  ASSERT_EQ(p.effectiveRobust(), "huber");
-  EXPECT_DOUBLE_EQ(p.effectiveRobustEngage(), 1.0);
-  EXPECT_DOUBLE_EQ(p.effectiveRobustRelease(), 0.01);
+  const FeatureParams p = paramsFor("hog");  // hog's own weights (config/features/hog.yaml)
+  ASSERT_EQ(p.robust, "huber");
+  EXPECT_DOUBLE_EQ(p.robust_engage, 1.0);
+  EXPECT_DOUBLE_EQ(p.robust_release, 0.01);
   auto f = Feature::create(p, cam);
   f->setDesired(desired);
   FeatureResult res;
@@ -407,11 +407,11 @@ TEST(Robust, HogsWeightsStopOnceTheCostHasFallen)
   f->restart();
   f->compute(far, res);
   EXPECT_EQ(res.weights.size(), res.error.size());  // a new run starts weighted
-  EXPECT_EQ(stallRegrid(p).effectiveRobust(), "none");
-  EXPECT_EQ(stallRegrid(paramsFor("hs_synth")).effectiveRobust(), "tukey");  // no release: kept
+  EXPECT_EQ(stallRegrid(p).robust, "none");
+  EXPECT_EQ(stallRegrid(paramsFor("hs_synth")).robust, "tukey");  // no release: kept
   FeatureParams q = p;
-  q.robust = "tukey";  // set by hand: to the end
-  EXPECT_DOUBLE_EQ(q.effectiveRobustRelease(), 0.0);
+  q.robust = "tukey";  // an occluder's: to the end
+  q.robust_release = 0.0;
   auto g = Feature::create(q, cam);
   g->setDesired(desired);
   g->compute(far, res);
@@ -427,7 +427,8 @@ TEST(Robust, EngageOnceTheCostHasFallenAndStartOverOnRestart)
   cv::Mat desired, far, near;
   renderFarAndNear(cam, CV_8UC3, desired, far, near);
   FeatureParams p = paramsFor("hs_synth");
-  p.robust = "auto";  // the registry's: Tukey's from 1e-3 of the first cost
+  ASSERT_EQ(p.robust, "tukey");  // hs_synth's own: Tukey's from 1e-3 of the first cost
+  ASSERT_DOUBLE_EQ(p.robust_engage, 1e-3);
   auto f = Feature::create(p, cam);
   f->setDesired(desired);
   FeatureResult res;
@@ -471,7 +472,7 @@ TEST(Relight, TheDesiredImageIsSeenUnderTheCurrentLight)
   renderer.render(scene, cam, goal, CV_8UC1, half, fx, 0.0, rng);
   FeatureParams on = paramsFor("hog"), off = on;
   off.relight = 0.0;
-  EXPECT_NEAR(on.effectiveRelight(), 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(on.relight, 1.0 / 3.0, 1e-12);
   auto a = Feature::create(on, cam), b = Feature::create(off, cam);
   a->setDesired(desired);
   b->setDesired(desired);
@@ -508,8 +509,8 @@ TEST(Relight, TheDesiredImageIsSeenUnderTheCurrentLight)
     c->compute(dim, rc);
     EXPECT_EQ(c->light(), 1.0) << t;
   }
-  EXPECT_NEAR(paramsFor("hs_synth").effectiveRelight(), 1.0 / 3.0, 1e-12);
-  EXPECT_EQ(paramsFor("hs").effectiveRelight(), 0.0) << "hs loses precision with it";
+  EXPECT_NEAR(paramsFor("hs_synth").relight, 1.0 / 3.0, 1e-12);
+  EXPECT_EQ(paramsFor("hs").relight, 0.0) << "hs loses precision with it";
   FeatureParams bad = on;
   bad.relight = 1.5;
   EXPECT_THROW(bad.validate(), std::invalid_argument);

@@ -190,9 +190,8 @@ TEST(Features, BadImagesAreRefusedWithClearErrors)
     p.blur_scale = b;
     expectThrow([&] { Feature::create(p, cam); }, "blur_scale");
   }
-  p = FeatureParams();
-  p.type = "hog";
-  EXPECT_DOUBLE_EQ(p.effectiveBlur(), p.blur_sigma * 4.0 / 3.0);  // the registry's blur_scale for hog
+  p = hbvs_test::ownFeature("hog");
+  EXPECT_DOUBLE_EQ(p.effectiveBlur(), p.blur_sigma * 4.0 / 3.0);  // hog's own blur_scale (config/features/hog.yaml)
   p.blur_scale = 1.0;
   EXPECT_DOUBLE_EQ(p.effectiveBlur(), p.blur_sigma);
   p = FeatureParams();
@@ -405,8 +404,7 @@ TEST(Parallel, CellsOnSeveralThreadsGiveTheSameBits)
   cv::setNumThreads(4);
   for (const std::string& name : histogramFeatureNames())
   {
-    FeatureParams p;
-    p.type = name;
+    FeatureParams p = hbvs_test::disjointFeature(name);
     FeatureResult one, many;
     auto a = Feature::create(p, cam);
     p.parallel_cells = true;

@@ -1,6 +1,7 @@
 // Shared fixtures of the unit tests: a textured plane 80 cm in front of the desired camera.
 #pragma once
 
+#include "hbvs/config.h"
 #include "hbvs/control_law.h"
 #include "hbvs/sim/kinematics.h"
 #include "hbvs/sim/renderer.h"
@@ -13,6 +14,38 @@ namespace hbvs_test
 inline std::string dataDir()
 {
   return HBVS_DATA_DIR;
+}
+
+inline std::string configDir()
+{
+  return std::string(HBVS_DATA_DIR) + "/../config";
+}
+
+/// `type` with its own measured defaults (config/features/<type>.yaml) over the struct's other
+/// defaults (the paper's where it gives them).
+inline hbvs::FeatureParams ownFeature(const std::string& type)
+{
+  hbvs::ServoSettings s;
+  s.feature.type = type;
+  hbvs::applyFeatureFile(configDir(), s);
+  return s.feature;
+}
+
+/// `type`'s own trust region [rad] (config/features/<type>.yaml's trust_angular).
+inline double ownTrust(const std::string& type)
+{
+  hbvs::ServoSettings s;
+  s.feature.type = type;
+  hbvs::applyFeatureFile(configDir(), s);
+  return s.control.trust_angular;
+}
+
+/// ... with the paper's disjoint cells (cell_overlap 0): the mechanism tests were written on them.
+inline hbvs::FeatureParams disjointFeature(const std::string& type)
+{
+  hbvs::FeatureParams p = ownFeature(type);
+  p.cell_overlap = 0.0;
+  return p;
 }
 
 /// World frame = plane frame: the plane z = 0, 1.0 m x 0.667 m, textured with coffee.png at
@@ -40,7 +73,7 @@ constexpr double kDeg = M_PI / 180.0;
 
 /// config/servo.yaml's law: gain 5, mu 0.1 adapted near the goal, the per-bin law below 1e-3 of the
 /// first cost, the twist saturated at 0.1 m/s and 0.3 rad/s, the feature's trust region.
-inline hbvs::ControlParams servoYamlLaw()
+inline hbvs::ControlParams servoYamlLaw(const std::string& type)
 {
   hbvs::ControlParams cp;
   cp.lambda = 5.0;
@@ -51,7 +84,7 @@ inline hbvs::ControlParams servoYamlLaw()
   cp.near_switch = 1e-3;
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * kDeg;
-  cp.trust_angular = -1.0;
+  cp.trust_angular = ownTrust(type);
   return cp;
 }
 }  // namespace hbvs_test

@@ -65,10 +65,11 @@ TEST(Robust, TheLoopServoesPastAnOccluder)
     {
       FeatureParams fp = studyFeature(t);
       fp.robust = robust ? "tukey" : "none";
-      fp.robust_engage = 1.0;  // an occluder pulls from the first frame
+      fp.robust_engage = 1.0;  // an occluder pulls from the first frame ...
+      fp.robust_release = 0.0;  // ... to the last
       fp.hs_dark = 0.0;  // hs_dark's threshold follows the image's mean value, which the occluder moves
       auto f = Feature::create(fp, v.cam);
-      r[robust] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, start, pp);
+      r[robust] = runPositioning(v.scene, v.cam, f->params(), studyLaw(f->params().type), v.desired, start, pp);
       std::printf("[ %-11s ] robust %s: %s after %d iterations, %.4f mm %.4f deg\n", t, fp.robust.c_str(),
                   toString(r[robust].outcome), r[robust].iterations, 1e3 * r[robust].final_error.translation,
                   r[robust].final_error.rotation / kDeg);
@@ -98,9 +99,9 @@ TEST(Relight, HogComesCloserToTheGoalUnderADimLight)
   for (int on = 0; on < 2; ++on)
   {
     FeatureParams fp = noRefine(studyFeature("hog"));
-    fp.relight = on ? -1.0 : 0.0;
+    fp.relight = on ? hbvs_test::ownFeature("hog").relight : 0.0;
     auto f = Feature::create(fp, v.cam);
-    r[on] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, start, pp);
+    r[on] = runPositioning(v.scene, v.cam, f->params(), studyLaw(f->params().type), v.desired, start, pp);
     std::printf("[ hog        ] 10 %% light, relight %s: %s after %d iterations, %.4f mm %.4f deg\n", on ? "1/3" : "0",
                 toString(r[on].outcome), r[on].iterations, 1e3 * r[on].final_error.translation,
                 r[on].final_error.rotation / kDeg);
@@ -134,7 +135,7 @@ TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
     FeatureParams fp = studyFeature("hog");
     fp.relight = 0.0;  // the mechanism as found, on the desired image under its own light
     auto f = Feature::create(fp, v.cam);
-    ControlParams cp = studyLaw();
+    ControlParams cp = studyLaw(f->params().type);
     cp.damping.rise = rise == 1;
     cp.near_step_switch = 0.0;  // which settles it at the per-bin cost's minimum (NearGoalSwitch.WhereTheCostStoppedFalling)
     const PositioningResult r = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, pp);
@@ -182,7 +183,7 @@ TEST(Refine, AFinerGridNearTheGoalIsPrecise)
       if (!refine)
         fp.refine_rows = fp.refine_cols = 0;
       auto f = Feature::create(fp, v.cam);
-      r[refine] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, v.start(c.start), studyRun());
+      r[refine] = runPositioning(v.scene, v.cam, f->params(), studyLaw(f->params().type), v.desired, v.start(c.start), studyRun());
       std::printf("[ %-11s ] %s, refine %d: %s after %d iterations (%d refines), %.4f mm %.4f deg\n", c.feature,
                   c.texture, refine, toString(r[refine].outcome), r[refine].iterations, r[refine].refines,
                   1e3 * r[refine].final_error.translation, r[refine].final_error.rotation / kDeg);
@@ -215,11 +216,11 @@ void runUnderLight(const char* type, const double (&start)[6], double light, Pos
   for (int any = 0; any < 2; ++any)
   {
     FeatureParams fp = studyFeature(type);
-    EXPECT_DOUBLE_EQ(fp.effectiveRefineLight(), 1.0) << type;
+    EXPECT_DOUBLE_EQ(fp.refine_light, 1.0) << type;
     if (!any)
       fp.refine_light = 0.02;  // the desired image's own light only
     auto f = Feature::create(fp, v.cam);
-    r[any] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, s, pp);
+    r[any] = runPositioning(v.scene, v.cam, f->params(), studyLaw(f->params().type), v.desired, s, pp);
     std::printf("[ %-11s ] %.0f %% light, refine_light %s: %s after %d iterations (%d refines), %.4f mm %.4f deg\n",
                 type, 100.0 * light, any ? "default" : "0.02", toString(r[any].outcome), r[any].iterations,
                 r[any].refines, 1e3 * r[any].final_error.translation, r[any].final_error.rotation / kDeg);
@@ -284,13 +285,13 @@ TEST(Refine, TheFinerGridNearTheGoal)
     EXPECT_FALSE(f.refines()) << t << ": once";
     EXPECT_NO_THROW(f.validate()) << t;
   }
-  EXPECT_DOUBLE_EQ(paramsFor("hs_synth").effectiveRefineLight(), 1.0);
-  EXPECT_DOUBLE_EQ(paramsFor("hs").effectiveRefineLight(), 1.0);
-  EXPECT_DOUBLE_EQ(paramsFor("hog").effectiveRefineLight(), 1.0);
-  EXPECT_EQ(refineGrid(paramsFor("hog")).effectiveRobust(), "none");  // Huber's far from the goal only
+  EXPECT_DOUBLE_EQ(paramsFor("hs_synth").refine_light, 1.0);
+  EXPECT_DOUBLE_EQ(paramsFor("hs").refine_light, 1.0);
+  EXPECT_DOUBLE_EQ(paramsFor("hog").refine_light, 1.0);
+  EXPECT_EQ(refineGrid(paramsFor("hog")).robust, "none");  // Huber's far from the goal only
   const FeatureParams hs_synth = refineGrid(paramsFor("hs_synth"));
-  EXPECT_EQ(hs_synth.effectiveRobust(), "tukey");
-  EXPECT_DOUBLE_EQ(hs_synth.effectiveRobustEngage(), 1.0);  // near the goal from its first frame
+  EXPECT_EQ(hs_synth.robust, "tukey");
+  EXPECT_DOUBLE_EQ(hs_synth.robust_engage, 1.0);  // near the goal from its first frame
   FeatureParams p = paramsFor("hog");
   p.grid_rows = p.grid_cols = 12;
   EXPECT_FALSE(p.refines()) << "a grid finer than the refinement's";

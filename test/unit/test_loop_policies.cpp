@@ -218,10 +218,10 @@ TEST(StallRegrid, HogLeavesThe6x6FalseMinimum)
     FeatureParams fp = studyFeature("hog");
     if (regrid < 3)
       fp = noRefine(fp);
-    fp.blur_scale = regrid < 2 || regrid == 3 ? 1.0 : -1.0;
+    fp.blur_scale = regrid < 2 || regrid == 3 ? 1.0 : hbvs_test::ownFeature("hog").blur_scale;
     fp.stall_regrid = regrid == 1;
     auto f = Feature::create(fp, v.cam);
-    r[regrid] = runPositioning(v.scene, v.cam, f->params(), studyLaw(), v.desired, start, studyRun());
+    r[regrid] = runPositioning(v.scene, v.cam, f->params(), studyLaw(f->params().type), v.desired, start, studyRun());
     printRegridRun("hog", regrid, r[regrid]);
   }
   EXPECT_EQ(r[0].outcome, ServoOutcome::Stalled);
@@ -247,8 +247,8 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   for (int trust = 0; trust < 2; ++trust)
   {
     auto f = Feature::create(paperHs(studyFeature("hs")), v.cam);
-    ControlParams cp = studyLaw();
-    cp.trust_angular = trust ? -1.0 : 0.0;
+    ControlParams cp = studyLaw(f->params().type);
+    cp.trust_angular = trust ? hbvs_test::ownTrust("hs") : 0.0;  // hs's own: 30 deg
     r[trust] = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, studyRun());
     std::printf("[ hs         ] trust region %d: %s after %d iterations, %.4f mm %.4f deg\n", trust,
                 toString(r[trust].outcome), r[trust].iterations, 1e3 * r[trust].final_error.translation,
@@ -261,7 +261,7 @@ TEST(TrustRegion, HsStaysOnTheSceneFromATurnAboutY)
   EXPECT_LE(r[1].final_error.rotation, 0.1 * kDeg);
   // the default hs sees the colourless share of its cells grow as the view turns off the plane
   auto f = Feature::create(studyFeature("hs"), v.cam);
-  ControlParams cp = studyLaw();
+  ControlParams cp = studyLaw(f->params().type);
   cp.trust_angular = 0.0;
   const PositioningResult d = runPositioning(v.scene, v.cam, f->params(), cp, v.desired, start, studyRun());
   std::printf("[ hs         ] default histogram, trust region 0: %s after %d iterations, %.4f mm %.4f deg\n",
@@ -303,7 +303,7 @@ TEST(NearGoalSwitch, TheReleaseSettlesHsUnderDimLight)
   PositioningResult r[2];
   for (int release = 0; release < 2; ++release)
   {
-    ControlParams cp = studyLaw();
+    ControlParams cp = studyLaw("hs");
     cp.near_release = release ? 10.0 : 1.0;
     cp.near_step_switch = 0.0;  // which also settles it here (NearGoalSwitch.WhereTheCostStoppedFalling)
     r[release] = hsUnderLight(v, start, 0.4, cp, release ? "near_release 10" : "near_release 1", ConvergenceParams(),
@@ -331,7 +331,7 @@ TEST(NearGoalSwitch, WhereTheCostStoppedFalling)
   PositioningResult r[2];
   for (int on = 0; on < 2; ++on)
   {
-    ControlParams cp = studyLaw();
+    ControlParams cp = studyLaw("hs");
     cp.near_step_switch = on ? 0.01 : 0.0;
     r[on] = hsUnderLight(v, start, 0.2, cp, on ? "near_step_switch 0.01" : "near_step_switch 0", ConvergenceParams(),
                          noRefine(paperHs(studyFeature("hs"))));
@@ -357,16 +357,15 @@ TEST(StallRegrid, HsSynthLeavesTheQuarterOverlapFalseMinimum)
   PositioningResult r[3];
   for (int regrid = 0; regrid < 3; ++regrid)
   {
-    FeatureParams fp;
-    fp.type = "hs_synth";
+    FeatureParams fp = hbvs_test::disjointFeature("hs_synth");
     fp.depth = 0.8;
     fp.blur_sigma = 2.0;
-    fp.cell_overlap = -1.0;
+    fp.cell_overlap = hbvs_test::ownFeature(fp.type).cell_overlap;
     fp = noRefine(fp);
-    fp.robust = regrid < 2 ? "none" : "auto";
-    fp.stall_regrid = regrid == 0 ? 0 : -1;  // -1: the registry's (on for hs_synth)
+    fp.robust = regrid < 2 ? "none" : hbvs_test::ownFeature("hs_synth").robust;
+    fp.stall_regrid = regrid != 0;  // hs_synth's own: on
     auto f = Feature::create(fp, cam);
-    const ControlParams cp = hbvs_test::servoYamlLaw();
+    const ControlParams cp = hbvs_test::servoYamlLaw(f->params().type);
     PositioningParams pp;
     pp.max_iterations = 600;
     pp.stop_when_settled = true;

@@ -49,8 +49,7 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
   for (const std::string& t : featureNames())
     for (int level : {0, 1, 2, 3, 4, 5, 6})  // 2: level 0 with esm; 3: level 2 (two pyramid steps); 4: desired_bins; 5: near_bins; 6: robust
   {
-    FeatureParams p;
-    p.type = t;
+    FeatureParams p = hbvs_test::disjointFeature(t);
     p.blur_sigma = level == 1 ? 2.5 : level == 3 ? 5.0 : 2.0;  // level 1 needs blur_sigma >= 1 px
     p.pyramid_level = level == 1 ? 1 : level == 3 ? 2 : 0;
     p.esm = level == 2;
@@ -104,8 +103,7 @@ TEST(NoAllocation, PerPixelDepthEveryFrameDoesNotAllocate)
   for (const std::string& t : featureNames())
     for (int level : {0, 1})
     {
-      FeatureParams p;
-      p.type = t;
+      FeatureParams p = hbvs_test::disjointFeature(t);
       p.blur_sigma = 2.5;
       p.pyramid_level = level;
       auto f = Feature::create(p, cam);
@@ -141,8 +139,7 @@ TEST(NoAllocation, RelightingUnderAMovingLightDoesNotAllocate)
     fx.illumination = i ? 0.08 : 0.1;
     r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0.01, 0, 0.01, 0.02, 0, 0), CV_8UC1, dim[i], fx, 0.0, rng);
   }
-  FeatureParams p;
-  p.type = "hog";
+  FeatureParams p = hbvs_test::disjointFeature("hog");
   p.blur_sigma = 2.0;
   auto f = Feature::create(p, cam);
   f->setDesired(desired);
@@ -179,8 +176,8 @@ TEST(NoAllocation, WarmPathStepsDoNotAllocateEvenWhenSwitching)
   std::vector<cv::Mat> kfs(4);
   for (int k = 0; k < 4; ++k)
     r.render(s, cam, hbvs_test::desiredPose() * poseFromXyzRpy(0, 0, 0.02 * k, 0, 0.01 * k, 0), CV_8UC1, kfs[k]);
-  FeatureParams fp;
-  fp.type = "hog";
+  FeatureParams fp = hbvs_test::disjointFeature("hog");
+  fp.robust = "none";  // config/visual_path_servo.yaml's
   ControlParams cp;
   PathParams pp;
   pp.lookahead = 1.0;

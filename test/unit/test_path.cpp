@@ -29,11 +29,11 @@ constexpr double kSpeed = 0.3;
 
 FeatureParams hogParams()
 {
-  FeatureParams fp;
-  fp.type = "hog";
+  FeatureParams fp = hbvs_test::disjointFeature("hog");
   fp.depth = 2.0;
   fp.blur_sigma = 2.0;
   fp.blur_scale = 1.0;
+  fp.robust = "none";  // config/visual_path_servo.yaml's
   return fp;
 }
 

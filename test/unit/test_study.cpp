@@ -154,4 +154,30 @@ TEST(Study, BadOptionsAreRefused)
   EXPECT_NE(run("--latency 99").find("latency_frames"), std::string::npos);
   EXPECT_NE(run("--time-constant -1").find("velocity_time_constant"), std::string::npos);
   EXPECT_NE(run("--occlusion 0.1 --occluder-texture /nonexistent.png").find("cannot read"), std::string::npos);
+  EXPECT_NE(run("--set cell_overlap=0.7").find("cell_overlap"), std::string::npos);
+  EXPECT_NE(run("--set gain").find("KEY=VALUE"), std::string::npos);
+  EXPECT_NE(run("--set hold=maybe").find("hold"), std::string::npos);
+  EXPECT_NE(run("--overlap -1").find("cell_overlap"), std::string::npos) << "no '-1: the feature's' any more";
+}
+
+// An option named after a configuration key is that key: --overlap F is --set cell_overlap=F, and
+// both differ from the feature's own value (config/features/hog.yaml: 0.5).
+TEST(Study, AnOptionIsItsConfigurationKey)
+{
+  const std::string base = kTiny + "--methods hog --steps 1 --runs 2 ";
+  const std::string a = testing::TempDir() + "hbvs_study_key_a.csv", b = testing::TempDir() + "hbvs_study_key_b.csv",
+                    c = testing::TempDir() + "hbvs_study_key_c.csv";
+  run(base + "--sigma-xy 0.004 --overlap 0 --csv " + a);
+  run(base + "--sigma-xy 0.004 --set cell_overlap=0 --csv " + b);
+  run(base + "--sigma-xy 0.004 --csv " + c);
+  auto withoutTime = [](std::vector<std::vector<std::string>> rows) {
+    for (auto& r : rows)
+      if (r.size() > 15)
+        r.erase(r.begin() + 15);  // time_s
+    return rows;
+  };
+  const auto ra = withoutTime(readCsv(a)), rb = withoutTime(readCsv(b)), rc = withoutTime(readCsv(c));
+  ASSERT_EQ(ra.size(), 3u);
+  EXPECT_EQ(ra, rb);
+  EXPECT_NE(ra, rc) << "disjoint cells and hog's overlapping ones end the same runs differently";
 }

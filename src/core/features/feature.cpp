@@ -30,22 +30,13 @@ void FeatureParams::validate() const
           "interaction_depth = " + interaction_depth + ": valid constant, desired, current");
   requireRange("grid_rows", grid_rows, 1, 64);
   requireRange("grid_cols", grid_cols, 1, 64);
-  require(stall_regrid >= -1 && stall_regrid <= 1,
-          "stall_regrid = " + std::to_string(stall_regrid) + ": valid -1 (the feature's), 0, 1");
-  require(refine_rows >= -1 && refine_rows <= 64,
-          "refine_rows = " + std::to_string(refine_rows) + ": valid -1 (the feature's), 0 (off) or [1, 64]");
-  require(refine_cols >= -1 && refine_cols <= 64,
-          "refine_cols = " + std::to_string(refine_cols) + ": valid -1 (the feature's), 0 (off) or [1, 64]");
-  if (refine_light != -1.0)
-    requireRange("refine_light", refine_light, 0.0, 10.0, "(-1: the feature's)");
-  require(near_bins >= -1 && near_bins <= 1, "near_bins = " + std::to_string(near_bins) + ": valid -1 (the feature's), 0, 1");
-  if (cell_overlap != -1.0)
-    requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
+  requireRange("refine_rows", refine_rows, 0, 64, "(0: off)");
+  requireRange("refine_cols", refine_cols, 0, 64, "(0: off)");
+  requireRange("refine_light", refine_light, 0.0, 10.0);
+  requireRange("cell_overlap", cell_overlap, 0.0, 0.5);
   requireAbove("depth", depth, 0.0, 1e6, "m");
   requireRange("blur_sigma", blur_sigma, 0.0, 32.0, "px");
-  if (blur_scale != -1.0)
-    require(blur_scale > 0.0 && blur_scale <= 4.0,
-            "blur_scale = " + showNumber(blur_scale) + ": valid -1 (the feature's) or (0, 4]");
+  requireAbove("blur_scale", blur_scale, 0.0, 4.0);
   requireRange("hs_saturation_low", hs_saturation_low, 0.0, 1.0);
   requireRange("hs_saturation_high", hs_saturation_high, 0.0, 1.0);
   require(hs_synth_hue_origin == -1.0 || (hs_synth_hue_origin >= 0.0 && hs_synth_hue_origin < 360.0),
@@ -59,23 +50,17 @@ void FeatureParams::validate() const
   requireRange("hog_min_gradient", hog_min_gradient, 0.0, 255.0, "gray levels/px");
   requireRange("hog_relative_gradient", hog_relative_gradient, 0.0, 10.0);
   requireRange("pyramid_level", pyramid_level, -1, 4);
-  if (robust != "auto")
-    robustType(robust);  // throws naming the valid names
-  require(robust == "none" || robust == "auto" || info.histogram,
-          "robust = " + robust + ": the robust weights are the cells' (histogram features); photometric has no cells: set robust: none or auto");
+  robustType(robust);  // throws naming the valid names
+  require(robust == "none" || info.histogram,
+          "robust = " + robust + ": the robust weights are the cells' (histogram features); photometric has no cells: set robust: none");
   if (robust_c != -1.0)
     requireAbove("robust_c", robust_c, 0.0, 100.0);
-  if (robust_engage != -1.0)
-    requireAbove("robust_engage", robust_engage, 0.0, 1.0);
-  if (robust_release != -1.0)
-  {
-    requireRange("robust_release", robust_release, 0.0, 1.0, "(-1: the feature's; 0: the weights to the end)");
-    if (robust_release > 0.0 && !(robust_release < effectiveRobustEngage()))
-      throw std::invalid_argument("robust_release = " + showNumber(robust_release) + " must be below robust_engage (" +
-                                  showNumber(effectiveRobustEngage()) + "): the weights would stop before they start");
-  }
-  if (relight != -1.0)
-    requireRange("relight", relight, 0.0, 1.0, "(-1: the feature's; 0: off)");
+  requireAbove("robust_engage", robust_engage, 0.0, 1.0);
+  requireRange("robust_release", robust_release, 0.0, 1.0, "(0: the weights to the end)");
+  if (robust_release > 0.0 && !(robust_release < robust_engage))
+    throw std::invalid_argument("robust_release = " + showNumber(robust_release) + " must be below robust_engage (" +
+                                showNumber(robust_engage) + "): the weights would stop before they start");
+  requireRange("relight", relight, 0.0, 1.0, "(0: off)");
   if (esm && desired_bins)
     require(false, "esm and desired_bins exclude each other: choose one interaction matrix");
   if (pyramid_level >= 0)
@@ -195,41 +180,20 @@ int FeatureParams::effectiveBins() const
   return bins > 0 ? bins : featureInfo(type).default_bins;
 }
 
-bool FeatureParams::effectiveStallRegrid() const
-{
-  return stall_regrid < 0 ? featureInfo(type).stall_regrid : stall_regrid != 0;
-}
-
 FeatureParams stallRegrid(const FeatureParams& params)
 {
   FeatureParams p = params;
   ++p.grid_rows;
   ++p.grid_cols;
-  p.stall_regrid = 0;
-  if (params.effectiveRobustRelease() > 0.0)
+  p.stall_regrid = false;
+  if (params.robust_release > 0.0)
     p.robust = "none";  // the run is past the weights' part of it (FeatureParams::robust_release)
   return p;
 }
 
-int FeatureParams::effectiveRefineRows() const
-{
-  return refine_rows < 0 ? featureInfo(type).refine : refine_rows;
-}
-
-int FeatureParams::effectiveRefineCols() const
-{
-  return refine_cols < 0 ? featureInfo(type).refine : refine_cols;
-}
-
-double FeatureParams::effectiveRefineLight() const
-{
-  return refine_light < 0.0 ? featureInfo(type).refine_light : refine_light;
-}
-
 bool FeatureParams::refines() const
 {
-  const int rows = effectiveRefineRows(), cols = effectiveRefineCols();
-  return rows > 0 && cols > 0 && (rows > grid_rows || cols > grid_cols);
+  return refine_rows > 0 && refine_cols > 0 && (refine_rows > grid_rows || refine_cols > grid_cols);
 }
 
 namespace
@@ -239,9 +203,9 @@ namespace
 /// frame on.
 void weightsNearTheGoal(const FeatureParams& from, FeatureParams& p)
 {
-  if (from.effectiveRobust() == "none")
+  if (from.robust == "none")
     return;
-  if (from.effectiveRobustRelease() > 0.0)
+  if (from.robust_release > 0.0)
     p.robust = "none";  // the run is past the weights' part of it (FeatureParams::robust_release)
   else
     p.robust_engage = 1.0;
@@ -251,55 +215,23 @@ void weightsNearTheGoal(const FeatureParams& from, FeatureParams& p)
 FeatureParams refineGrid(const FeatureParams& params)
 {
   FeatureParams p = params;
-  p.grid_rows = std::max(params.grid_rows, params.effectiveRefineRows());
-  p.grid_cols = std::max(params.grid_cols, params.effectiveRefineCols());
+  p.grid_rows = std::max(params.grid_rows, params.refine_rows);
+  p.grid_cols = std::max(params.grid_cols, params.refine_cols);
   p.refine_rows = p.refine_cols = 0;
   weightsNearTheGoal(params, p);
   return p;
-}
-
-bool FeatureParams::effectiveNearBins() const
-{
-  return near_bins < 0 ? featureInfo(type).near_terms : near_bins != 0;
-}
-
-std::string FeatureParams::effectiveRobust() const
-{
-  return robust == "auto" ? featureInfo(type).robust : robust;
 }
 
 double FeatureParams::effectiveRobustC() const
 {
   if (robust_c > 0.0)
     return robust_c;
-  return effectiveRobust() == "huber" ? 1.345 : 4.685;  // the estimators' usual (95 % efficiency)
-}
-
-double FeatureParams::effectiveRobustEngage() const
-{
-  return robust_engage < 0.0 ? featureInfo(type).robust_engage : robust_engage;
-}
-
-double FeatureParams::effectiveRobustRelease() const
-{
-  if (robust_release >= 0.0)
-    return robust_release;
-  return robust == "auto" ? featureInfo(type).robust_release : 0.0;
+  return robust == "huber" ? 1.345 : 4.685;  // the estimators' usual (95 % efficiency)
 }
 
 double FeatureParams::effectiveBlur() const
 {
-  return blur_sigma * (blur_scale > 0.0 ? blur_scale : featureInfo(type).blur_scale);
-}
-
-double FeatureParams::effectiveRelight() const
-{
-  return relight >= 0.0 ? relight : featureInfo(type).relight;
-}
-
-double FeatureParams::effectiveOverlap() const
-{
-  return cell_overlap >= 0.0 ? cell_overlap : featureInfo(type).default_overlap;
+  return blur_sigma * blur_scale;
 }
 
 int featureBorder(const FeatureParams& params, int level)
@@ -398,7 +330,7 @@ void Feature::setDesired(const cv::Mat& image)
   loadDesired(image);
   has_desired_ = true;
   light_ = 1.0;
-  if (params_.effectiveRelight() > 0.0)
+  if (params_.relight > 0.0)
   {
     image.copyTo(desired_image_);
     desired_level_ = meanLevel(image);
@@ -417,7 +349,7 @@ void Feature::compute(const cv::Mat& image, FeatureResult& out)
 
 void Feature::followLight(const cv::Mat& image)
 {
-  const double below = params_.effectiveRelight();
+  const double below = params_.relight;
   if (!(below > 0.0) || !(desired_level_ > 0.0))
     return;
   const double g = meanLevel(image) / desired_level_;  // lightGain(desired, image), the desired's mean kept

@@ -461,12 +461,12 @@ private:
   std::vector<RowSums> rows_;   // esm: per-bin row sums while computing dstar_ (setDesired)
   std::vector<Vector6> lb_;     // binJacobian's per-bin sums
   std::vector<char> touched_;   // binJacobian's bins of a row
-  bool near_bins_ = false;      // FeatureParams::effectiveNearBins
-  int robust_ = 0;              // robustType(FeatureParams::effectiveRobust)
-  double robust_engage_ = 1.0;  // FeatureParams::effectiveRobustEngage
+  bool near_bins_ = false;      // FeatureParams::near_bins
+  int robust_ = 0;              // robustType(FeatureParams::robust)
+  double robust_engage_ = 1.0;  // FeatureParams::robust_engage
   double robust_c_ = 4.685;     // FeatureParams::effectiveRobustC
   double first_cost_ = -1.0;    // robust: the weighted cost of the first frame since setDesired
-  double robust_release_ = 0.0; // FeatureParams::effectiveRobustRelease
+  double robust_release_ = 0.0; // FeatureParams::robust_release
   bool released_ = false;       // robust: the weights have stopped (FeatureParams::robust_release)
   bool engaged_ = false;        // robust: the weights apply (FeatureParams::robust_engage)
   std::vector<double> dist_, sorted_, sens_, w_;  // robust: the cells' distances, and robustCellWeights' scratch

@@ -12,7 +12,7 @@ template <class M>
 HistogramFeature<M>::HistogramFeature(const FeatureParams& p, const CameraIntrinsics& cam) : Feature(p, cam)
 {
   const int nb = params_.effectiveBins();
-  near_bins_ = params_.effectiveNearBins();
+  near_bins_ = params_.near_bins;
   ax1_.init(nb, M::kCyclic1);
   ax2_.init(M::kJoint ? nb : 1, M::kCyclic2);
   rest_ = M::kRestBin && params_.hs_achromatic;
@@ -23,7 +23,7 @@ HistogramFeature<M>::HistogramFeature(const FeatureParams& p, const CameraIntrin
   npad_ = (nb + 3) * np2_;
   border_ = featureBorder(params_, level_);
   const CameraIntrinsics& w = work_;
-  cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.effectiveOverlap(), border_);
+  cells_ = cellGrid(w.width, w.height, params_.grid_rows, params_.grid_cols, params_.cell_overlap, border_);
   const int n = static_cast<int>(cells_.size());
   pstar_.assign(static_cast<size_t>(n) * nbins_, 0.0);
   wstar_.assign(n, 0.0);
@@ -34,15 +34,15 @@ HistogramFeature<M>::HistogramFeature(const FeatureParams& p, const CameraIntrin
   pad_.assign(static_cast<size_t>(n) * npad_, 0.0);
   rho_.assign(n, 0.0);
   valid_.assign(n, 0);
-  robust_ = robustType(params_.effectiveRobust());
-  robust_engage_ = params_.effectiveRobustEngage();
-  robust_release_ = params_.effectiveRobustRelease();
+  robust_ = robustType(params_.robust);
+  robust_engage_ = params_.robust_engage;
+  robust_release_ = params_.robust_release;
   robust_c_ = params_.effectiveRobustC();
   dist_.assign(n, 0.0);
   sens_.assign(n, 0.0);
   w_.assign(n, 0.0);
   sorted_.assign(n, 0.0);
-  if (params_.effectiveOverlap() > 0.0)
+  if (params_.cell_overlap > 0.0)
     makeBlocks();
   if (params_.esm || params_.desired_bins || near_bins_ || robust_)
   {

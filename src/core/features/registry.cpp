@@ -17,29 +17,14 @@ std::unique_ptr<Feature> createPhotometric(const FeatureParams&, const CameraInt
 
 const std::vector<FeatureInfo>& featureRegistry()
 {
-  // name, colour, histogram, default bins (the paper's), default cell overlap (measured, docs/archive/results-3f770bd.md:
-  // overlapping cells widen the basin; hs_synth's, by a quarter, since its hue fade: with 0.5 it lost the
-  // 20 deg view and was called converged away from the goal on retina), near-goal terms by default (not for
-  // hs_synth: they settle it fast but at the 8-bit camera's rounding floor under falling light, 0.10-0.15
-  // deg from the goal, and the rule calls that converged), a finer grid after a stall by default (hog's
-  // 6x6 false minimum, hs_synth's quarter-overlap one on coffee, intensity's at 0.8 m; docs/archive/results-3f770bd.md), the factor on blur_sigma
-  // (hog's gradients of an 8-bit image), the robust weights, from which fraction of the first cost
-  // they apply and at which they stop (Tukey's near the goal for hs_synth, whose cells' law jitters
-  // there; Huber's for hog from the start to 1 % of its first cost, far from the goal, where a few
-  // cells that see other content turn its law away; docs/archive/results-3f770bd.md), the law's trust region [deg]
-  // (hs: its first steps from far starts turn tens of degrees; docs/archive/results-3f770bd.md "a trust region on the
-  // step"), the light gain below which the desired image is relit (hog and hs_synth: docs/archive/results-3f770bd.md "the desired image
-  // under the current light"), the finer grid's cells each way near the goal (hs_synth, hs and hog:
-  // docs/archive/results-3f770bd.md "coarse to fine") and under which light change (any for the three: the coarser grid's
-  // confirmation keeps a finer minimum under another light from being called the goal), summary, factory
+  // name, colour, histogram, the paper's bins, summary, factory. The measured defaults of each
+  // feature (cell overlap, robust weights, coarse to fine, ...) are config/features/<name>.yaml's.
   static const std::vector<FeatureInfo> rows{
-      {"intensity", false, true, 32, 0.5, true, true, 1.0, "none", 1.0, 0.0, 0.0, 0.0, 0, 0.02, "gray-level histogram, eqs. (7), (14)-(17)", features::createIntensity},
-      {"hs_synth", true, true, 32, 0.25, false, true, 1.0, "tukey", 1e-3, 0.0, 0.0, 1.0 / 3.0, 10, 1.0, "gray image synthesised from hue and saturation, then intensity (IV-A3)",
-       features::createHsSynth},
-      {"hs", true, true, 8, 0.5, true, false, 1.0, "none", 1.0, 0.0, 30.0, 0.0, 10, 1.0, "joint hue-saturation histogram, 8x8 bins, eqs. (18)-(23)", features::createHueSaturation},
-      {"hog", false, true, 10, 0.5, true, true, 4.0 / 3.0, "huber", 1.0, 0.01, 0.0, 1.0 / 3.0, 10, 1.0, "histogram of oriented gradients weighted by |grad I|, eqs. (24)-(32)",
-       features::createHog},
-      {"photometric", false, false, 0, 0.0, false, false, 1.0, "none", 1.0, 0.0, 0.0, 0.0, 0, 0.02, "baseline: the image itself, SSD, eqs. (4)-(6)", features::createPhotometric},
+      {"intensity", false, true, 32, "gray-level histogram, eqs. (7), (14)-(17)", features::createIntensity},
+      {"hs_synth", true, true, 32, "gray image synthesised from hue and saturation, then intensity (IV-A3)", features::createHsSynth},
+      {"hs", true, true, 8, "joint hue-saturation histogram, 8x8 bins, eqs. (18)-(23)", features::createHueSaturation},
+      {"hog", false, true, 10, "histogram of oriented gradients weighted by |grad I|, eqs. (24)-(32)", features::createHog},
+      {"photometric", false, false, 0, "baseline: the image itself, SSD, eqs. (4)-(6)", features::createPhotometric},
   };
   return rows;
 }

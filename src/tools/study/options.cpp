@@ -86,6 +86,30 @@ Setter choice(const char* valid, std::function<void(Options&, const std::string&
   };
 }
 
+/// Sets the configuration key `key` (Options::keys) to the option's value, a number.
+Setter key(const char* key)
+{
+  return [key](Options& o, const std::string& v, const std::string& n) {
+    number(v, n);
+    o.keys.emplace_back(key, v);
+  };
+}
+
+/// ... to true or false from 1 or 0.
+Setter keyFlag(const char* key)
+{
+  return [key](Options& o, const std::string& v, const std::string& n) {
+    o.keys.emplace_back(key, number(v, n) != 0.0 ? "true" : "false");
+  };
+}
+
+std::string exact(double v)
+{
+  char b[32];
+  std::snprintf(b, sizeof(b), "%.17g", v);
+  return b;
+}
+
 /// RxC (`square`: also N for NxN) into rows and cols.
 Setter grid(int Options::*rows, int Options::*cols, bool square, const char* usage)
 {
@@ -128,6 +152,16 @@ const std::vector<Spec>& table()
        "draws) [gray levels] (0)",
        real(&Options::image_noise)},
       {"--data-dir", "DIR", "where textures/ are (the package's data/)", text(&Options::data_dir)},
+      {"--config-dir", "DIR", "where features/<feature>.yaml is (the package's config/)", text(&Options::config_dir)},
+      {"--set", "KEY=VALUE",
+       "any key of config/ (servo.yaml, tuning/*.yaml, features/*.yaml) for every run, after\n"
+       "the options above (hbvs::applyKeys); repeatable, e.g. --set cell_overlap=0.25",
+       [](Options& o, const std::string& v, const std::string& n) {
+         const size_t eq = v.find('=');
+         if (eq == std::string::npos || eq == 0)
+           throw std::invalid_argument(n + " needs KEY=VALUE, got '" + v + "'");
+         o.keys.emplace_back(v.substr(0, eq), v.substr(eq + 1));
+       }},
       {"--texture", "FILE", "plane texture (data/textures/chelsea.png)", text(&Options::texture)},
       {"--plane-width", "M", "[m] (0.4; height from the texture's aspect ratio)", real(&Options::plane_width)},
       {"--scene", "FILE",
@@ -144,10 +178,11 @@ const std::vector<Spec>& table()
       {"--max-linear", "V", "saturation of the camera twist's linear part [m/s] (0: none)", real(&Options::max_linear)},
       {"--max-angular", "W", "... and of its angular part [rad/s] (0: none)", real(&Options::max_angular)},
       {"--trust-angular", "DEG",
-       "the law's step is scaled, its direction kept, to turn at most DEG\n"
-       "(ControlParams::trust_angular; 0: none; -1: the feature's, 30 for hs, none for\n"
-       "the others, the node's default) (-1)",
-       real(&Options::trust_angular_deg)},
+       "the law's step is scaled, its direction kept, to turn at most DEG (key trust_angular,\n"
+       "in rad; 0: none) (the feature's: config/features/)",
+       [](Options& o, const std::string& v, const std::string& n) {
+         o.keys.emplace_back("trust_angular", exact(number(v, n) * M_PI / 180.0));
+       }},
       {"--damping", "fixed|adaptive",
        "mu fixed at --mu (the paper's law) or adapted from the cost reached\n"
        "(AdaptiveDamping, from --mu down to --mu-min) (adaptive, the node's default)",
@@ -165,7 +200,7 @@ const std::vector<Spec>& table()
        choice("hellinger,matusita", [](Options& o, const std::string& v) { o.hellinger = v == "hellinger"; })},
       {"--grid", "RxC", "cells of the grid (6x6)",
        grid(&Options::grid_rows, &Options::grid_cols, false, "RxC, e.g. 6x6")},
-      {"--overlap", "F", "cell overlap (FeatureParams::cell_overlap; -1: the feature's) (-1)", real(&Options::overlap)},
+      {"--overlap", "F", "cell overlap (key cell_overlap) (the feature's: config/features/)", key("cell_overlap")},
       {"--bins", "N", "bins per histogram axis (0: the paper's)", integer(&Options::bins)},
       {"--law", "hbvs|paper",
        "hbvs: the options as set; paper: the paper's literal law (disjoint cells, HSV's\n"
@@ -175,20 +210,19 @@ const std::vector<Spec>& table()
        "hs_synth: where the hue circle is cut (FeatureParams::hs_synth_hue_origin;\n"
        "-1: the desired image's least populated hue; 0: the paper's) (0)",
        real(&Options::hue_origin)},
-      {"--robust", "none|tukey|huber|auto",
-       "robust weights of the cells (FeatureParams::robust; histogram features;\n"
-       "auto: the feature's, tukey for hs_synth, huber for hog) (auto)",
-       text(&Options::robust)},
+      {"--robust", "none|tukey|huber",
+       "robust weights of the cells (key robust; histogram features) (the feature's)",
+       [](Options& o, const std::string& v, const std::string&) { o.keys.emplace_back("robust", v); }},
       {"--robust-c", "C", "the M-estimator's constant (FeatureParams::robust_c; -1: 4.685 for tukey, 1.345 for huber) (-1)",
        real(&Options::robust_c)},
       {"--robust-engage", "F",
        "the weights apply once the weighted cost is below F x the first frame's\n"
-       "(FeatureParams::robust_engage; 1: from the start; -1: the feature's, 1e-3 for hs_synth) (-1)",
-       real(&Options::robust_engage)},
+       "(key robust_engage; 1: from the start) (the feature's)",
+       key("robust_engage")},
       {"--robust-release", "F",
        "... and stop once it is below F x the first frame's, and after a stall's regrid\n"
-       "(FeatureParams::robust_release; 0: never; -1: the feature's with auto, 0.01 for hog) (-1)",
-       real(&Options::robust_release)},
+       "(key robust_release; 0: never) (the feature's)",
+       key("robust_release")},
       {"--occlusion", "F",
        "a static textured box over F of every current image's area, where each run's draw puts\n"
        "it (not in the desired image) (0: none)",
@@ -203,35 +237,34 @@ const std::vector<Spec>& table()
        "(FeatureParams::hs_achromatic) (1)",
        boolean(&Options::hs_achromatic)},
       {"--stall-regrid", "N",
-       "after a stall go on once with a grid one cell finer (FeatureParams::stall_regrid;\n"
-       "1 on, 0 off, -1 the feature's: on for intensity, hog and hs_synth) (-1)",
-       integer(&Options::stall_regrid)},
+       "after a stall go on once with a grid one cell finer (key stall_regrid; 1 on, 0 off)\n"
+       "(the feature's)",
+       keyFlag("stall_regrid")},
       {"--refine", "RxC|N",
-       "near the goal go on once with a grid of RxC (NxN) cells (FeatureParams::refine_rows,\n"
-       "refine_cols; 0: off; -1: the feature's, 10x10 for hs_synth, hs and hog) (-1)",
-       grid(&Options::refine_rows, &Options::refine_cols, true,
-            "RxC or N, e.g. 10x10 (0: off, -1: the feature's)")},
-      {"--refine-light", "G",
-       "... only while the light gain is within G of 1 (FeatureParams::refine_light; -1: the\n"
-       "feature's, 1, any light, for hs_synth, hs and hog) (-1)",
-       real(&Options::refine_light)},
+       "near the goal go on once with a grid of RxC (NxN) cells (keys refine_rows,\n"
+       "refine_cols; 0: off) (the feature's)",
+       [](Options& o, const std::string& v, const std::string& n) {
+         const std::vector<std::string> g = split(v, 'x');
+         if (g.size() != 1 && g.size() != 2)
+           throw std::invalid_argument(n + " needs RxC or N, e.g. 10x10 (0: off)");
+         o.keys.emplace_back("refine_rows", exact(std::round(number(g[0], n))));
+         o.keys.emplace_back("refine_cols", exact(std::round(number(g.back(), n))));
+       }},
+      {"--refine-light", "G", "... only while the light gain is within G of 1 (key refine_light) (the feature's)",
+       key("refine_light")},
       {"--near-bins", "N",
-       "the per-bin terms for the near-goal law and the rule's step (FeatureParams::near_bins;\n"
-       "1 on, 0 off, -1 the feature's: off for hs_synth) (-1)",
-       integer(&Options::near_bins)},
+       "the per-bin terms for the near-goal law and the rule's step (key near_bins;\n"
+       "1 on, 0 off) (the feature's)",
+       keyFlag("near_bins")},
       {"--hog-relative-gradient", "F",
        "hog ignores pixels whose |grad I| is below F x the image's mean\n"
        "(FeatureParams::hog_relative_gradient) (0.1)",
        real(&Options::hog_relative_gradient)},
-      {"--blur-scale", "F",
-       "the feature smooths with --blur x F (FeatureParams::blur_scale; -1: the feature's,\n"
-       "4/3 for hog, 1 for the others) (-1)",
-       real(&Options::blur_scale)},
+      {"--blur-scale", "F", "the feature smooths with --blur x F (key blur_scale) (the feature's)", key("blur_scale")},
       {"--relight", "G",
        "below a light gain G the desired image is seen under the current image's light (scaled\n"
-       "by the gain, rounded like it) (FeatureParams::relight; 0: off; -1: the feature's, 1/3\n"
-       "for hog and hs_synth, off for the others) (-1)",
-       real(&Options::relight)},
+       "by the gain, rounded like it) (key relight; 0: off) (the feature's)",
+       key("relight")},
       {"--hs-synth-dark", "F",
        "hs_synth: hue and saturation fade out below F x the image's mean value\n"
        "(FeatureParams::hs_synth_dark; 0: the paper's) (0.2)",
@@ -425,8 +458,10 @@ void prepare(Options& o)
     throw std::invalid_argument("--image-noise must be in [0, 100] gray levels");
   if (o.desired_frames < 1 || o.desired_frames > 100)
     throw std::invalid_argument("--desired-frames must be in [1, 100]");
-  ruleParams(o).validate();
-  o.limits.validate();
+  if (o.data_dir.empty())
+    o.data_dir = HBVS_DATA_DIR;
+  if (o.config_dir.empty())
+    o.config_dir = o.data_dir + "/../config";
   VelocityResponse(o.latency_frames, o.time_constant);  // throws on a bad value
   DepthEffects{o.depth_noise, o.depth_holes}.validate();
   {
@@ -438,14 +473,8 @@ void prepare(Options& o)
   for (const auto& m : o.methods)
   {
     featureInfo(m);  // throws on an unknown method
-    FeatureParams fp;
-    ControlParams cp;
-    lawParams(o, m, fp, cp);
-    fp.validate();
-    cp.validate();
+    runSettings(o, m);  // validates every parameter
   }
-  if (o.data_dir.empty())
-    o.data_dir = HBVS_DATA_DIR;
   if (o.texture.empty())
     o.texture = o.data_dir + "/textures/chelsea.png";
   if (!(o.occlusion >= 0.0 && o.occlusion < 1.0))

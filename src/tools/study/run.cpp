@@ -31,35 +31,26 @@ void sampleOffset(const Options& o, int step, int run, int attempt, double off[6
 
 }  // namespace
 
-void lawParams(const Options& o, const std::string& method, FeatureParams& fp, ControlParams& cp)
+ServoSettings runSettings(const Options& o, const std::string& method)
 {
+  ServoSettings s;
+  FeatureParams& fp = s.feature;
+  ControlParams& cp = s.control;
   fp.type = method;
+  applyFeatureFile(o.config_dir, s);
   fp.depth = o.feature_depth > 0.0 ? o.feature_depth : o.depth;
   fp.interaction_depth = o.interaction_depth;
   fp.blur_sigma = o.blur;
   fp.hellinger = o.hellinger;
   fp.grid_rows = o.grid_rows;
   fp.grid_cols = o.grid_cols;
-  fp.cell_overlap = o.overlap;
   fp.hs_synth_hue_origin = o.hue_origin;
   fp.hs_dark = o.hs_dark;
   fp.hs_achromatic = o.hs_achromatic;
   if (featureInfo(method).histogram)
-  {
-    fp.robust = o.robust;
     fp.robust_c = o.robust_c;
-    fp.robust_engage = o.robust_engage;
-    fp.robust_release = o.robust_release;
-  }
   fp.hs_synth_dark = o.hs_synth_dark;
   fp.hs_synth_hue_fade = o.hue_fade;
-  fp.stall_regrid = o.stall_regrid;
-  fp.refine_rows = o.refine_rows;
-  fp.refine_cols = o.refine_cols;
-  fp.refine_light = o.refine_light;
-  fp.near_bins = o.near_bins;
-  fp.blur_scale = o.blur_scale;
-  fp.relight = o.relight;
   fp.hog_relative_gradient = o.hog_relative_gradient;
   fp.bins = o.bins;
   fp.pyramid_level = o.pyramid;
@@ -75,7 +66,6 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.damping.engage = o.engage;
   cp.damping.rise = o.damping_rise;
   cp.max_angular = o.max_angular;
-  cp.trust_angular = o.trust_angular_deg == -1.0 ? -1.0 : o.trust_angular_deg * M_PI / 180.0;
   cp.near_switch = o.near_switch;
   cp.near_release = o.near_release;
   cp.near_step_switch = o.near_step_switch;
@@ -83,18 +73,20 @@ void lawParams(const Options& o, const std::string& method, FeatureParams& fp, C
   cp.near_angular = o.near_angular_deg * M_PI / 180.0;
   if (o.paper_law)
     usePaperLaw(fp, cp);
-}
-
-/// The verdict of the options (ConvergenceParams; the rest its defaults, the node's).
-ConvergenceParams ruleParams(const Options& o)
-{
-  ConvergenceParams rule;
+  ConvergenceParams& rule = s.convergence;
   rule.settled_linear = o.settled_linear;
   rule.settled_angular = o.settled_angular;
   rule.tolerance_linear = o.tolerance_linear;
   rule.tolerance_angular = o.tolerance_angular_deg * M_PI / 180.0;
   rule.window = o.verdict_frames;
-  return rule;
+  s.limits = o.limits;
+  s.desired_frames = o.desired_frames;
+  YamlParams keys;
+  for (const auto& kv : o.keys)
+    if (featureInfo(method).histogram || kv.first.compare(0, 6, "robust") != 0)  // the cells' weights
+      keys.set(kv.first, kv.second);
+  applyKeys(keys, s);
+  return s;
 }
 
 Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam, const Job& j)
@@ -125,14 +117,16 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   }
   FeatureParams fp;
   ControlParams cp;
-  lawParams(o, r.method, fp, cp);
+  const ServoSettings s = runSettings(o, r.method);
+  fp = s.feature;
+  cp = s.control;
   PositioningParams pp;
   pp.renderer = o.renderer;
   pp.max_iterations = o.max_iterations;
   pp.stop_when_settled = true;
-  pp.convergence = ruleParams(o);
-  pp.desired_frames = o.desired_frames;
-  pp.limits = o.limits;
+  pp.convergence = s.convergence;
+  pp.desired_frames = s.desired_frames;
+  pp.limits = s.limits;
   pp.latency_frames = o.latency_frames;
   pp.depth_camera.noise = o.depth_noise;
   pp.depth_camera.holes = o.depth_holes;

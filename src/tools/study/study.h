@@ -2,6 +2,7 @@
 // and the report (a CSV row per run and the summary). No ROS.
 #pragma once
 
+#include "hbvs/config.h"
 #include "hbvs/sim/simulation.h"
 
 #include <opencv2/core.hpp>
@@ -25,6 +26,10 @@ struct Options
   double illumination_last = 0.1;                           // illumination at the last step
   double image_noise = 0.0;                                 // camera noise [gray levels]
   std::string texture, data_dir;
+  std::string config_dir;                                   // config/ (features/<feature>.yaml); default beside data_dir
+  /// Configuration keys set (--set KEY=VALUE and the options named after a key), in order, over each
+  /// feature's own file (config/features/<feature>.yaml) and the options above: hbvs::applyKeys.
+  std::vector<std::pair<std::string, std::string>> keys;
   double plane_width = 0.4;                                 // [m]
   std::string scene_file;                                   // a scene YAML instead of the single plane
   std::vector<double> start;                                // a fixed initial offset (x y z [m], rx ry rz [deg])
@@ -34,27 +39,16 @@ struct Options
   bool damping_rise = false;                                // DampingParams::rise, as config/servo.yaml
   bool hellinger = true;                                    // FeatureParams::hellinger
   int grid_rows = 6, grid_cols = 6, bins = 0;               // FeatureParams grid and bins
-  double overlap = -1.0;                                    // FeatureParams::cell_overlap
   bool paper_law = false;                                  // --law paper: usePaperLaw
   double hue_origin = 0.0;                                  // FeatureParams::hs_synth_hue_origin
   double hs_dark = FeatureParams().hs_dark;                 // FeatureParams::hs_dark
   bool hs_achromatic = FeatureParams().hs_achromatic;       // FeatureParams::hs_achromatic
-  std::string robust = FeatureParams().robust;              // FeatureParams::robust (histogram features)
   double robust_c = -1.0;                                   // FeatureParams::robust_c (-1: the estimator's usual)
-  double robust_engage = FeatureParams().robust_engage;     // FeatureParams::robust_engage
-  double robust_release = FeatureParams().robust_release;   // FeatureParams::robust_release
   double occlusion = 0.0;                                   // occluder's share of the image area (0: none)
   std::string occluder_texture;                             // its texture (data/textures/astronaut.png)
   cv::Mat occluder;                                         // ... loaded, CV_32FC3
   double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
   double hue_fade = FeatureParams().hs_synth_hue_fade;      // FeatureParams::hs_synth_hue_fade
-  int stall_regrid = FeatureParams().stall_regrid;          // FeatureParams::stall_regrid
-  int refine_rows = FeatureParams().refine_rows;            // FeatureParams::refine_rows
-  int refine_cols = FeatureParams().refine_cols;            // FeatureParams::refine_cols
-  double refine_light = FeatureParams().refine_light;       // FeatureParams::refine_light
-  int near_bins = FeatureParams().near_bins;                // FeatureParams::near_bins
-  double blur_scale = FeatureParams().blur_scale;           // FeatureParams::blur_scale
-  double relight = FeatureParams().relight;                 // FeatureParams::relight
   double hog_relative_gradient = FeatureParams().hog_relative_gradient;  // FeatureParams::hog_relative_gradient
   int pyramid = -1;                                         // FeatureParams::pyramid_level
   bool esm = false;                                         // FeatureParams::esm
@@ -62,7 +56,6 @@ struct Options
   double near_switch = 0.001;                               // ControlParams::near_switch, as config/servo.yaml
   double near_release = 10.0;                               // ControlParams::near_release, as config/servo.yaml
   double near_step_switch = 0.01;                           // ControlParams::near_step_switch, as config/servo.yaml
-  double trust_angular_deg = -1.0;                          // ControlParams::trust_angular, as config/servo.yaml (-1: the feature's)
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
@@ -128,10 +121,9 @@ struct Result
 /// The study's scene (the textured plane, or --scene) and camera (--hfov or --camera).
 Scene studyScene(const Options& o);
 CameraIntrinsics studyCamera(const Options& o);
-/// The feature and control parameters of a run of `method`, as the options set them.
-void lawParams(const Options& o, const std::string& method, FeatureParams& fp, ControlParams& cp);
-/// The verdict of the options (ConvergenceParams; the rest its defaults, the node's).
-ConvergenceParams ruleParams(const Options& o);
+/// The parameters of a run of `method`: the feature's own file (config/features/<method>.yaml), the
+/// protocol's options, then Options::keys. Throws std::invalid_argument naming a bad one.
+ServoSettings runSettings(const Options& o, const std::string& method);
 /// One run: its start drawn from (seed, step, run), servoed with runPositioning.
 Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam, const Job& j);
 
