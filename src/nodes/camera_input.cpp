@@ -134,9 +134,7 @@ void ServoNode::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg)
   {
     intrinsics_ = c;
     have_info_ = true;
-    feature_dirty_ = true;
-    if (path_mode_)
-      startPreparation();  // the set is prepared again for the new camera; the path restarts at key-frame 0
+    mode_->invalidate();  // the loop is rebuilt, or the key-frame set prepared again (the path restarts at key-frame 0)
   }
   have_info_ = true;
 }

@@ -30,7 +30,7 @@ void ServoNode::setDesired(const cv::Mat& image, const cv::Mat& depth)
     throw std::invalid_argument("feature " + fparams_.type + " needs a colour desired image");
   desired_ = image.clone();
   desired_depth_ = depth_input_ ? depth.clone() : cv::Mat();
-  feature_dirty_ = true;
+  mode_->invalidate();
   restart();
   if (state_ == CONVERGED || state_ == STALLED || state_ == AT_GOAL || state_ == LEFT_GOAL)
     state_ = SERVOING;
@@ -61,7 +61,7 @@ void ServoNode::loadDesiredFile(const std::string& path)
 
 bool ServoNode::onSetDesired(hbvs::SetImage::Request& req, hbvs::SetImage::Response& res)
 {
-  if (path_mode_)
+  if (mode_->followsPath())
   {
     res.success = false;
     res.message = "in path mode the desired images are the key-frames (~keyframes)";
@@ -155,13 +155,7 @@ bool ServoNode::onLoadDesired(hbvs::SavePath::Request& req, hbvs::SavePath::Resp
 bool ServoNode::onStart(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res)
 {
   servo_requested_ = req.data;
-  restart();
-  if (req.data && path_mode_ && state_ == CONVERGED)
-  {
-    // A finished path starts over from its first key-frame.
-    if (follower_)
-      follower_->reset();
-  }
+  restart();  // a finished path starts over from its first key-frame
   if (!req.data)
   {
     state_ = IDLE;

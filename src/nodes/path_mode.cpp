@@ -2,6 +2,7 @@
 // The set is read when it is loaded (~keyframes, ~load_keyframes) and prepared (checked against the
 // camera, its yaws estimated: ~0.1-0.2 s a key-frame at 640x480) on a thread of its own as soon as
 // the camera's intrinsics are known; the image callback never waits for it.
+#include "servo_mode.h"
 #include "servo_node.h"
 
 #include <algorithm>
@@ -9,40 +10,44 @@
 
 namespace hbvs_ros
 {
-void ServoNode::loadKeyframes(const std::string& index)
+void PathMode::load(const std::string& index)
 {
-  hbvs::KeyframeSet set = hbvs::loadKeyframeSet(index, colour_input_, params_.path.feedforward);
+  ServoNode& n = node_;
+  hbvs::KeyframeSet set = hbvs::loadKeyframeSet(index, n.colour_input_, n.params_.path.feedforward);
   keyframes_ = std::move(set);
+  error_.clear();
   follower_.reset();  // built on the next image once the set is prepared, with the camera's mount
-  desired_ = keyframes_.images.front();
+  n.desired_ = keyframes_.images.front();
   ROS_INFO("hbvs_servo: path mode, %zu key-frames from %s", keyframes_.images.size(), index.c_str());
   startPreparation();
 }
 
-void ServoNode::startPreparation()
+void PathMode::startPreparation()
 {
+  const ServoNode& n = node_;
   if (prepare_)
     prepare_->progress.cancel = true;  // its thread stops at the next key-frame; its result is dropped
   prepare_.reset();
   follower_.reset();
-  if (!have_info_ || keyframes_.images.empty())
+  if (!n.have_info_ || keyframes_.images.empty())
     return;  // started again once both are there
   const cv::Mat& k0 = keyframes_.images.front();
-  if (k0.cols != intrinsics_.width || k0.rows != intrinsics_.height)
+  const hbvs::CameraIntrinsics& camera = n.intrinsics_;
+  if (k0.cols != camera.width || k0.rows != camera.height)
   {
-    path_error_ = "key-frame set unusable: key-frame 0 is " + std::to_string(k0.cols) + "x" + std::to_string(k0.rows) +
-                  " but the camera's images are " + std::to_string(intrinsics_.width) + "x" +
-                  std::to_string(intrinsics_.height) + ": record the key-frames with this camera and resolution";
+    error_ = "key-frame set unusable: key-frame 0 is " + std::to_string(k0.cols) + "x" + std::to_string(k0.rows) +
+             " but the camera's images are " + std::to_string(camera.width) + "x" + std::to_string(camera.height) +
+             ": record the key-frames with this camera and resolution";
     return;
   }
-  path_error_.clear();
+  error_.clear();
   auto job = std::make_shared<PrepareJob>();
   job->progress.total = static_cast<int>(keyframes_.images.size());
   job->started = std::chrono::steady_clock::now();
   prepare_ = job;
   // The thread owns copies (cv::Mat shares the pixels, which nobody writes) and the job.
-  std::thread([job, images = keyframes_.images, stamps = keyframes_.stamps, fp = fparams_, cam = intrinsics_,
-               ff = params_.path.feedforward] {
+  std::thread([job, images = keyframes_.images, stamps = keyframes_.stamps, fp = n.fparams_, cam = camera,
+               ff = n.params_.path.feedforward] {
     try
     {
       job->result = hbvs::prepareKeyframes(images, stamps, fp, cam, ff, &job->progress);
@@ -56,8 +61,9 @@ void ServoNode::startPreparation()
   }).detach();
 }
 
-bool ServoNode::keyframesReady(const std_msgs::Header& header)
+bool PathMode::ready(const std_msgs::Header& header)
 {
+  ServoNode& n = node_;
   if (follower_)
     return true;
   if (!prepare_)
@@ -65,24 +71,24 @@ bool ServoNode::keyframesReady(const std_msgs::Header& header)
     startPreparation();  // camera_info arrived since the set was loaded
     if (!prepare_)
     {
-      if (!path_error_.empty())
-        fault(path_error_, header);
+      if (!error_.empty())
+        n.fault(error_, header);
       return false;
     }
   }
   if (!prepare_->finished)
   {
-    state_ = IDLE;
-    publishZero();
-    publishStatus(header, "preparing key-frames: " + std::to_string(prepare_->progress.done.load()) + " of " +
-                              std::to_string(prepare_->progress.total.load()));
+    n.state_ = ServoNode::IDLE;
+    n.publishZero();
+    n.publishStatus(header, "preparing key-frames: " + std::to_string(prepare_->progress.done.load()) + " of " +
+                                std::to_string(prepare_->progress.total.load()));
     return false;
   }
   if (!prepare_->error.empty())
   {
-    path_error_ = "key-frame set unusable: " + prepare_->error;
+    error_ = "key-frame set unusable: " + prepare_->error;
     prepare_.reset();
-    fault(path_error_, header);
+    n.fault(error_, header);
     return false;
   }
   if (!prepare_->reported)
@@ -94,9 +100,38 @@ bool ServoNode::keyframesReady(const std_msgs::Header& header)
   return true;
 }
 
-bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geometry_msgs::Twist& cmd)
+void PathMode::restart()
 {
-  if (!keyframesReady(header))
+  // ~start after the end of the path starts it over from its first key-frame.
+  if (node_.servo_requested_ && node_.state_ == ServoNode::CONVERGED && follower_)
+    follower_->reset();
+}
+
+void PathMode::setControl(const hbvs::ControlParams& control)
+{
+  if (follower_)
+    follower_->setControl(control);
+}
+
+void PathMode::setFeature(const hbvs::FeatureParams& feature)
+{
+  if (follower_)
+    follower_->setFeatureParams(feature);  // keeps its place on the path
+}
+
+void PathMode::status(hbvs::ServoStatus& s) const
+{
+  s.keyframe_index = follower_ ? follower_->keyframe() : 0;
+  s.keyframe_count = static_cast<int>(keyframes_.images.size());
+  s.keyframe_confidence = match_.confidence;
+  s.keyframe_match = match_.keyframe;
+  s.keyframe_ambiguous = match_.ambiguous;
+}
+
+bool PathMode::step(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist&, geometry_msgs::Twist& cmd)
+{
+  ServoNode& n = node_;
+  if (!ready(header))
     return false;
   try
   {
@@ -104,35 +139,35 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
     {
       hbvs::Pose T_base_cam;
       std::string why;
-      if (!lookupPose(params_.base_frame, header.frame_id, T_base_cam, why))
+      if (!n.lookupPose(n.params_.base_frame, header.frame_id, T_base_cam, why))
         throw std::invalid_argument(why);
-      auto f = std::make_unique<hbvs::PathFollower>(fparams_, intrinsics_, cparams_, params_.path, T_base_cam);
+      auto f = std::make_unique<hbvs::PathFollower>(n.fparams_, n.intrinsics_, n.cparams_, n.params_.path, T_base_cam);
       f->setPreparedKeyframes(prepare_->result);  // a few milliseconds: the slow part was prepared
       if (f->untrustedIntervals() > 0)
         ROS_WARN("hbvs_servo: %d of %d key-frame intervals have an untrusted yaw (confidence < "
                  "keyframe_min_yaw_confidence = %.2f: something moved in view, or too little texture): no "
                  "feed-forward there, the feedback law alone turns",
-                 f->untrustedIntervals(), f->size() - 1, params_.path.min_yaw_confidence);
+                 f->untrustedIntervals(), f->size() - 1, n.params_.path.min_yaw_confidence);
       follower_ = std::move(f);
     }
-    const State before = state_;
-    const hbvs::PathCommand c = follower_->step(img, stampOf(header));
+    const ServoNode::State before = n.state_;
+    const hbvs::PathCommand c = follower_->step(img, n.stampOf(header));
     match_ = c.match;
-    result_ = follower_->result();
-    desired_ = follower_->currentKeyframe();
+    n.result_ = follower_->result();
+    n.desired_ = follower_->currentKeyframe();
     char where[160];
     std::snprintf(where, sizeof where, "key-frame %d of %d matches best, confidence %.2f", c.match.keyframe + 1,
                   follower_->size(), c.match.confidence);
     if (c.lost)
     {
-      state_ = LOST;
+      n.state_ = ServoNode::LOST;
       const std::string why = std::string("lost: no key-frame matches the view (") + where + " < keyframe_lost_confidence " +
-                              std::to_string(params_.path.lost_confidence).substr(0, 4) +
+                              std::to_string(n.params_.path.lost_confidence).substr(0, 4) +
                               "): zero twist, searching the whole path";
-      if (before != LOST)
+      if (before != ServoNode::LOST)
         ROS_WARN("hbvs_servo: %s", why.c_str());
-      publishZero();
-      publishStatus(header, why);
+      n.publishZero();
+      n.publishStatus(header, why);
       return false;
     }
     if (c.located)
@@ -145,8 +180,10 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
     }
     if (c.finished)
     {
-      state_ = CONVERGED;
+      n.state_ = ServoNode::CONVERGED;
       ROS_INFO("hbvs_servo: reached the last key-frame (%d of %d)", c.keyframe + 1, follower_->size());
+      n.publishZero();
+      n.publishStatus(header, "path finished");
       return false;
     }
     cmd = geometry_msgs::Twist();
@@ -155,9 +192,11 @@ bool ServoNode::pathStep(const cv::Mat& img, const std_msgs::Header& header, geo
   }
   catch (const std::exception& e)
   {
-    fault(e.what(), header);
+    n.fault(e.what(), header);
     return false;
   }
+  ++n.iteration_;
+  n.state_ = ServoNode::SERVOING;
   return true;
 }
 
@@ -179,22 +218,26 @@ bool ServoNode::onLoadKeyframes(hbvs::SavePath::Request& req, hbvs::SavePath::Re
     res.message = "path mode drives a unicycle: start hbvs_servo with ~robot pioneer";
     return true;
   }
-  path_mode_ = true;
+  auto* path = dynamic_cast<PathMode*>(mode_.get());
+  if (!path)
+  {
+    mode_ = std::make_unique<PathMode>(*this);
+    path = static_cast<PathMode*>(mode_.get());
+  }
   try
   {
-    loadKeyframes(req.path);
-    path_error_.clear();
+    path->load(req.path);
     if (state_ == CONVERGED || state_ == FAULT)
       state_ = IDLE;
     res.success = true;
-    res.message = "loaded " + std::to_string(keyframes_.images.size()) + " key-frames" +
+    res.message = "loaded " + std::to_string(path->size()) + " key-frames" +
                   (have_info_ ? "; preparing them (progress on ~status)" : "; prepared once camera_info arrives");
   }
   catch (const std::exception& e)
   {
-    path_error_ = std::string("key-frame set unusable: ") + e.what();
+    path->fail(std::string("key-frame set unusable: ") + e.what());
     res.success = false;
-    res.message = path_error_;
+    res.message = path->error();
   }
   return true;
 }

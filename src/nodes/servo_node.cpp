@@ -25,20 +25,24 @@ ServoNode::ServoNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
   depth_every_frame_ = fparams_.interaction_depth == "current";
   shaper_ = hbvs::CommandShaper(params_.limits, shaperGain());
   servo_requested_ = params_.autostart;
+  if (params_.keyframes.empty())
+    mode_ = std::make_unique<PositioningMode>(*this);
+  else
+    mode_ = std::make_unique<PathMode>(*this);
   if (!params_.desired_image.empty())
     loadDesiredFile(params_.desired_image);  // throws: a goal that cannot be read must not start silently
   if (!params_.keyframes.empty())
   {
-    path_mode_ = true;
+    auto& path = static_cast<PathMode&>(*mode_);
     try
     {
-      loadKeyframes(params_.keyframes);
+      path.load(params_.keyframes);
     }
     catch (const std::exception& e)
     {
       // The node stays up, in fault, commanding zero: the operator can see why on ~status.
-      path_error_ = std::string("key-frame set unusable: ") + e.what();
-      ROS_ERROR("hbvs_servo: %s", path_error_.c_str());
+      path.fail(std::string("key-frame set unusable: ") + e.what());
+      ROS_ERROR("hbvs_servo: %s", path.error().c_str());
     }
   }
 
@@ -97,19 +101,13 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
   cparams_.lambda = cfg.gain;
   cparams_.mu = cfg.mu;
   shaper_.setGain(shaperGain());
-  if (loop_)
-    loop_->setGain(cfg.gain, cfg.mu);
-  if (follower_)
-    follower_->setControl(cparams_);
+  mode_->setControl(cparams_);
   if (cfg.depth != fparams_.depth)
   {
     fparams_.depth = cfg.depth;
     try
     {
-      if (loop_)
-        loop_->setDepth(cfg.depth);  // the run goes on, with the grid it has
-      if (follower_)
-        follower_->setFeatureParams(fparams_);  // keeps its place on the path
+      mode_->setFeature(fparams_);  // the run goes on where it is
     }
     catch (const std::exception& e)
     {
@@ -118,24 +116,9 @@ void ServoNode::onReconfigure(hbvs::ServoConfig& cfg, uint32_t)
   }
 }
 
-void ServoNode::rebuildLoop()
-{
-  if (!desired_.empty() && (desired_.cols != intrinsics_.width || desired_.rows != intrinsics_.height))
-    throw std::invalid_argument("the desired image is " + std::to_string(desired_.cols) + "x" +
-                                std::to_string(desired_.rows) + " but camera_info now says " +
-                                std::to_string(intrinsics_.width) + "x" + std::to_string(intrinsics_.height) +
-                                ": set a desired image taken with this camera (~set_desired_image)");
-  auto loop = std::make_unique<hbvs::PositioningLoop>(fparams_, cparams_, params_.convergence, intrinsics_);
-  if (!desired_.empty())
-    loop->setDesired(desired_, desired_depth_);
-  loop_ = std::move(loop);  // only once it is complete: a failure leaves it to be rebuilt next time
-  feature_dirty_ = false;
-}
-
 void ServoNode::restart()
 {
-  if (loop_)
-    loop_->restart();  // the configured grid, the law's state and the verdict start over
+  mode_->restart();
   iteration_ = 0;
   state_message_.clear();
 }
@@ -174,8 +157,7 @@ void ServoNode::fault(const std::string& why, const std_msgs::Header& header)
 {
   ROS_ERROR_THROTTLE(2.0, "hbvs_servo: %s", why.c_str());
   state_ = FAULT;
-  if (loop_)
-    loop_->restart();  // good input again: the run starts over from wherever the camera is
+  mode_->restart();  // good input again: the run starts over from wherever the camera is
   publishZero();
   result_.error.resize(0);
   result_.cost = 0.0;
@@ -239,8 +221,8 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   const double stamp = stampOf(msg->header);
   frame_dt_ = last_frame_stamp_ > 0.0 ? stamp - last_frame_stamp_ : 0.0;  // the shaper takes < 0 as 0
   last_frame_stamp_ = stamp;
-  if (!path_error_.empty())
-    return fault(path_error_, msg->header);
+  if (!mode_->error().empty())
+    return fault(mode_->error(), msg->header);
   if (!info_error_.empty())
     return fault(info_error_ + " (topic " + info_sub_.getTopic() + ")", msg->header);
   cv::Mat img;
@@ -267,8 +249,7 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
       ROS_INFO("hbvs_servo: desired image taken from the camera (the mean of %d frames; frame %s, stamp %.3f)",
                params_.desired_frames, msg->header.frame_id.c_str(), msg->header.stamp.toSec());
     }
-    if (!path_mode_ && (feature_dirty_ || !loop_))
-      rebuildLoop();  // path mode has its own features, in follower_
+    mode_->prepare();
   }
   catch (const std::exception& e)
   {
@@ -289,28 +270,14 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
     publishZero();
     return publishStatus(msg->header, desired_.empty() ? "no desired image: call ~set_desired_image" : "stopped");
   }
-  if (state_ == STALLED || state_ == LEFT_GOAL || (path_mode_ && state_ == CONVERGED))
+  if (state_ == STALLED || state_ == LEFT_GOAL || (mode_->followsPath() && state_ == CONVERGED))
   {
     publishZero();  // final until ~start or a new goal (a converged or at_goal verdict is judged every frame)
     return publishStatus(msg->header, state_message_);
   }
   hbvs::Twist v = hbvs::Twist::Zero();  // camera twist (path mode commands the base directly)
   geometry_msgs::Twist cmd;
-  if (path_mode_)
-  {
-    if (!pathStep(img, msg->header, cmd))
-    {
-      if (state_ == CONVERGED)
-      {
-        publishZero();
-        publishStatus(msg->header, "path finished");
-      }
-      return;
-    }
-    ++iteration_;
-    state_ = SERVOING;
-  }
-  else if (!positioningStep(img, msg->header, v, cmd))
+  if (!mode_->step(img, msg->header, v, cmd))
     return;
   shapeCommand(cmd);
   last_v_ = v;

@@ -1,15 +1,14 @@
 // hbvs_servo: histogram-based visual servoing node, a thin wrapper of the core.
 //   servo_node.cpp       plumbing: input, camera_info, services, status, fault, watchdog
-//   positioning_mode.cpp one image -> hbvs::PositioningLoop (feature, law, verdict) -> camera twist
-//   path_mode.cpp        key-frame navigation over hbvs::PathFollower
-//   servo_params.cpp     the parameters (config/servo.yaml; no defaults in code)
+//   servo_mode.h         what an image does, behind one interface (ServoMode):
+//     positioning_mode.cpp one image -> hbvs::PositioningLoop (feature, law, verdict) -> camera twist
+//     path_mode.cpp        key-frame navigation over hbvs::PathFollower
+//   servo_params.cpp     the parameters (config/; no defaults in code)
 #pragma once
 
+#include "servo_mode.h"
 #include "servo_params.h"
 
-#include "hbvs/positioning_loop.h"
-#include "hbvs/keyframes.h"
-#include "hbvs/path_follower.h"
 
 #include <boost/thread/recursive_mutex.hpp>
 #include <dynamic_reconfigure/server.h>
@@ -62,6 +61,8 @@ public:
   void shutdown(const std::string& why);
 
 private:
+  friend class PositioningMode;
+  friend class PathMode;
   enum State : uint8_t
   {
     IDLE = hbvs::ServoStatus::IDLE,
@@ -94,8 +95,6 @@ private:
   /// depth image [m] (required then); throws std::invalid_argument.
   void setDesired(const cv::Mat& image, const cv::Mat& depth);
   void loadDesiredFile(const std::string& path);
-  /// (Re)builds the positioning loop for the current intrinsics and parameters; re-applies the desired image.
-  void rebuildLoop();
   /// T_target_source from tf2 (latest); false (and `why`, naming both frames) when it is missing.
   bool lookupPose(const std::string& target, const std::string& source, hbvs::Pose& T_target_source,
                   std::string& why);
@@ -103,24 +102,9 @@ private:
   bool toRobotCommand(const hbvs::Twist& v_cam, const std::string& camera_frame, geometry_msgs::Twist& cmd,
                       std::string& why);
   void fault(const std::string& why, const std_msgs::Header& header);
-  /// Path mode: loads the key-frame set (keyframes.yaml written by hbvs_keyframes.py); throws
-  /// std::invalid_argument naming the file and the problem.
-  void loadKeyframes(const std::string& index);
-  /// Path mode, one image: the follower's command into `cmd`. Returns false when nothing is to be
-  /// published (a fault was reported, or the path is finished).
-  bool pathStep(const cv::Mat& img, const std_msgs::Header& header, geometry_msgs::Twist& cmd);
-  /// Path mode: (re)starts preparing the key-frame set for the current camera, off the image thread.
-  void startPreparation();
-  /// Path mode: true once the set is prepared; else the zero twist and the progress (or the fault)
-  /// are published here.
-  bool keyframesReady(const std_msgs::Header& header);
   /// The image's stamp [s]; the time of arrival (warned once) when the driver leaves it at 0.
   double stampOf(const std_msgs::Header& header);
-  /// Positioning mode, one image: the camera twist `v` and the robot command `cmd` from the loop.
-  /// Returns false when nothing is to be published (a fault was reported, or a verdict holds: the
-  /// zero twist and status are published here).
-  bool positioningStep(const cv::Mat& img, const std_msgs::Header& header, hbvs::Twist& v, geometry_msgs::Twist& cmd);
-  /// Restarts the convergence history (new goal, start).
+  /// The run starts over (new goal, start): the mode's, the iteration count and the verdict's sentence.
   void restart();
   void publishZero();
   /// params_.limits on the robot command, over the time since the previous image (shaper_; the speed
@@ -150,12 +134,11 @@ private:
   ServoParams params_;
   hbvs::FeatureParams& fparams_ = params_.feature;  // live-tuned: depth
   hbvs::ControlParams& cparams_ = params_.control;  // live-tuned: gain, mu
-  std::unique_ptr<hbvs::PositioningLoop> loop_;  // positioning mode: feature, law and verdict
+  std::unique_ptr<ServoMode> mode_;  // positioning (a desired image) or path (key-frames)
   hbvs::FeatureResult result_;  // the last frame's, for ~status
   hbvs::CameraIntrinsics intrinsics_;
   bool have_info_ = false;
   std::string info_error_ = "no camera_info received yet";
-  bool feature_dirty_ = true;
   cv::Mat desired_;  // as the feature takes it
   bool take_next_frame_ = false;
   int desired_count_ = 0;           // frames of the desired image's mean so far (desired_frames)
@@ -188,24 +171,5 @@ private:
   cv::Mat depth_;           // this frame's depth image [m] (takeDepth)
   cv::Mat desired_depth_;   // the desired image's [m]
   float depth_missing_ = 0.0f;  // the fraction of depth_ without a reading
-
-  // Path mode (key-frame navigation): the core's PathFollower, built once intrinsics and the
-  // camera -> base transform are known.
-  bool path_mode_ = false;
-  std::string path_error_;  // non-empty: the key-frame set is unusable, permanent fault
-  hbvs::KeyframeSet keyframes_;
-  std::unique_ptr<hbvs::PathFollower> follower_;
-  hbvs::PlaceMatch match_;  // the last image's place on the path
-  struct PrepareJob
-  {
-    hbvs::PrepareProgress progress;
-    std::atomic<bool> finished{false};  // set by its thread after result / error
-    hbvs::PreparedKeyframes result;
-    std::string error;
-    bool reported = false;
-    std::chrono::steady_clock::time_point started;
-    double took = 0.0;  // [s], written by its thread
-  };
-  std::shared_ptr<PrepareJob> prepare_;  // the set being (or last) prepared for the current camera
 };
 }  // namespace hbvs_ros

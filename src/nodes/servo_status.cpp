@@ -45,14 +45,7 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.cell_errors.assign(result_.error.data(), result_.error.data() + result_.error.size());
   s.valid_cells = result_.valid_cells;
   s.depth_missing = depth_input_ ? depth_missing_ : 0.0f;
-  if (loop_ && !path_mode_)
-  {
-    const hbvs::ConvergenceMonitor& m = loop_->monitor();
-    s.offset_linear = m.offsetLinear();
-    s.offset_angular = m.offsetAngular();
-    s.delta_linear = m.deltaLinear();
-    s.delta_angular = m.deltaAngular();
-  }
+  mode_->status(s);
   s.iteration = iteration_;
   s.computation_time = last_time_;
   const size_t n = std::min(latency_count_, latencies_.size());
@@ -70,11 +63,6 @@ void ServoNode::publishStatus(const std_msgs::Header& header, const std::string&
   s.camera_velocity = tf2::toMsg(last_v_);
   s.command = last_cmd_;
   s.converged = state_ == CONVERGED;
-  s.keyframe_index = path_mode_ ? (follower_ ? follower_->keyframe() : 0) : -1;
-  s.keyframe_count = static_cast<int>(keyframes_.images.size());
-  s.keyframe_confidence = path_mode_ ? match_.confidence : 0.0;
-  s.keyframe_match = path_mode_ ? match_.keyframe : -1;
-  s.keyframe_ambiguous = path_mode_ && match_.ambiguous;
   status_pub_.publish(s);
 }
 
@@ -92,7 +80,7 @@ void ServoNode::onWatchdog(const ros::TimerEvent&)
     h.stamp = now;
     const std::string no_image =
         "no image on " + image_sub_.getTopic() + " for " + std::to_string(age) + " s: commanding zero velocity";
-    fault(path_error_.empty() ? no_image : path_error_ + "; " + no_image, h);
+    fault(mode_->error().empty() ? no_image : mode_->error() + "; " + no_image, h);
   }
 }
 }  // namespace hbvs_ros
