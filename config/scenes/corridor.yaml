@@ -25,3 +25,4 @@ planes:
 paths:
   full: {origin: [0.0, 0.0, 0.0], segments: [[9.0, 0.0], [1.5707963267948966, 1.0], [8.0, 0.0]]}  # the whole L
   turn: {origin: [5.0, 0.0, 0.0], segments: [[4.0, 0.0], [1.5707963267948966, 1.0], [3.0, 0.0]]}  # its turn
+  back: {origin: [10.0, 10.0, -90.0], segments: [[9.0, 0.0], [1.5707963267948966, -1.0], [9.0, 0.0]]}  # the L the other way, from leg B's end

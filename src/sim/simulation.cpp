@@ -256,15 +256,30 @@ PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics&
   PathFollowingResult res;
   const double dt = 1.0 / params.rate;
   follower.reset();
+  ImageEffects effects = params.effects;
+  // the recording's length up to each of its points [m], for the light along the route
+  std::vector<double> along(recorded.trajectory.size(), 0.0);
+  for (size_t i = 1; i < along.size(); ++i)
+    along[i] = along[i - 1] + (recorded.trajectory[i].head<2>() - recorded.trajectory[i - 1].head<2>()).norm();
   int last = -1;  // the key-frame of the previous frame, -1 until located (and after a re-location)
   for (int k = 0; k < params.max_steps; ++k)
   {
     if (k == params.kidnap_at)
       robot.set(params.kidnap_to[0], params.kidnap_to[1], params.kidnap_to[2]);
     res.trajectory.push_back(basePose(robot));
+    if (params.illumination_end >= 0.0 && along.size() > 1 && along.back() > 0.0)
+    {
+      size_t near = 0;
+      for (size_t i = 1; i < along.size(); ++i)
+        if ((recorded.trajectory[i].head<2>() - res.trajectory.back().head<2>()).squaredNorm() <
+            (recorded.trajectory[near].head<2>() - res.trajectory.back().head<2>()).squaredNorm())
+          near = i;
+      const double s = along[near] / along.back();
+      effects.illumination = (1.0 - s) * params.effects.illumination + s * params.illumination_end;
+    }
     const bool elsewhere = params.other_scene != nullptr && k >= params.other_from && k < params.other_to;
     renderer.render(elsewhere ? *params.other_scene : scene, cam, robot.cameraPose(), params.image_type, img,
-                    params.effects, k * dt, rng);
+                    effects, k * dt, rng);
     PathCommand c;
     try
     {

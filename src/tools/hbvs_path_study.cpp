@@ -8,6 +8,7 @@
 //   hbvs_path_study [name value ...]
 //     speed            forward speed of recording and following [m/s] (forward_speed)
 //     short 0          1: 4 m, the turn, 3 m (the rostest's path) instead of the demo's 9 m, turn, 8 m
+//     back 0           1: the L the other way, from the end of its second leg (config/scenes/corridor.yaml's back)
 //     grid 1           1: starts at lateral {-0.1, 0, 0.1} m x yaw {-5, 0, 5} deg; 0: one start
 //     y0 0.05 yaw0 3   the start when grid is 0 [m], [deg]
 //     starts 0         N > 0: N starts at random key-frames of the first 80 % of the path, lateral within
@@ -18,10 +19,15 @@
 //     lost_confidence  (keyframe_lost_confidence)   seed 1
 //     trace 0          1: a line per frame (key-frame, the true one, match confidence, lost)
 //     illumination 0.6 occluder 1
+//     light_end -1     >= 0: the light changes along the route from `illumination` to this at its end
+//     pedestrian 0     1: instead of the occluder, a person (astronaut.png) a third of the view wide and as
+//                      high walks across it again and again
 //     gain mu max_angular depth blur (blur_sigma) blur_scale, and switch_ratio min_time max_time end_time
 //     lookahead decision_cells feedforward compensate_forward (keyframe_*): the node's path mode by default
 #include "hbvs/config.h"
 #include "hbvs/sim/simulation.h"
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <random>
 
@@ -61,7 +67,8 @@ int main(int argc, char** argv)
                                   {"feedforward", node.path.feedforward}, {"compensate_forward", node.path.compensate_forward},
                                   {"depth", node.feature.depth}, {"blur", node.feature.blur_sigma},
                                   {"blur_scale", node.feature.blur_scale}, {"starts", 0}, {"other", 0}, {"kidnap", 0},
-                                  {"lost_confidence", node.path.lost_confidence}, {"seed", 1}, {"trace", 0}};
+                                  {"lost_confidence", node.path.lost_confidence}, {"seed", 1}, {"trace", 0},
+                                  {"back", 0}, {"light_end", -1}, {"pedestrian", 0}};
   if (argc % 2 == 0)
   {
     std::fprintf(stderr, "usage: %s [name value ...]  (see the source's header for the names)\n", argv[0]);
@@ -88,7 +95,8 @@ int main(int argc, char** argv)
     const CameraIntrinsics cam = CameraIntrinsics::fromFov(320, 240, 60.0);
     const Pose mount = forwardCameraMount(0.1, 0.3);
     const bool shortPath = a["short"] > 0;
-    const ScriptedPath drive = loadScenePath(src + "/config/scenes/corridor.yaml", shortPath ? "turn" : "full");
+    const ScriptedPath drive =
+        loadScenePath(src + "/config/scenes/corridor.yaml", shortPath ? "turn" : a["back"] > 0 ? "back" : "full");
     const RecordedPath rec =
         recordPath(scene, cam, mount, drive.segments, drive.origin, a["speed"], 10.0, 1.5, CV_8UC1, true);
     FeatureParams fp = node.feature;  // hog
@@ -114,8 +122,17 @@ int main(int argc, char** argv)
     follower.setKeyframes(rec.keyframes, rec.keyframe_stamps);
     PathFollowingParams q;
     q.effects.illumination = a["illumination"];
-    q.effects.occluder = a["occluder"] > 0;
+    q.effects.occluder = a["occluder"] > 0 || a["pedestrian"] > 0;
     q.effects.occluder_speed = 0.15;
+    q.illumination_end = a["light_end"];
+    if (a["pedestrian"] > 0)
+    {
+      const cv::Mat person = cv::imread(src + "/data/textures/astronaut.png", cv::IMREAD_COLOR);
+      if (person.empty())
+        throw std::invalid_argument("cannot read data/textures/astronaut.png");
+      person.convertTo(q.effects.occluder_texture, CV_32FC3);
+      q.effects.occluder_rect = cv::Rect2d(0.0, 0.0, 1.0 / 3.0, 1.0);
+    }
     const Scene other = loadScene(src + "/config/scenes/corridor_other.yaml", src + "/data");
     const double rate = q.rate;
     if (a["other"] > 0)
@@ -195,8 +212,11 @@ int main(int argc, char** argv)
       };
       if (a["trace"] > 0)
         for (size_t f = 0; f < r.keyframes.size(); ++f)
-          std::printf("  frame %zu: keyframe %d true %d match %d confidence %.3f runner-up %d %.3f%s%s\n", f,
-                      r.keyframes[f], nearest(r.trajectory[f]), r.matches[f].keyframe, r.matches[f].confidence,
+          std::printf("  frame %zu: x %.2f y %.2f yaw %.1f (true key-frame's %.1f) keyframe %d true %d match %d "
+                      "confidence %.3f runner-up %d %.3f%s%s\n",
+                      f, r.trajectory[f][0], r.trajectory[f][1], r.trajectory[f][2] * 180.0 / M_PI,
+                      rec.keyframe_poses[nearest(r.trajectory[f])][2] * 180.0 / M_PI, r.keyframes[f],
+                      nearest(r.trajectory[f]), r.matches[f].keyframe, r.matches[f].confidence,
                       r.matches[f].runner_up, r.matches[f].runner_up_confidence, r.matches[f].ambiguous ? " ambiguous" : "",
                       r.lost[f] ? " lost" : "");
       const int loc = locatedFrom(0);

@@ -159,6 +159,9 @@ struct PathFollowingParams
   /// A kidnapped robot: at frame kidnap_at (-1: never) the base is moved to kidnap_to.
   int kidnap_at = -1;
   BasePose2 kidnap_to = BasePose2::Zero();
+  /// >= 0: the light changes along the route, linearly from effects.illumination where the recording
+  /// starts to this where it ends, at the recorded point nearest the base (the light of a place).
+  double illumination_end = -1.0;
 };
 
 struct PathFollowingResult
