@@ -33,7 +33,7 @@ struct FarView
   }
 };
 
-/// ... and its feature: `type` at that depth, blur 1.5 px, the registry's cell overlap.
+/// ... and its feature: `type` at that depth, blur 1.5 px, its own cell overlap (config/features/).
 FeatureParams farFeature(const std::string& type)
 {
   FeatureParams fp = studyFeature(type);
@@ -154,7 +154,7 @@ TEST(DampingRise, HogStaysNearTheGoalUnderDimLight)
   EXPECT_GT(worst_mm[0], worst_mm[1]) << "without the rise the camera wanders farther";
 }
 
-// FeatureParams::refine_rows / refine_cols (the registry's 10 x 10 for hs_synth, hs and hog), the
+// FeatureParams::refine_rows / refine_cols (10 x 10 for hs_synth, hs and hog: config/features/), the
 // precision protocol at 0.8 m (hbvs_study's, docs/results.md "coarse to fine"): with 6x6 cells to the
 // end, from these starts hog on retina.jpg converges 0.24 mm / 0.011 deg from the goal and hs on
 // hubble_deep_field.jpg 0.47 mm / 0.031 deg away (the protocol's own run from hs's start, unrounded,
@@ -204,7 +204,7 @@ namespace
 {
 // The default study's run of `type` on astronaut.png from `start` (x y z [m], rx ry rz [deg]) under
 // `light`: r[0] refined only under the desired image's light (refine_light kSameLight), r[1] with the
-// registry's refine_light (1: any light).
+// feature's own refine_light (1: any light).
 void runUnderLight(const char* type, const double (&start)[6], double light, PositioningResult (&r)[2])
 {
   StudyView v;
@@ -228,7 +228,7 @@ void runUnderLight(const char* type, const double (&start)[6], double light, Pos
 }
 }  // namespace
 
-// FeatureParams::refine_light (the registry's 1 for hs_synth, hs and hog: under any light): the default
+// FeatureParams::refine_light (1 for hs_synth, hs and hog in config/features/: under any light): the default
 // study's conditions on astronaut.png under 60 % light (its falling light's step 4, run 3). There the
 // 8-bit rounding of the dimmer image moves hs's 6x6 cost minimum 0.2 mm / 0.11 deg off the goal, with
 // its step saying the goal and the goal's probe an offset of 0.04 deg: refined only under the desired
@@ -266,7 +266,7 @@ TEST(Refine, UnderAnotherLightAFartherMinimumIsAStall)
       << "the finer grid's minimum under this light is not the goal";
 }
 
-// FeatureParams::refine_rows / refine_cols and refineGrid: the registry's finer grid near the goal
+// FeatureParams::refine_rows / refine_cols and refineGrid: the feature's finer grid near the goal
 // (10 x 10 for hs_synth, hs and hog, none for intensity and photometric), never coarser than the
 // grid, once; the weights that release far from the goal are off on it, those that engage near it
 // apply from its first frame; bad values are refused naming the range.
