@@ -257,17 +257,21 @@ PathFollowingResult runPathFollowing(const Scene& scene, const CameraIntrinsics&
   const double dt = 1.0 / params.rate;
   follower.reset();
   ImageEffects effects = params.effects;
-  // the recording's length up to each of its points [m], for the light along the route
-  std::vector<double> along(recorded.trajectory.size(), 0.0);
-  for (size_t i = 1; i < along.size(); ++i)
-    along[i] = along[i - 1] + (recorded.trajectory[i].head<2>() - recorded.trajectory[i - 1].head<2>()).norm();
+  // the light along the route: the recording's length up to each of its points [m]
+  std::vector<double> along;
+  if (params.illumination_end >= 0.0)
+  {
+    along.assign(recorded.trajectory.size(), 0.0);
+    for (size_t i = 1; i < along.size(); ++i)
+      along[i] = along[i - 1] + (recorded.trajectory[i].head<2>() - recorded.trajectory[i - 1].head<2>()).norm();
+  }
   int last = -1;  // the key-frame of the previous frame, -1 until located (and after a re-location)
   for (int k = 0; k < params.max_steps; ++k)
   {
     if (k == params.kidnap_at)
       robot.set(params.kidnap_to[0], params.kidnap_to[1], params.kidnap_to[2]);
     res.trajectory.push_back(basePose(robot));
-    if (params.illumination_end >= 0.0 && along.size() > 1 && along.back() > 0.0)
+    if (along.size() > 1 && along.back() > 0.0)
     {
       size_t near = 0;
       for (size_t i = 1; i < along.size(); ++i)

@@ -21,23 +21,26 @@ inline std::string configDir()
   return std::string(HBVS_DATA_DIR) + "/../config";
 }
 
-/// `type` with its own measured defaults (config/features/<type>.yaml) over the struct's other
+/// `type` with its own measured defaults (config/features/<type>.yaml) over the structs' other
 /// defaults (the paper's where it gives them).
-inline hbvs::FeatureParams ownFeature(const std::string& type)
+inline hbvs::ServoSettings ownSettings(const std::string& type)
 {
   hbvs::ServoSettings s;
   s.feature.type = type;
   hbvs::applyFeatureFile(configDir(), s);
-  return s.feature;
+  return s;
 }
 
-/// `type`'s own trust region [rad] (config/features/<type>.yaml's trust_angular).
+/// ... its feature's parameters
+inline hbvs::FeatureParams ownFeature(const std::string& type)
+{
+  return ownSettings(type).feature;
+}
+
+/// ... and its own trust region [rad] (trust_angular)
 inline double ownTrust(const std::string& type)
 {
-  hbvs::ServoSettings s;
-  s.feature.type = type;
-  hbvs::applyFeatureFile(configDir(), s);
-  return s.control.trust_angular;
+  return ownSettings(type).control.trust_angular;
 }
 
 /// ... with the paper's disjoint cells (cell_overlap 0): the mechanism tests were written on them.

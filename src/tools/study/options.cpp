@@ -470,10 +470,11 @@ void prepare(Options& o)
     law.near_angular = o.near_angular_deg * M_PI / 180.0;
     law.validate();
   }
+  o.settings.clear();
   for (const auto& m : o.methods)
   {
-    featureInfo(m);  // throws on an unknown method
-    runSettings(o, m);  // validates every parameter
+    featureInfo(m);                         // throws on an unknown method
+    o.settings.push_back(runSettings(o, m));  // validates every parameter
   }
   if (o.texture.empty())
     o.texture = o.data_dir + "/textures/chelsea.png";

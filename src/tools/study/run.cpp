@@ -115,11 +115,9 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
     if (r.visible >= 0.9)
       break;
   }
-  FeatureParams fp;
-  ControlParams cp;
-  const ServoSettings s = runSettings(o, r.method);
-  fp = s.feature;
-  cp = s.control;
+  const ServoSettings& s = o.settings.at(j.method);  // prepare's
+  const FeatureParams& fp = s.feature;
+  const ControlParams& cp = s.control;
   PositioningParams pp;
   pp.renderer = o.renderer;
   pp.max_iterations = o.max_iterations;

@@ -47,6 +47,7 @@ struct Options
   double occlusion = 0.0;                                   // occluder's share of the image area (0: none)
   std::string occluder_texture;                             // its texture (data/textures/astronaut.png)
   cv::Mat occluder;                                         // ... loaded, CV_32FC3
+  std::vector<ServoSettings> settings;                      // runSettings of each method (prepare)
   double hs_synth_dark = FeatureParams().hs_synth_dark;     // FeatureParams::hs_synth_dark
   double hue_fade = FeatureParams().hs_synth_hue_fade;      // FeatureParams::hs_synth_hue_fade
   double hog_relative_gradient = FeatureParams().hog_relative_gradient;  // FeatureParams::hog_relative_gradient
@@ -90,7 +91,8 @@ struct Options
 /// Throws std::invalid_argument naming a bad option.
 int parseOptions(int argc, char** argv, Options& o);
 /// Refuses bad values here rather than in a worker thread, fills the defaults that depend on others
-/// (data directory, texture) and loads the occluder's texture. Throws std::invalid_argument.
+/// (data directory, texture), each method's settings (runSettings, once) and loads the occluder's
+/// texture. Throws std::invalid_argument.
 void prepare(Options& o);
 
 struct Job
