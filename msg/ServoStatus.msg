@@ -1,7 +1,7 @@
 # State of hbvs_servo, published on ~status for every processed image.
 uint8 IDLE=0       # no desired image, or servoing stopped
 uint8 SERVOING=1
-uint8 CONVERGED=2
+uint8 CONVERGED=2  # the witness puts the camera within the tolerance; the law's twist goes on until it settles, then zero
 uint8 FAULT=3      # bad input or parameters, or the feature sees too little; zero twist is commanded
 uint8 STALLED=4    # settled, and the witness puts the camera beyond the tolerance (a minimum elsewhere); zero twist until ~start or a new goal
 uint8 AT_GOAL=5    # settled at the goal as far as the images can tell, to within delta_linear / delta_angular (> the tolerance); zero twist

@@ -151,6 +151,15 @@ class PositioningRun:
                 self.verdict = {'witness_mm': 1e3 * s.offset_linear, 'witness_deg': math.degrees(s.offset_angular),
                                 'delta_mm': 1e3 * s.delta_linear, 'delta_deg': math.degrees(s.delta_angular),
                                 'message': s.message}
+                # converged, the law goes on until its twist settles (then zero): the camera at rest
+                while not rospy.is_shutdown() and rospy.get_time() - t0 <= time_limit and \
+                        time.time() - w0 <= wall_limit:
+                    s = self.status
+                    c = s.camera_velocity
+                    if s.state != ServoStatus.CONVERGED or not any(
+                            (c.linear.x, c.linear.y, c.linear.z, c.angular.x, c.angular.y, c.angular.z)):
+                        break
+                    time.sleep(0.005)
                 break
             if rospy.get_time() - t0 > time_limit or time.time() - w0 > wall_limit:
                 iterations = s.iteration if s is not None else 0

@@ -7,8 +7,9 @@ the ground truth (at the goal: within 1 mm / 0.1 deg at the end).
 Prints one Markdown row per file: runs, runs at the goal (less the faults: a colour feature on a gray
 texture rightly says it sees nothing, at the goal too), how many of those were called converged (or
 at_goal with delta within the tolerance), false successes (converged away from the goal, or at_goal
-farther than its delta), the median number of frames from the run entering the tolerance for good to
-its verdict (column `entered`, where the CSV has it), and the outcomes of the runs at and away from the
+farther than its delta; a converged run also at the frame of its verdict, `verdict_*`, where the CSV has
+them), the median number of frames from the run entering the tolerance for good to its verdict (columns
+`entered` and `verdict_at`, where the CSV has them), and the outcomes of the runs at and away from the
 goal. Reads the columns by
 name, so it reads the CSVs of the verdict's predecessor too (outcome, final_translation_mm,
 final_rotation_deg; delta_mm / delta_deg where present).
@@ -35,9 +36,14 @@ def score(path):
             says = o == 'converged' or (o == 'at_goal' and dm <= TOL_MM and dd <= TOL_DEG)
             at += within and o != 'fault'  # a feature with nothing to see is rightly a fault
             called += within and says
-            false += (says and not within) or (o == 'at_goal' and (t > max(TOL_MM, dm) or d > max(TOL_DEG, dd)))
+            # a converged run goes on until its twist settles: the verdict is judged where it was given too
+            vt = float(r.get('verdict_translation_mm') or t)
+            vd = float(r.get('verdict_rotation_deg') or d)
+            false += (says and not within) or (o == 'at_goal' and (t > max(TOL_MM, dm) or d > max(TOL_DEG, dd))) or \
+                (o == 'converged' and (vt > TOL_MM or vd > TOL_DEG))
+            verdict_at = int(r.get('verdict_at') or r['iterations'])
             if within and says and 'entered' in r and int(r['entered']) >= 0:
-                lags.append(int(r['iterations']) - int(r['entered']))
+                lags.append(verdict_at - int(r['entered']))
             bucket = outcomes_at if within else outcomes_away
             bucket[o] = bucket.get(o, 0) + 1
     lags.sort()

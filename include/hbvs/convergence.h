@@ -115,6 +115,14 @@ constexpr double kWitnessSigmas = 2.0;
 /// not fallen by kStallProgress (a servo creeping along a weak direction is on its way).
 constexpr int kStallWindows = 3;
 constexpr double kStallProgress = 0.1;
+/// Slow: the window's mean twist within this many times the settled thresholds (at 30 Hz and the default
+/// thresholds, half the tolerance over a window). A converged verdict needs the twist slow (the camera,
+/// within the tolerance in every frame, stops there); a stall or at_goal needs it settled (the servo can
+/// get no closer).
+constexpr double kSlow = 30.0;
+/// The loop asks the witness on every frame whose twist is within this many times the settled thresholds
+/// (the witness's window is full by the time the twist is slow), and on every frame a verdict holds.
+constexpr double kWitnessGate = 100.0;
 /// A servo whose residual still falls by this fraction over the window is on its way, not settled.
 constexpr double kSettledFall = 0.05;
 
@@ -125,11 +133,11 @@ public:
   explicit ConvergenceMonitor(const ConvergenceParams& params = ConvergenceParams());
   /// A new run: both windows forgotten, Running.
   void reset();
-  /// Forget the windows, keep the outcome Running: the law goes on with another grid (a verdict
-  /// needs a window of the new law's frames).
+  /// The law goes on with another grid: the outcome is Running, and a settled verdict (stalled, at_goal)
+  /// needs a window of the new law's frames. The twist's and the witness's frames stay: they measure the camera.
   void restartWindow();
-  /// Whether the loop should ask the witness for this frame: the twist is within 30x the settled
-  /// thresholds or no larger than twice its standard error, or a verdict holds.
+  /// Whether the loop should ask the witness for this frame: the last twist is within kWitnessGate x the
+  /// settled thresholds, or the twist is no larger than twice its standard error, or a verdict holds.
   bool wantsWitness() const;
   /// One frame: the commanded twist [m/s, rad/s], the feature's residual e^T e (the law's own cost:
   /// while it still falls by kSettledFall over the window the servo is on its way, creeping along a
@@ -154,14 +162,15 @@ public:
 
 private:
   /// The window's mean twist within factor x the settled thresholds; `noise_only`: or no larger than
-  /// twice its standard error (a jitter, not a motion).
-  bool twistSettled(double factor, bool* noise_only = nullptr) const;
+  /// twice its standard error (a jitter, not a motion); `partial`: over the frames there are, fewer than a window.
+  bool twistSettled(double factor, bool* noise_only = nullptr, bool partial = false) const;
   /// The witness's window puts the camera within half the tolerance of one place.
   bool witnessStill() const;
   ConvergenceParams params_;
   Twist v_ring_[64];
   double lin_ring_[64] = {0}, ang_ring_[64] = {0}, slin_ring_[64] = {0}, sang_ring_[64] = {0}, r_ring_[64] = {0};
   int v_count_ = 0, v_next_ = 0, w_count_ = 0, w_next_ = 0;
+  int law_frames_ = 0;  // frames of the window since the law last changed (its residuals comparable)
   int beyond_run_ = 0;       // consecutive witness frames beyond the tolerance without progress
   double beyond_from_ = 0.0;  // the offset [tolerances] where that stretch began
   bool settled_ = false;

@@ -72,7 +72,8 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control);
 /// What one frame of the loop gives.
 struct LoopStep
 {
-  /// The twist to command, camera optical frame [m/s, rad/s]: zero at a verdict, a stall or a fault.
+  /// The twist to command, camera optical frame [m/s, rad/s]: zero at a stall, a fault, and a verdict
+  /// once the twist has settled (see `polishing`).
   Twist v = Twist::Zero();
   /// The law's own twist this frame (what v is before the verdict zeroes it; a heading-only robot
   /// that never stops uses it).
@@ -84,6 +85,9 @@ struct LoopStep
   bool refined = false;    ///< from the next frame on, the finer grid near the goal (FeatureParams::refine_rows)
   bool regridded = false;  ///< from the next frame on, a grid one cell finer after a stall (FeatureParams::stall_regrid)
   bool returning = false;  ///< the view left the goal after a verdict and the loop servoes back (ConvergenceParams::hold)
+  /// converged, and the law goes on until its twist settles (v is the law's): the verdict comes as soon as
+  /// the camera is within the tolerance and slow, the camera comes to rest as close as the law takes it
+  bool polishing = false;
   double mu = 0.0;         ///< the damping used this frame
 };
 
@@ -141,6 +145,7 @@ private:
   LoopStep step_;
   Vector6 offset_ = Vector6::Zero();
   bool refined_ = false, regridded_ = false;
+  bool resting_ = false;   // a verdict held with the twist settled: zero twist from then on (LoopStep::polishing)
   int near_frames_ = 0;     // frames of step_ring_ (refinement)
   Vector6 step_ring_[10];  // the law's last undamped Gauss-Newton steps (kRefineFrames)
 };

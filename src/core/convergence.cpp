@@ -59,6 +59,11 @@ constexpr double kMinScale = 0.25;
 /// The share of the residuals' variance that counts, per pixel of the working level, in the
 /// estimate's standard error (see align; measured at the goal under 10 % light).
 constexpr double kWitnessResolution = 6.0;
+/// The floor of the estimate's standard error [px of image motion at the working level]: at the goal, under
+/// full light and without noise, the alignment is off by up to 0.09 px (the interpolation of the desired
+/// image, systematic, which the residuals' spread does not show: 3-9x their standard error), measured on
+/// the tuning textures, 200-640 px wide, both renderers (docs/results.md, "The witness's resolution").
+constexpr double kWitnessFloor = 0.05;
 /// Pixels ignored at each border of the working image (the desired image's derivatives are 0 there).
 constexpr int kWitnessBorder = 2;
 
@@ -258,8 +263,9 @@ bool GoalWitness::align(Level& L, const DofMask& mask, int iterations, Pose& T)
       const Eigen::Matrix<double, 8, 8> Ainv =
           s.asDiagonal() * ldlt.solve(Eigen::Matrix<double, 8, 8>::Identity()) * s.asDiagonal();
       const double s2 = kWitnessResolution * scale * scale;
-      sigma_linear_ = std::sqrt(s2 * (Ainv(0, 0) + Ainv(1, 1) + Ainv(2, 2)));
-      sigma_angular_ = std::sqrt(s2 * (Ainv(3, 3) + Ainv(4, 4) + Ainv(5, 5)));
+      const double floor = kWitnessFloor / (0.5 * (L.cam.fx + L.cam.fy));  // [rad]; [m] at the plane's depth
+      sigma_linear_ = std::sqrt(s2 * (Ainv(0, 0) + Ainv(1, 1) + Ainv(2, 2)) + floor * floor * depth_ * depth_);
+      sigma_angular_ = std::sqrt(s2 * (Ainv(3, 3) + Ainv(4, 4) + Ainv(5, 5)) + floor * floor);
       const double c = kTukey * scale;
       double kept = 0.0;
       for (long i = 0; i < n; ++i)
@@ -309,23 +315,26 @@ ConvergenceMonitor::ConvergenceMonitor(const ConvergenceParams& params) : params
 void ConvergenceMonitor::reset()
 {
   restartWindow();
+  v_count_ = v_next_ = w_count_ = w_next_ = 0;
   reason_[0] = '\0';
 }
 
 void ConvergenceMonitor::restartWindow()
 {
-  v_count_ = v_next_ = w_count_ = w_next_ = beyond_run_ = 0;
+  // the twist's and the witness's frames stay: they measure the camera, whatever grid the law goes on with;
+  // the residual's are the old grid's
+  law_frames_ = beyond_run_ = 0;
   settled_ = false;
   outcome_ = ServoOutcome::Running;
   delta_linear_ = delta_angular_ = 0.0;
 }
 
-bool ConvergenceMonitor::twistSettled(double factor, bool* noise_only) const
+bool ConvergenceMonitor::twistSettled(double factor, bool* noise_only, bool partial) const
 {
-  const int n = params_.window;
+  const int n = partial ? v_count_ : params_.window;
   if (noise_only)
     *noise_only = false;
-  if (v_count_ < n)
+  if (v_count_ < n || n < 1)
     return false;
   Twist mean = Twist::Zero(), sq = Twist::Zero();
   for (int i = 0; i < n; ++i)
@@ -339,6 +348,8 @@ bool ConvergenceMonitor::twistSettled(double factor, bool* noise_only) const
   if (drift_l <= factor * params_.settled_linear && drift_a <= factor * params_.settled_angular)
     return true;
   // the mean's standard error: a drift no larger than twice it is the noise's (or a chatter's), not a motion
+  if (n < 2)
+    return false;
   const double se_l = std::sqrt(var.head<3>().sum() / (n - 1)), se_a = std::sqrt(var.tail<3>().sum() / (n - 1));
   const bool noise = (drift_l <= factor * params_.settled_linear || drift_l <= 2.0 * se_l) &&
                      (drift_a <= factor * params_.settled_angular || drift_a <= 2.0 * se_a);
@@ -349,8 +360,16 @@ bool ConvergenceMonitor::twistSettled(double factor, bool* noise_only) const
 
 bool ConvergenceMonitor::wantsWitness() const
 {
+  if (outcome_ == ServoOutcome::Converged || outcome_ == ServoOutcome::AtGoal)
+    return true;
+  // from the first frame the twist is nearing slow, so that the witness's window is full when it is
+  const int n = params_.window;
+  const Twist& last = v_ring_[(v_next_ + n - 1) % n];
+  if (v_count_ > 0 && last.head<3>().norm() <= kWitnessGate * params_.settled_linear &&
+      last.tail<3>().norm() <= kWitnessGate * params_.settled_angular)
+    return true;
   bool noise = false;
-  return outcome_ == ServoOutcome::Converged || outcome_ == ServoOutcome::AtGoal || twistSettled(30.0, &noise) || noise;
+  return twistSettled(kSlow, &noise, true) || noise;
 }
 
 bool ConvergenceMonitor::witnessStill() const
@@ -377,7 +396,7 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   const double deg = 180.0 / M_PI;
   if (!(valid_fraction >= params_.min_valid_fraction))
   {
-    restartWindow();
+    reset();
     outcome_ = ServoOutcome::Fault;
     std::snprintf(reason_, sizeof(reason_),
                   "only %.0f %% of the cells see something to compare (min_valid_fraction %.0f %%): a view without "
@@ -387,7 +406,7 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   }
   if (offset != nullptr && !witness_ok)
   {
-    restartWindow();
+    reset();
     outcome_ = ServoOutcome::Fault;
     std::snprintf(reason_, sizeof(reason_),
                   "the view has too little texture in common with the desired image to tell the camera's offset");
@@ -402,6 +421,7 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   r_ring_[v_next_] = residual;
   v_next_ = (v_next_ + 1) % n;
   v_count_ = std::min(v_count_ + 1, n);
+  law_frames_ = std::min(law_frames_ + 1, n);
   if (offset != nullptr)
   {
     offset_linear_ = offset->head<3>().norm();
@@ -429,7 +449,7 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   else
     w_count_ = w_next_ = beyond_run_ = 0;  // the witness's window holds consecutive frames
   bool noise = false;
-  bool still = twistSettled(1.0, &noise);
+  bool still = twistSettled(1.0, &noise) && law_frames_ == n;
   if (still)
   {
     // ... and a smooth servo whose residual still falls is creeping along a weak direction: on its way
@@ -440,8 +460,9 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   // jittering servo may still be creeping on, so a stall or at_goal needs the twist itself still
   const bool jitter = !still && noise && witnessStill();
   settled_ = still || jitter;
+  const bool slow = !settled_ && twistSettled(kSlow);
   const bool holding = outcome_ == ServoOutcome::Converged || outcome_ == ServoOutcome::AtGoal;
-  if ((!holding && !settled_) || w_count_ < n)
+  if ((!holding && !settled_ && !slow) || w_count_ < n)
   {
     if (!holding)
     {
@@ -467,7 +488,7 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   }
   delta_linear_ = max_l;
   delta_angular_ = max_a;
-  if (!holding && within < n && !still)
+  if (!holding && within < n && (!still || slow))
   {
     outcome_ = ServoOutcome::Running;  // a jitter, not within the tolerance: on its way, or the budget's
     reason_[0] = '\0';

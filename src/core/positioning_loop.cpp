@@ -148,7 +148,7 @@ void PositioningLoop::restart()
     active_ = base_.get();
   }
   base_->restart();  // the robust weights' engagement starts over (FeatureParams::robust_engage)
-  refined_ = regridded_ = false;
+  refined_ = regridded_ = resting_ = false;
   near_frames_ = 0;
   monitor_.reset();
   damping_.reset(control_.mu);
@@ -196,7 +196,7 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
     active_->setDepth(depth);
   }
   const ServoOutcome before = monitor_.outcome();
-  step_.refined = step_.regridded = step_.returning = step_.witness = false;
+  step_.refined = step_.regridded = step_.returning = step_.witness = step_.polishing = false;
   step_.v.setZero();
   step_.law_v.setZero();
   active_->compute(image, result_);
@@ -208,7 +208,10 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
     return step_;
   }
   const bool holding = before == ServoOutcome::Converged || before == ServoOutcome::AtGoal;
-  if (!holding)
+  // converged with the twist not yet settled: the law goes on (ServoOutcome::Converged is the camera's
+  // place, within the tolerance; the law takes it closer, then rests)
+  const bool polish = before == ServoOutcome::Converged && !resting_;
+  if (!holding || polish)
   {
     law_.mu = damping_.update(result_.residual);
     step_.mu = law_.mu;
@@ -253,7 +256,10 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
     step_.outcome = ServoOutcome::Running;
     return step_;
   }
-  if (step_.outcome == ServoOutcome::Running && step_.solved)
+  resting_ = resting_ || ((step_.outcome == ServoOutcome::Converged || step_.outcome == ServoOutcome::AtGoal) &&
+                          monitor_.settled());
+  step_.polishing = step_.outcome == ServoOutcome::Converged && !resting_ && step_.solved;
+  if ((step_.outcome == ServoOutcome::Running && step_.solved) || step_.polishing)
     step_.v = step_.law_v;
   if (holding || step_.outcome != ServoOutcome::Running)
     return step_;

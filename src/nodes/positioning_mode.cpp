@@ -106,6 +106,16 @@ bool PositioningMode::step(const cv::Mat& img, const std_msgs::Header& header, h
     n.state_message_.clear();
     return true;
   }
+  if (s.polishing)
+  {
+    // converged: the camera is within the tolerance; the law's twist goes on until it settles, then zero
+    if (before != ServoNode::CONVERGED)
+      ROS_INFO("hbvs_servo: converged after %u iterations: %s", n.iteration_, reason);
+    ++n.iteration_;
+    n.state_ = ServoNode::CONVERGED;
+    n.state_message_ = reason;
+    return true;
+  }
   switch (s.outcome)
   {
     case hbvs::ServoOutcome::Converged:

@@ -285,7 +285,7 @@ void ServoNode::onImage(const sensor_msgs::ImageConstPtr& msg)
   cmd_pub_.publish(cmd);
   last_time_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   latencies_[latency_count_++ % latencies_.size()] = last_time_;
-  publishStatus(msg->header, "");
+  publishStatus(msg->header, state_ == SERVOING ? std::string() : state_message_);
   if (error_pub_.getNumSubscribers() > 0)
     publishErrorImage(msg->header, img);
 }

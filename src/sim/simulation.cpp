@@ -82,6 +82,11 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     }
     res.iterations = k + 1;
     res.outcome = s.outcome;
+    if (s.outcome != ServoOutcome::Running && s.outcome != ServoOutcome::Fault && res.verdict_at < 0)
+    {
+      res.verdict_at = k + 1;
+      res.verdict_error = e;
+    }
     res.refines += s.refined;
     res.regrids += s.regridded;
     if (!s.solved && s.outcome == ServoOutcome::Running)
@@ -91,7 +96,7 @@ PositioningResult runPositioning(const Scene& scene, const CameraIntrinsics& cam
     }
     if (s.outcome == ServoOutcome::Fault)
       break;  // the node commands zero here
-    if (params.stop_when_settled && s.outcome != ServoOutcome::Running)
+    if (params.stop_when_settled && s.outcome != ServoOutcome::Running && !s.polishing)
       break;
     camera.step(robot.step(command, params.dt), params.dt);
     // The plane must stay in view: more than half of the image seeing the background means lost.

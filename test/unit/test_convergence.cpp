@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <random>
 #include <string>
 
@@ -122,6 +124,54 @@ TEST(GoalWitness, IgnoresTheLightAndAnOccluder)
   EXPECT_LT(w.inliers(), 0.9) << "the occluder's pixels are not trusted";
 }
 
+// The witness's resolution covers its own error: from 20 random offsets within 0.2 mm / 0.03 deg (a
+// sigma) of the goal, at hbvs_study's view (200x150, 60 deg, a 0.4 m plane 0.1 m away), on three tuning
+// textures, both renderers, full and 40 % light, the estimate is within 2.5 of its standard errors of
+// the truth. Without the floor kWitnessFloor (0.05 px) it was off by up to 9 of them under full light.
+TEST(GoalWitness, ItsResolutionCoversItsError)
+{
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
+  const Pose desired = poseFromXyzRpy(0, 0, -0.1, 0, 0, 0);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (const char* tex : {"textures/chelsea.png", "textures/coffee.png", "textures/brick.png"})
+  {
+    Scene s;
+    s.planes.push_back(makePlane(hbvs_test::dataDir() + "/" + tex, 0.4, 0.0, Pose::Identity(), 2000.0, 1.0));
+    for (const char* name : {"raster", "warp"})
+    {
+      auto r = makeRenderer(name);
+      cv::Mat d;
+      r->render(s, cam, desired, CV_8UC3, d);
+      GoalWitness w(cam, 0.1);
+      w.setDesired(d);
+      for (double light : {1.0, 0.4})
+      {
+        double worst_l = 0.0, worst_a = 0.0;
+        for (int k = 0; k < 20; ++k)
+        {
+          const Pose T = poseFromXyzRpy(2e-4 * n(rng), 2e-4 * n(rng), 2e-4 * n(rng), 0.03 * kDeg * n(rng),
+                                        0.03 * kDeg * n(rng), 0.03 * kDeg * n(rng));
+          ImageEffects fx;
+          fx.illumination = light;
+          cv::Mat img;
+          r->render(s, cam, desired * T, CV_8UC3, img, fx, 0.0, rng);
+          Vector6 e;
+          ASSERT_TRUE(w.estimate(img, kAll6, e));
+          const Eigen::AngleAxisd aa(T.linear());
+          worst_l = std::max(worst_l, (e.head<3>() - T.translation()).norm() / w.sigmaLinear());
+          worst_a = std::max(worst_a, (e.tail<3>() - aa.angle() * aa.axis()).norm() / w.sigmaAngular());
+        }
+        std::printf("[ witness ] %s %s light %.1f: the worst error %.2f / %.2f of its standard errors (%.4f mm, "
+                    "%.4f deg)\n", tex, name, light, worst_l, worst_a, 1e3 * w.sigmaLinear(),
+                    w.sigmaAngular() / kDeg);
+        EXPECT_LE(worst_l, 2.5) << tex << " " << name << " light " << light;
+        EXPECT_LE(worst_a, 2.5) << tex << " " << name << " light " << light;
+      }
+    }
+  }
+}
+
 // A view with nothing to align cannot tell the offset: estimate says false; a wrong size throws.
 TEST(GoalWitness, SaysWhenItCannotTell)
 {
@@ -159,12 +209,23 @@ ServoOutcome feed(ConvergenceMonitor& m, int n, const Twist& v, std::vector<doub
 TEST(ConvergenceMonitor, TheVerdictInFiveLines)
 {
   const Twist still = Twist::Zero();
-  Twist moving = Twist::Zero();
-  moving[0] = 1e-3;  // 1 mm/s: still on its way
+  Twist moving = Twist::Zero(), slow = Twist::Zero();
+  moving[0] = 1e-2;  // 10 mm/s: still on its way
+  slow[0] = 1e-3;    // 1 mm/s: a third of the tolerance over the window, stopped where it is
   {
     ConvergenceMonitor m;
-    EXPECT_EQ(feed(m, 40, moving, {0.0002}, 0.0), ServoOutcome::Running) << "running: the twist has not settled";
+    EXPECT_EQ(feed(m, 40, moving, {0.0002}, 0.0), ServoOutcome::Running) << "running: the twist is not slow";
     EXPECT_FALSE(m.settled());
+  }
+  {
+    ConvergenceMonitor m;
+    EXPECT_EQ(feed(m, 20, slow, {0.0002}, 0.0), ServoOutcome::Converged) << "slow, and within: " << m.reason();
+    EXPECT_FALSE(m.settled()) << "converged, not yet settled: the loop goes on polishing";
+    EXPECT_EQ(feed(m, 30, slow, {0.0053}, 0.3 * kDeg), ServoOutcome::Left) << "a slow camera beyond: not a stall";
+  }
+  {
+    ConvergenceMonitor m;
+    EXPECT_EQ(feed(m, 60, slow, {0.0053}, 0.3 * kDeg), ServoOutcome::Running) << "slow beyond: on its way, no stall";
   }
   {
     ConvergenceMonitor m;
@@ -326,7 +387,10 @@ TEST(PositioningLoop, ACameraMovedOffTheGoalIsNoLongerConverged)
 }
 
 // runPositioning and the loop judge alike: a run that ends converged is within the tolerance, and a
-// fault (a colour feature on a colourless view) stops the run at once.
+// fault (a colour feature on a colourless view) stops the run at once. Converged comes as soon as the
+// camera is within the tolerance and slow; the law then goes on until its twist settles
+// (LoopStep::polishing), and only then is the command zero: the camera rests closer to the goal than
+// where the verdict was given, and the verdict holds all along.
 TEST(PositioningLoop, TheInProcessLoopReportsTheVerdict)
 {
   const CameraIntrinsics cam = hbvs_test::camera();
@@ -335,14 +399,27 @@ TEST(PositioningLoop, TheInProcessLoopReportsTheVerdict)
   cp.lambda = 10.0;
   PositioningParams pp;
   pp.stop_when_settled = true;
+  pp.record = true;
   FeatureParams fp = hbvs_test::disjointFeature("hs");
   fp.depth = 0.8;
   const Scene colour = hbvs_test::planeScene();
   const PositioningResult ok =
-      runPositioning(colour, cam, fp, cp, desired, desired * poseFromXyzRpy(0.01, 0, 0, 0, 0, 0), pp);
-  EXPECT_EQ(ok.outcome, ServoOutcome::Converged) << ok.reason;
+      runPositioning(colour, cam, fp, cp, desired, desired * poseFromXyzRpy(0.01, 0.005, 0, 0, 0, kDeg), pp);
+  ASSERT_EQ(ok.outcome, ServoOutcome::Converged) << ok.reason;
   EXPECT_LE(ok.final_error.translation, 1e-3);
   EXPECT_LE(ok.witness_linear, 1e-3);
+  ASSERT_GT(ok.verdict_at, 0);
+  std::printf("verdict after %d iterations (%.4f mm %.4f deg), at rest after %d (%.4f mm %.4f deg)\n", ok.verdict_at,
+              1e3 * ok.verdict_error.translation, ok.verdict_error.rotation / kDeg, ok.iterations,
+              1e3 * ok.final_error.translation, ok.final_error.rotation / kDeg);
+  EXPECT_LE(ok.verdict_error.translation, 1e-3);
+  EXPECT_LE(ok.verdict_error.rotation, 0.1 * kDeg);
+  EXPECT_GT(ok.iterations, ok.verdict_at) << "the law goes on after the verdict";
+  for (int k = ok.verdict_at - 1; k < ok.iterations; ++k)
+    EXPECT_EQ(ok.outcomes[k], ServoOutcome::Converged) << "frame " << k;
+  EXPECT_GT(ok.velocities[ok.verdict_at - 1].norm(), 0.0) << "the law's twist, not zero, at the verdict";
+  EXPECT_EQ(ok.velocities.back().norm(), 0.0) << "zero once settled";
+  EXPECT_LE(ok.final_error.translation, ok.verdict_error.translation + 1e-5);
   const Scene gray = hbvs_test::planeScene("textures/brick.png");
   const PositioningResult f =
       runPositioning(gray, cam, fp, cp, desired, desired * poseFromXyzRpy(0.01, 0, 0, 0, 0, 0), pp);

@@ -83,6 +83,11 @@ struct PositioningResult
   /// The first iteration from which the camera stayed within the verdict's tolerance (ground truth) to
   /// the end; -1 if it ended outside: iterations - entered is how long the verdict took.
   int entered = -1;
+  /// The iteration of the first verdict (converged, at_goal, stalled, left_goal; -1: none), and the
+  /// camera's error there (ground truth): a converged run goes on until its twist settles
+  /// (LoopStep::polishing), so `iterations` and final_error are where it came to rest.
+  int verdict_at = -1;
+  PoseError verdict_error;
   int refines = 0;                  ///< times the loop went on with a finer grid near the goal (refine_rows, refine_cols)
   int regrids = 0;                  ///< times the loop went on with a finer grid after a stall (stall_regrid)
   /// The commands' smoothness (10 % of the control's saturation), every iteration.

@@ -29,20 +29,20 @@ std::vector<std::string> split(const std::string& s, char c)
 const char* const kHeader =
     "method,step,run,dx_m,dy_m,dz_m,rx_deg,ry_deg,rz_deg,illumination,visible_fraction,converged,iterations,"
     "final_translation_mm,final_rotation_deg,time_s,outcome,witness_mm,witness_deg,delta_mm,delta_deg,refines,regrids,entered,"
-    "reversals,max_dv,max_dw";
+    "reversals,max_dv,max_dw,verdict_at,verdict_translation_mm,verdict_rotation_deg";
 namespace
 {
-constexpr size_t kColumns = 27;
+constexpr size_t kColumns = 30;
 }  // namespace
 
 std::string toCsv(const Result& r)
 {
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%d,%d,%d,%d,%.4g,%.4g",
+  std::snprintf(buf, sizeof(buf), "%s,%d,%d,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%d,%.5f,%.5f,%.3f,%s,%.5g,%.5g,%.5g,%.5g,%d,%d,%d,%d,%.4g,%.4g,%d,%.5f,%.5f",
                 r.method.c_str(), r.step, r.run, r.offset[0], r.offset[1], r.offset[2], r.offset[3], r.offset[4],
                 r.offset[5], r.illumination, r.visible, r.converged ? 1 : 0, r.iterations, r.final_t, r.final_r,
                 r.seconds, r.outcome.c_str(), r.witness_mm, r.witness_deg, r.delta_mm, r.delta_deg, r.refines, r.regrids, r.entered,
-                r.reversals, r.max_dv, r.max_dw);
+                r.reversals, r.max_dv, r.max_dw, r.verdict_at, r.verdict_t, r.verdict_r);
   return buf;
 }
 
@@ -74,6 +74,9 @@ bool fromCsv(const std::string& line, Result& r)
   r.reversals = std::stoi(f[24]);
   r.max_dv = std::stod(f[25]);
   r.max_dw = std::stod(f[26]);
+  r.verdict_at = std::stoi(f[27]);
+  r.verdict_t = std::stod(f[28]);
+  r.verdict_r = std::stod(f[29]);
   return true;
 }
 

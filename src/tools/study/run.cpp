@@ -179,6 +179,9 @@ Result runOne(const Options& o, const Scene& scene, const CameraIntrinsics& cam,
   r.refines = res.refines;
   r.regrids = res.regrids;
   r.entered = res.entered;
+  r.verdict_at = res.verdict_at;
+  r.verdict_t = 1e3 * res.verdict_error.translation;
+  r.verdict_r = res.verdict_error.rotation / d;
   r.reversals = res.smoothness.maxReversals();
   r.max_dv = res.smoothness.maxChangeLinear();
   r.max_dw = res.smoothness.maxChangeAngular();

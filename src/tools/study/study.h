@@ -118,6 +118,8 @@ struct Result
   int entered = -1;  // PositioningResult::entered
   int reversals = 0;                  // PositioningResult::smoothness: the most sign reversals of a component
   double max_dv = 0, max_dw = 0;      // ... the largest change per frame [m/s], [rad/s]
+  int verdict_at = -1;                // PositioningResult::verdict_at
+  double verdict_t = 0, verdict_r = 0;  // ... verdict_error [mm], [deg]
 };
 
 /// The study's scene (the textured plane, or --scene) and camera (--hfov or --camera).
