@@ -64,4 +64,25 @@ private:
   int block_ = 1;               // the reduction's block [px]
   cv::Mat gray_, view_, view_sums_;  // scratch: the view reduced, its column sums
 };
+/// Key-frames by content: a view whose match with the last key-frame (PlaceMatch::confidence) has fallen
+/// below `min_confidence` has changed enough to be one (more key-frames where the view changes fast: a
+/// wall close ahead, a turn; fewer along a straight that looks the same).
+class KeyframeSelector
+{
+public:
+  /// `min_confidence` in (0, 1); throws std::invalid_argument otherwise.
+  explicit KeyframeSelector(double min_confidence);
+  /// `image` is the last key-frame from now on.
+  void take(const cv::Mat& image);
+  /// Whether `image` matches the last key-frame taken worse than min_confidence (false before any).
+  bool changed(const cv::Mat& image);
+  /// The last match's confidence (1 before any).
+  double confidence() const { return confidence_; }
+
+private:
+  double min_confidence_;
+  double confidence_ = 1.0;
+  PathLocaliser last_;
+  std::vector<cv::Mat> one_;
+};
 }  // namespace hbvs

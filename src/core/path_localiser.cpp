@@ -188,4 +188,26 @@ PlaceMatch PathLocaliser::match(const cv::Mat& view, int first, int last)
   }
   return m;
 }
+
+KeyframeSelector::KeyframeSelector(double min_confidence) : min_confidence_(min_confidence)
+{
+  if (!(min_confidence > 0.0 && min_confidence < 1.0))
+    throw std::invalid_argument("KeyframeSelector: min_confidence must be in (0, 1), got " +
+                                std::to_string(min_confidence));
+}
+
+void KeyframeSelector::take(const cv::Mat& image)
+{
+  one_.assign(1, image);
+  last_.setKeyframes(one_);
+  confidence_ = 1.0;
+}
+
+bool KeyframeSelector::changed(const cv::Mat& image)
+{
+  if (last_.size() == 0)
+    return false;
+  confidence_ = last_.match(image, 0, 0).confidence;
+  return confidence_ < min_confidence_;
+}
 }  // namespace hbvs

@@ -1,5 +1,6 @@
 #include "hbvs/sim/simulation.h"
 #include "hbvs/image_ops.h"
+#include "hbvs/path_localiser.h"
 
 #include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
@@ -173,10 +174,12 @@ BasePose2 basePose(const UnicycleRobot& r)
 
 RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_base_cam,
                         const std::vector<PathSegment>& segments, const BasePose2& start, double speed, double rate,
-                        double keyframe_rate, int image_type, bool include_last)
+                        double keyframe_rate, int image_type, bool include_last, double keyframe_change,
+                        double keyframe_min_gap)
 {
   if (!(speed > 0.0 && rate > 0.0 && keyframe_rate > 0.0))
     throw std::invalid_argument("recordPath: speed, rate and keyframe_rate must be > 0");
+  KeyframeSelector content(keyframe_change > 0.0 ? keyframe_change : 0.5);
   double total = 0.0;
   for (const auto& s : segments)
     total += s.length;
@@ -188,6 +191,8 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
   double s = 0.0, last = -1e9;
   auto keyframe = [&](double t) {
     renderer.render(scene, cam, robot.cameraPose(), image_type, img);
+    if (keyframe_change > 0.0)
+      content.take(img);
     out.keyframes.push_back(img.clone());
     out.keyframe_stamps.push_back(t);
     out.keyframe_poses.push_back(basePose(robot));
@@ -196,7 +201,13 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
   {
     const double t = k * dt;
     out.trajectory.push_back(basePose(robot));
-    if (t >= last + period - 1e-9)
+    bool changed = false;
+    if (keyframe_change > 0.0 && !out.keyframes.empty())
+    {
+      renderer.render(scene, cam, robot.cameraPose(), image_type, img);
+      changed = content.changed(img);
+    }
+    if (t >= last + period - 1e-9 || (changed && t >= last + keyframe_min_gap - 1e-9))
     {
       keyframe(t);
       last = t;

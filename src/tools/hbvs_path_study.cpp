@@ -20,6 +20,9 @@
 //     trace 0          1: a line per frame (key-frame, the true one, match confidence, lost)
 //     illumination 0.6 occluder 1
 //     light_end -1     >= 0: the light changes along the route from `illumination` to this at its end
+//     change 0         C in (0, 1): key-frames by content too, each view whose match with the last key-frame
+//                      fell below C (KeyframeSelector), beside the 1.5 Hz rate, no sooner than min_time after
+//                      the last
 //     pedestrian 0     1: instead of the occluder, a person (astronaut.png) a third of the view wide and as
 //                      high walks across it again and again
 //     gain mu max_angular depth blur (blur_sigma) blur_scale, and switch_ratio min_time max_time end_time
@@ -68,7 +71,7 @@ int main(int argc, char** argv)
                                   {"depth", node.feature.depth}, {"blur", node.feature.blur_sigma},
                                   {"blur_scale", node.feature.blur_scale}, {"starts", 0}, {"other", 0}, {"kidnap", 0},
                                   {"lost_confidence", node.path.lost_confidence}, {"seed", 1}, {"trace", 0},
-                                  {"back", 0}, {"light_end", -1}, {"pedestrian", 0}};
+                                  {"back", 0}, {"light_end", -1}, {"pedestrian", 0}, {"change", 0}};
   if (argc % 2 == 0)
   {
     std::fprintf(stderr, "usage: %s [name value ...]  (see the source's header for the names)\n", argv[0]);
@@ -98,7 +101,8 @@ int main(int argc, char** argv)
     const ScriptedPath drive =
         loadScenePath(src + "/config/scenes/corridor.yaml", shortPath ? "turn" : a["back"] > 0 ? "back" : "full");
     const RecordedPath rec =
-        recordPath(scene, cam, mount, drive.segments, drive.origin, a["speed"], 10.0, 1.5, CV_8UC1, true);
+        recordPath(scene, cam, mount, drive.segments, drive.origin, a["speed"], 10.0, 1.5, CV_8UC1, true, a["change"],
+                   a["min_time"]);
     FeatureParams fp = node.feature;  // hog
     fp.depth = a["depth"];
     fp.blur_sigma = a["blur"];

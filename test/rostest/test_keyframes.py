@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """The key-frame tool samples a bag at the requested rate: count and stamps checked; a missing
 topic or bag is an error."""
+import importlib.util
 import os
 import subprocess
 import sys
@@ -75,6 +76,55 @@ class TestKeyframes(unittest.TestCase):
         self.assertAlmostEqual(kr[5]['stamp'], 10.0 + 100 / 30.0, places=6)
         self.assertAlmostEqual(kr[6]["stamp"], 10.0 + 121 / 30.0, places=6)
         self.assertEqual(sorted(f for f in os.listdir(out + 'R') if f.endswith('.png')), [k['file'] for k in kr])
+
+    def test_change(self):
+        """--change: a key-frame where the view's match with the previous one fell below C; a view that moves
+        4x faster gets about 4x more key-frames, the rate alone (0.1 Hz here) none but the first."""
+        d = tempfile.mkdtemp()
+        bag = os.path.join(d, 'slide.bag')
+        rng = np.random.RandomState(1)
+        texture = (rng.rand(48, 4000) * 255).astype(np.uint8)
+        texture = np.repeat(np.repeat(texture[:, ::4], 4, axis=1), 1, axis=0)  # 4-px blobs across
+        x = 0
+        with rosbag.Bag(bag, 'w') as b:
+            for k in range(120):
+                x += 1 if k < 60 else 4  # slow for 2 s, then 4x faster
+                t = rospy.Time.from_sec(10.0 + k / 30.0)
+                m = Image(height=48, width=128, encoding='mono8', step=128,
+                          data=texture[:, x:x + 128].tobytes())
+                m.header.stamp = t
+                b.write('/image_raw', m, t)
+        out = os.path.join(d, 'kf')
+        r = subprocess.run([sys.executable, TOOL, bag, out, '--rate', '0.1', '--change', '0.8', '--min-gap', '0'],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        idx = yaml.safe_load(open(os.path.join(out, 'keyframes.yaml')))
+        self.assertEqual(idx['change'], 0.8)
+        stamps = np.array([k['stamp'] for k in idx['keyframes']])
+        slow, fast = np.sum(stamps < 12.0), np.sum(stamps >= 12.0)
+        self.assertGreaterEqual(slow, 2, stamps)
+        self.assertGreaterEqual(fast, 3 * slow - 2, stamps)
+        # no sooner than --min-gap after the previous key-frame (0.3 s: the follower's keyframe_min_time)
+        r = subprocess.run([sys.executable, TOOL, bag, out + 'g', '--rate', '0.1', '--change', '0.8'],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        gapped = np.array([k['stamp'] for k in yaml.safe_load(open(os.path.join(out + 'g', 'keyframes.yaml')))['keyframes']])
+        self.assertTrue(np.all(np.diff(gapped) >= 0.3 - 1e-6), gapped)
+        self.assertLess(len(gapped), len(stamps))
+        r = subprocess.run([sys.executable, TOOL, bag, out + '0', '--rate', '0.1'], capture_output=True, text=True)
+        self.assertEqual(len(yaml.safe_load(open(os.path.join(out + '0', 'keyframes.yaml')))['keyframes']), 1)
+        # the measure is hbvs::PathLocaliser's: the confidences of gtest KeyframeSelector.TakesAViewThatNoLongerMatches
+        spec = importlib.util.spec_from_file_location('hbvs_keyframes', TOOL)
+        kf = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(kf)
+        u, v = np.arange(400)[None, :].astype(float), np.arange(48)[:, None].astype(float)
+        tex = np.floor(127.5 + 60 * np.sin(0.37 * u) + 40 * np.cos(0.23 * v + 0.011 * u * u / 10)).astype(np.uint8)
+        for dx, c in ((1, 0.949890), (3, 0.950077), (21, 0.601514)):
+            self.assertAlmostEqual(kf.place_confidence(kf.reduced(tex[:, dx:dx + 128]), kf.reduced(tex[:, :128])), c,
+                                   places=4)
+        r = subprocess.run([sys.executable, TOOL, bag, out + 'x', '--change', '1.5'], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn('change must be in (0, 1)', r.stderr)
 
     def test_errors(self):
         d = tempfile.mkdtemp()

@@ -433,6 +433,33 @@ TEST(PathFollower, OpenLoopReplayOfTheRecordingCommandsTheRecordedTurnRate)
 // Where on the path (PathLocaliser): each key-frame finds itself; a view between two key-frames, yawed
 // and off to the side, finds a neighbour, with a confidence above keyframe_lost_confidence's 0.5;
 // a view of another corridor (the same walls, other textures) matches nothing that well.
+// Key-frames by content: a view sliding past a texture is one key-frame as long as the 64-column
+// correlation's shift search finds it, a new one beyond; the confidences are those of
+// scripts/hbvs_keyframes.py's own measure on the same images (0.949890, 0.950077, 0.601514: the
+// rostest keyframes computes them in Python), so the recorded and the simulated key-frames agree.
+TEST(KeyframeSelector, TakesAViewThatNoLongerMatches)
+{
+  cv::Mat tex(48, 400, CV_8UC1);
+  for (int v = 0; v < tex.rows; ++v)
+    for (int u = 0; u < tex.cols; ++u)
+      tex.at<uchar>(v, u) = static_cast<uchar>(
+          std::floor(127.5 + 60.0 * std::sin(0.37 * u) + 40.0 * std::cos(0.23 * v + 0.011 * u * u / 10.0)));
+  auto view = [&](int dx) { return tex(cv::Rect(dx, 0, 128, 48)).clone(); };
+  KeyframeSelector sel(0.8);
+  EXPECT_FALSE(sel.changed(view(0))) << "no key-frame yet";
+  sel.take(view(0));
+  EXPECT_FALSE(sel.changed(view(1)));
+  EXPECT_NEAR(sel.confidence(), 0.949890, 1e-4);
+  EXPECT_FALSE(sel.changed(view(3)));
+  EXPECT_NEAR(sel.confidence(), 0.950077, 1e-4);
+  EXPECT_TRUE(sel.changed(view(21))) << "beyond the shift search: a new key-frame";
+  EXPECT_NEAR(sel.confidence(), 0.601514, 1e-4);
+  sel.take(view(21));
+  EXPECT_FALSE(sel.changed(view(22)));
+  EXPECT_THROW(KeyframeSelector(0.0), std::invalid_argument);
+  EXPECT_THROW(KeyframeSelector(1.0), std::invalid_argument);
+}
+
 TEST(PathLocaliser, FindsTheKeyframeOfAViewAndNotOfAnotherScene)
 {
   const RecordedPath& rec = turnPath();

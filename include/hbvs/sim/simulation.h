@@ -145,10 +145,14 @@ struct RecordedPath
 /// (type as Renderer::render), and samples key-frames as scripts/hbvs_keyframes.py does: the
 /// first image, then each first image at least 1/keyframe_rate after the previous key-frame, and
 /// with `include_last` (hbvs_keyframes.py --last) the last image, replacing the last sampled
-/// key-frame when that one is less than half a period before it.
+/// key-frame when that one is less than half a period before it. `keyframe_change` in (0, 1): also each
+/// image whose match with the last key-frame (PlaceMatch::confidence) has fallen below it, where the view
+/// changes fast (KeyframeSelector), but no sooner than `keyframe_min_gap` [s] after the last (the follower's
+/// keyframe_min_time: it spends at least that long on a key-frame); 0: the rate alone.
 RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const Pose& T_base_cam,
                         const std::vector<PathSegment>& segments, const BasePose2& start, double speed, double rate,
-                        double keyframe_rate, int image_type, bool include_last = false);
+                        double keyframe_rate, int image_type, bool include_last = false, double keyframe_change = 0.0,
+                        double keyframe_min_gap = 0.0);
 
 struct PathFollowingParams
 {
