@@ -128,14 +128,19 @@ TEST(GoalWitness, IgnoresTheLightAndAnOccluder)
 // sigma) of the goal, at hbvs_study's view (200x150, 60 deg, a 0.4 m plane 0.1 m away), on three tuning
 // textures, both renderers, full and 40 % light, the estimate is within 2.5 of its standard errors of
 // the truth. Without the floor kWitnessFloor (0.05 px) it was off by up to 9 of them under full light.
+// Printed, not asserted: 10 % light, and the sealed textures.
 TEST(GoalWitness, ItsResolutionCoversItsError)
 {
   const CameraIntrinsics cam = CameraIntrinsics::fromFov(200, 150, 60.0);
   const Pose desired = poseFromXyzRpy(0, 0, -0.1, 0, 0, 0);
   std::mt19937 rng(3);
   std::normal_distribution<double> n(0.0, 1.0);
-  for (const char* tex : {"textures/chelsea.png", "textures/coffee.png", "textures/brick.png"})
+  // the sealed textures are printed for docs/results.md, never asserted on (nothing is tuned on them)
+  for (const char* tex : {"textures/chelsea.png", "textures/coffee.png", "textures/brick.png", "textures/camera.png",
+                          "textures/rocket.jpg"})
   {
+    const bool sealed = std::string(tex).find("camera") != std::string::npos ||
+                        std::string(tex).find("rocket") != std::string::npos;
     Scene s;
     s.planes.push_back(makePlane(hbvs_test::dataDir() + "/" + tex, 0.4, 0.0, Pose::Identity(), 2000.0, 1.0));
     for (const char* name : {"raster", "warp"})
@@ -145,7 +150,7 @@ TEST(GoalWitness, ItsResolutionCoversItsError)
       r->render(s, cam, desired, CV_8UC3, d);
       GoalWitness w(cam, 0.1);
       w.setDesired(d);
-      for (double light : {1.0, 0.4})
+      for (double light : {1.0, 0.4, 0.1})
       {
         double worst_l = 0.0, worst_a = 0.0;
         for (int k = 0; k < 20; ++k)
@@ -162,9 +167,11 @@ TEST(GoalWitness, ItsResolutionCoversItsError)
           worst_l = std::max(worst_l, (e.head<3>() - T.translation()).norm() / w.sigmaLinear());
           worst_a = std::max(worst_a, (e.tail<3>() - aa.angle() * aa.axis()).norm() / w.sigmaAngular());
         }
-        std::printf("[ witness ] %s %s light %.1f: the worst error %.2f / %.2f of its standard errors (%.4f mm, "
-                    "%.4f deg)\n", tex, name, light, worst_l, worst_a, 1e3 * w.sigmaLinear(),
+        std::printf("[ witness ] %s%s %s light %.1f: the worst error %.2f / %.2f of its standard errors (%.4f mm, "
+                    "%.4f deg)\n", tex, sealed ? " (sealed)" : "", name, light, worst_l, worst_a, 1e3 * w.sigmaLinear(),
                     w.sigmaAngular() / kDeg);
+        if (sealed || light < 0.4)
+          continue;
         EXPECT_LE(worst_l, 2.5) << tex << " " << name << " light " << light;
         EXPECT_LE(worst_a, 2.5) << tex << " " << name << " light " << light;
       }
