@@ -2,11 +2,11 @@
 // was taken, as far as the images can tell? (docs/method.md, "The verdict"). ROS-free.
 //
 //   fault      fewer than min_valid_fraction of the cells see anything, or the view has no texture
-//   running    the commanded twist has not settled over the last `window` frames
-//   converged  settled, and in every frame of the window the witness puts the camera within the tolerance
+//   converged  slow (kSlow), and in every frame of the window the witness puts the camera within the tolerance
 //   stalled    settled, and in every frame of the window the witness puts it beyond the tolerance (and
 //              for 3 windows its offset has not fallen by a tenth)
 //   at_goal    settled, and the witness's frames straddle the tolerance: within delta (its largest offset)
+//   running    otherwise
 // (each frame's offset taken with twice the witness's resolution under the camera's rounding at this light)
 //
 // The witness (GoalWitness) is a second, independent measurement of the pose offset: a direct
@@ -27,7 +27,7 @@ namespace hbvs
 enum class ServoOutcome
 {
   Running,    ///< still moving (or not yet judged)
-  Converged,  ///< settled, and the witness puts the camera within the tolerance in every frame of the window
+  Converged,  ///< slow, and the witness puts the camera within the tolerance in every frame of the window
   AtGoal,     ///< settled at the goal as far as the images can tell, to within delta > the tolerance
   Stalled,    ///< settled, and the witness puts the camera beyond the tolerance in every frame: a minimum elsewhere
   Left,       ///< a verdict held, then the witness put the camera beyond the tolerance (hold false: zero twist)

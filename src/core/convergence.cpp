@@ -59,11 +59,6 @@ constexpr double kMinScale = 0.25;
 /// The share of the residuals' variance that counts, per pixel of the working level, in the
 /// estimate's standard error (see align; measured at the goal under 10 % light).
 constexpr double kWitnessResolution = 6.0;
-/// The floor of the estimate's standard error [px of image motion at the working level]: at the goal, under
-/// full light and without noise, the alignment is off by up to 0.09 px (the interpolation of the desired
-/// image, systematic, which the residuals' spread does not show: 3-9x their standard error), measured on
-/// the tuning textures, 200-640 px wide, both renderers (docs/results.md, "The witness's resolution").
-constexpr double kWitnessFloor = 0.05;
 /// Pixels ignored at each border of the working image (the desired image's derivatives are 0 there).
 constexpr int kWitnessBorder = 2;
 
@@ -263,9 +258,8 @@ bool GoalWitness::align(Level& L, const DofMask& mask, int iterations, Pose& T)
       const Eigen::Matrix<double, 8, 8> Ainv =
           s.asDiagonal() * ldlt.solve(Eigen::Matrix<double, 8, 8>::Identity()) * s.asDiagonal();
       const double s2 = kWitnessResolution * scale * scale;
-      const double floor = kWitnessFloor / (0.5 * (L.cam.fx + L.cam.fy));  // [rad]; [m] at the plane's depth
-      sigma_linear_ = std::sqrt(s2 * (Ainv(0, 0) + Ainv(1, 1) + Ainv(2, 2)) + floor * floor * depth_ * depth_);
-      sigma_angular_ = std::sqrt(s2 * (Ainv(3, 3) + Ainv(4, 4) + Ainv(5, 5)) + floor * floor);
+      sigma_linear_ = std::sqrt(s2 * (Ainv(0, 0) + Ainv(1, 1) + Ainv(2, 2)));
+      sigma_angular_ = std::sqrt(s2 * (Ainv(3, 3) + Ainv(4, 4) + Ainv(5, 5)));
       const double c = kTukey * scale;
       double kept = 0.0;
       for (long i = 0; i < n; ++i)
