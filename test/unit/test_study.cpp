@@ -55,16 +55,18 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
   ASSERT_NE(out.find("convergence [%]"), std::string::npos) << out;
   const auto rows = readCsv(dir + "/a.csv");
   ASSERT_EQ(rows.size(), 1u + 5 * 2 * 3) << "header + methods x steps x runs";
-  ASSERT_EQ(rows[0].size(), 27u);
+  ASSERT_EQ(rows[0].size(), 30u);
   EXPECT_EQ(rows[0][0], "method");
   EXPECT_EQ(rows[0][17], "witness_mm");
   EXPECT_EQ(rows[0][22], "regrids");
   EXPECT_EQ(rows[0][23], "entered");
   EXPECT_EQ(rows[0][24], "reversals");
   EXPECT_EQ(rows[0][26], "max_dw");
+  EXPECT_EQ(rows[0][27], "verdict_at");
+  EXPECT_EQ(rows[0][29], "verdict_rotation_deg");
   for (size_t k = 1; k < rows.size(); ++k)
   {
-    ASSERT_EQ(rows[k].size(), 27u);
+    ASSERT_EQ(rows[k].size(), 30u);
     if (rows[k][1] == "0")  // step 0: no noise at all, the start is the goal
     {
       EXPECT_EQ(rows[k][11], "1") << rows[k][0] << " run " << rows[k][2] << " did not converge from zero noise";
@@ -72,6 +74,7 @@ TEST(Study, TinyStudyShapeAndZeroNoiseConverges)
       for (int c = 3; c < 9; ++c)
         EXPECT_EQ(std::stod(rows[k][c]), 0.0);
       EXPECT_EQ(rows[k][24], "0") << "at the goal from the start, the commands reverse";
+      EXPECT_GT(std::stoi(rows[k][27]), 0) << "the verdict's frame is recorded";
     }
   }
   // Reproducible: the same seed, other thread count, same CSV (up to the timing column, 15).
