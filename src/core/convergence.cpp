@@ -482,7 +482,7 @@ ServoOutcome ConvergenceMonitor::update(const Twist& v, double residual, double 
   }
   delta_linear_ = max_l;
   delta_angular_ = max_a;
-  if (!holding && within < n && (!still || slow))
+  if (!holding && within < n && !still)
   {
     outcome_ = ServoOutcome::Running;  // a jitter, not within the tolerance: on its way, or the budget's
     reason_[0] = '\0';

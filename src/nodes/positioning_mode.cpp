@@ -106,16 +106,6 @@ bool PositioningMode::step(const cv::Mat& img, const std_msgs::Header& header, h
     n.state_message_.clear();
     return true;
   }
-  if (s.polishing)
-  {
-    // converged: the camera is within the tolerance; the law's twist goes on until it settles, then zero
-    if (before != ServoNode::CONVERGED)
-      ROS_INFO("hbvs_servo: converged after %u iterations: %s", n.iteration_, reason);
-    ++n.iteration_;
-    n.state_ = ServoNode::CONVERGED;
-    n.state_message_ = reason;
-    return true;
-  }
   switch (s.outcome)
   {
     case hbvs::ServoOutcome::Converged:
@@ -139,6 +129,12 @@ bool PositioningMode::step(const cv::Mat& img, const std_msgs::Header& header, h
       ROS_INFO("hbvs_servo: %s after %u iterations: %s", hbvs::toString(s.outcome), n.iteration_, reason);
     else
       ROS_WARN("hbvs_servo: %s after %u iterations: %s", hbvs::toString(s.outcome), n.iteration_, reason);
+  }
+  if (s.polishing)
+  {
+    // converged: the camera is within the tolerance; the law's twist goes on until it settles, then zero
+    ++n.iteration_;
+    return true;
   }
   n.publishZero();
   n.publishStatus(header, n.state_message_);

@@ -189,8 +189,9 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
   cv::Mat img;
   const double dt = 1.0 / rate, period = 1.0 / keyframe_rate;
   double s = 0.0, last = -1e9;
-  auto keyframe = [&](double t) {
-    renderer.render(scene, cam, robot.cameraPose(), image_type, img);
+  auto keyframe = [&](double t, bool rendered) {
+    if (!rendered)
+      renderer.render(scene, cam, robot.cameraPose(), image_type, img);
     if (keyframe_change > 0.0)
       content.take(img);
     out.keyframes.push_back(img.clone());
@@ -201,15 +202,16 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
   {
     const double t = k * dt;
     out.trajectory.push_back(basePose(robot));
-    bool changed = false;
+    bool changed = false, rendered = false;
     if (keyframe_change > 0.0 && !out.keyframes.empty())
     {
       renderer.render(scene, cam, robot.cameraPose(), image_type, img);
+      rendered = true;
       changed = content.changed(img);
     }
     if (t >= last + period - 1e-9 || (changed && t >= last + keyframe_min_gap - 1e-9))
     {
-      keyframe(t);
+      keyframe(t, rendered);
       last = t;
     }
     if (s >= total)
@@ -222,7 +224,7 @@ RecordedPath recordPath(const Scene& scene, const CameraIntrinsics& cam, const P
           out.keyframe_stamps.pop_back();
           out.keyframe_poses.pop_back();
         }
-        keyframe(t);
+        keyframe(t, rendered);
       }
       break;
     }
