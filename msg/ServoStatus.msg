@@ -16,7 +16,7 @@ string message               # the verdict's sentence (CONVERGED, AT_GOAL, STALL
 float64 cost                 # sum of cell distances (histograms) / mean squared difference (photometric)
 float64[] cell_errors        # per-cell Matusita distances (histograms) / mean squared differences
 int32 valid_cells
-float32 depth_missing        # interaction_depth desired / current: the fraction of this frame's depth image without a reading (0 / NaN), which take the constant ~depth
+float32 depth_missing        # interaction_depth desired / current: the fraction of this frame's depth image without a reading (0 / NaN), filled from their neighbours
 float64 offset_linear        # the witness's estimate of the camera's distance to the goal, last frame it was asked [m] (hbvs::GoalWitness)
 float64 offset_angular       # ... and of its rotation from the goal [rad]
 float64 delta_linear         # the largest offset of the verdict's window [m]: within it of the goal (0 before a verdict)

@@ -54,7 +54,7 @@ struct FeatureParams
   /// The depth in the interaction matrix (PositioningLoop): "constant" (`depth` everywhere, the
   /// paper's), "desired" (the depth image taken with the desired image, per pixel, for every frame:
   /// the desired interaction matrix's depth) or "current" (every frame's depth image). Pixels without a
-  /// reading fall back to `depth` (Feature::setDepth).
+  /// reading take their neighbours' (hbvs::inverseDepthAtLevel; `depth` if none has one).
   std::string interaction_depth = "constant";
   double blur_sigma = 2.0;   ///< Gaussian pre-smoothing of the input [px]; 0 disables. Range [0, 32] (12 px suits 1280x960).
   /// Work on the image reduced 2^level times (pyrDownFloat), with the intrinsics scaled and the
@@ -324,8 +324,8 @@ public:
   /// the current images, used by every compute until it is changed. Throws std::invalid_argument on
   /// a wrong type or size. Allocation-free once warm.
   void setDepth(const cv::Mat& depth, bool desired = false);
-  /// The pixels of the working level that fell back to FeatureParams::depth in the last setDepth (of
-  /// the current images; 0 without one).
+  /// The pixels of the working level without a reading in the last setDepth (of the current images;
+  /// 0 without one), filled from their neighbours (hbvs::inverseDepthAtLevel).
   int depthMissing() const { return depth_missing_; }
 
 protected:
@@ -333,6 +333,9 @@ protected:
   /// The desired image's terms from `image` (checked): what a feature keeps of I*. Does not start
   /// a new run (setDesired does): FeatureParams::relight calls it within a run.
   virtual void loadDesired(const cv::Mat& image) = 0;
+  /// Whether the rows use the inverse depth's derivatives across the image (the flow's terms, hog), which
+  /// setDepth then computes.
+  virtual bool depthGradient() const { return false; }
   /// compute() once the desired image's light follows the current image's.
   virtual void computeFeature(const cv::Mat& image, FeatureResult& out) = 0;
   /// The input as float (BGR for colour features, else gray), reduced to the working level.

@@ -52,9 +52,12 @@ void pyrDownFloat(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp);
 void pyrDown8u(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp);
 
 /// The inverse depth [1/m] of a depth image [m] (CV_32FC1; 0, NaN and inf are no reading) at a
-/// pyramid level of size `size`: per pixel of the level, the mean of the inverses of the valid readings
-/// of its 2^level x 2^level block, `fallback` [1/m] where the block has none. `inverse` is CV_32FC1 of
-/// `size` (allocation-free once warm). Returns how many of the level's pixels fell back.
+/// pyramid level of size `size`: per pixel (u, v) of the level, the inverse of the mean of the valid
+/// readings of the image's row s v, columns [s u - s/2, s u + s/2) (s = 2^level). A pixel without a
+/// reading is filled along its row, linearly in 1/Z between its nearest readings (exact on a plane), a
+/// row without any from the nearest row above (below, before the first); `fallback` [1/m] everywhere if
+/// the image has no reading. `inverse` is CV_32FC1 of `size` (allocation-free). Returns how many of the
+/// level's pixels had no reading.
 int inverseDepthAtLevel(const cv::Mat& depth, int level, cv::Size size, double fallback, cv::Mat& inverse);
 /// Variance [full-resolution px^2] of the blur that `level` pyrDownFloat steps apply: (4^level - 1) / 3.
 double pyramidVariance(int level);

@@ -341,29 +341,78 @@ void pyrDown8u(const cv::Mat& in, cv::Mat& out, cv::Mat& tmp)
 
 namespace
 {
-/// One row of a depth image [m] added to per-column sums of its valid readings' inverses and their
-/// count (0, NaN and inf are no reading): four columns at a time (OpenCV's universal intrinsics;
-/// the same bits as the scalar tail: IEEE division and addition).
-void addInverseDepthRow(const float* z, int n, float* sum, float* count)
+/// The valid readings (0, NaN and inf are none) of a depth image's row z [m], their mean, inverted, per
+/// span [s u - s/2, s u + s/2) of the row (u in [0, n)); 0 where a span has none. Returns how many
+/// spans have none.
+int inverseDepthRow(const float* z, int cols, int s, int n, float* out)
 {
-  int x = 0;
+  int none = 0;
+  const int half = s / 2;
+  const auto span = [&](int k) {
+    float sum = 0.0f, count = 0.0f;
+    for (int x = std::max(0, s * k - half); x < std::min(cols, s * k - half + s); ++x)
+      if (z[x] > 0.0f && z[x] < std::numeric_limits<float>::infinity())
+      {
+        sum += z[x];
+        count += 1.0f;
+      }
+    out[k] = count > 0.0f ? count / sum : 0.0f;
+    none += count > 0.0f ? 0 : 1;
+  };
+  int u = 0;
 #if CV_SIMD128
-  const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f),
-                        inf = cv::v_setall_f32(std::numeric_limits<float>::infinity());
-  for (; x + 4 <= n; x += 4)
+  if (s == 4)
   {
-    const cv::v_float32x4 d = cv::v_load(z + x);
-    const cv::v_float32x4 valid = (d > zero) & (d < inf);  // NaN fails both
-    cv::v_store(sum + x, cv::v_load(sum + x) + cv::v_select(valid, one / cv::v_select(valid, d, one), zero));
-    cv::v_store(count + x, cv::v_load(count + x) + cv::v_select(valid, one, zero));
+    // level 2 (640x480 at 160x120, the usual case), four spans at a time: their 16 readings loaded
+    // de-interleaved, so that lane k of the j-th vector is span u + k's j-th reading; one division for
+    // the four (the first span, over the image's edge, on its own)
+    const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f),
+                          inf = cv::v_setall_f32(std::numeric_limits<float>::infinity());
+    span(0);
+    cv::v_float32x4 nones = zero;  // per lane, the spans without a reading
+    for (u = 1; u + 4 <= n && 4 * u + 14 <= cols; u += 4)
+    {
+      cv::v_float32x4 d[4];
+      cv::v_load_deinterleave(z + 4 * u - 2, d[0], d[1], d[2], d[3]);
+      cv::v_float32x4 sum = zero, count = zero;
+      for (const cv::v_float32x4& dj : d)
+      {
+        const cv::v_float32x4 valid = (dj > zero) & (dj < inf);  // NaN fails both
+        sum += cv::v_select(valid, dj, zero);
+        count += cv::v_select(valid, one, zero);
+      }
+      const cv::v_float32x4 some = count > zero;
+      cv::v_store(out + u, cv::v_select(some, count / cv::v_select(some, sum, one), zero));
+      nones += cv::v_select(some, zero, one);
+    }
+    none += static_cast<int>(cv::v_reduce_sum(nones));
   }
 #endif
-  for (; x < n; ++x)
+  for (; u < n; ++u)  // the rest (the image's last spans; levels 0 and 1), one span at a time
+    span(u);
+  return none;
+}
+
+/// Fills the zeros of `row` (no reading) linearly between the nearest readings on either side, or with
+/// the nearest one beyond the last; false when the row has none.
+bool fillRow(float* row, int n)
+{
+  int last = -1;  // the last reading's index
+  for (int u = 0; u < n; ++u)
   {
-    const bool valid = z[x] > 0.0f && z[x] < std::numeric_limits<float>::infinity();
-    sum[x] += valid ? 1.0f / z[x] : 0.0f;
-    count[x] += valid ? 1.0f : 0.0f;
+    if (!(row[u] > 0.0f))
+      continue;
+    if (last < 0)
+      std::fill(row, row + u, row[u]);  // before the first reading: that reading
+    else
+      for (int k = last + 1; k < u; ++k)
+        row[k] = row[last] + (row[u] - row[last]) * static_cast<float>(k - last) / static_cast<float>(u - last);
+    last = u;
   }
+  if (last < 0)
+    return false;
+  std::fill(row + last + 1, row + n, row[last]);  // after the last reading: that reading
+  return true;
 }
 }  // namespace
 
@@ -376,34 +425,33 @@ int inverseDepthAtLevel(const cv::Mat& depth, int level, cv::Size size, double f
   if (size.width <= 0 || size.height <= 0 || (size.width - 1) * s >= depth.cols || (size.height - 1) * s >= depth.rows)
     throw std::invalid_argument("inverseDepthAtLevel: the level's size does not fit the depth image");
   inverse.create(size, CV_32FC1);
-  thread_local std::vector<float> columns;  // per column of the depth image: the sums and the counts
-  columns.resize(2 * static_cast<size_t>(depth.cols));
-  float* sum = columns.data();
-  float* count = sum + depth.cols;
-  int missing = 0;
+  // The level's pixel (u, v) sits on the image's pixel (s u, s v) (pyramidIntrinsics halves c with the
+  // size): its depth is the mean of the readings of row s v's columns [s u - s/2, s u + s/2), a
+  // quarter of the image's readings at level 2. That is a reading every 2 mm at 1 m on a 640x480
+  // camera, finer than an RGB-D camera's own depth resolution (its readings are not independent over
+  // a few pixels); averaging more would not change eq. (22)'s 1/Z, and reading it all costs more than
+  // the rest of the depth's terms.
+  // A hole is filled from the readings around it: the inverse depth is affine across the image on a
+  // plane, so along a row it is filled linearly between its nearest readings; a row without any takes
+  // the nearest row's above it (below it, before the first), the constant depth an image without one.
+  int missing = 0, last = -1;  // the last row with a reading
+  const size_t bytes = static_cast<size_t>(size.width) * sizeof(float);
   for (int v = 0; v < size.height; ++v)
   {
-    std::fill(columns.begin(), columns.end(), 0.0f);
-    for (int y = v * s; y < std::min((v + 1) * s, depth.rows); ++y)
-      addInverseDepthRow(depth.ptr<float>(y), depth.cols, sum, count);
     float* out = inverse.ptr<float>(v);
-    for (int u = 0; u < size.width; ++u)
+    const int none = inverseDepthRow(depth.ptr<float>(s * v), depth.cols, s, size.width, out);
+    missing += none;
+    if (none == 0 || (none < size.width && fillRow(out, size.width)))
     {
-      float block_sum = 0.0f, n = 0.0f;
-      for (int x = u * s; x < std::min((u + 1) * s, depth.cols); ++x)
-      {
-        block_sum += sum[x];
-        n += count[x];
-      }
-      if (n > 0.0f)
-        out[u] = block_sum / n;
-      else
-      {
-        out[u] = static_cast<float>(fallback);
-        ++missing;
-      }
+      for (int k = last + 1; k < v; ++k)  // the rows without a reading above, the first's only
+        std::memcpy(inverse.ptr<float>(k), last < 0 ? out : inverse.ptr<float>(last), bytes);
+      last = v;
     }
   }
+  if (last < 0)
+    inverse.setTo(static_cast<float>(fallback));
+  for (int k = std::max(last, 0) + 1; last >= 0 && k < size.height; ++k)
+    std::memcpy(inverse.ptr<float>(k), inverse.ptr<float>(last), bytes);
   return missing;
 }
 

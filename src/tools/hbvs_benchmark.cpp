@@ -7,6 +7,7 @@
 #include "hbvs/control_law.h"
 #include "hbvs/convergence.h"
 #include "hbvs/feature.h"
+#include "hbvs/image_ops.h"
 #include "hbvs/path_follower.h"
 #include "hbvs/sim/kinematics.h"
 #include "hbvs/sim/renderer.h"
@@ -82,6 +83,23 @@ void servoIteration(benchmark::State& state, const std::string& type)
                  (fp.parallel_cells ? ", cells on " + std::to_string(cv::getNumberOfCPUs()) + " cores" : "") +
                  (fp.esm ? ", esm" : "") + (depth ? ", per-pixel depth" : ""));
   cv::setNumThreads(1);
+}
+
+// A 640x480 depth image [m] reduced to the inverse depth of the automatic level (160x120): the part of
+// servoIteration's depth:1 rows that reads the whole depth image (hbvs::inverseDepthAtLevel).
+void depthAtLevel(benchmark::State& state)
+{
+  const hbvs::CameraIntrinsics cam = hbvs::CameraIntrinsics::fromFov(640, 480, 60.0);
+  hbvs::Renderer r;
+  cv::Mat image, inverse;
+  r.render(scene(), cam, hbvs::poseFromXyzRpy(0.02, -0.01, -0.78, 0.03, -0.02, 0.05), CV_8UC1, image);
+  const cv::Mat depth = r.depth().clone();
+  for (auto _ : state)
+  {
+    const int missing = hbvs::inverseDepthAtLevel(depth, 2, cv::Size(160, 120), 1.0 / 0.8, inverse);
+    benchmark::DoNotOptimize(missing);
+  }
+  state.SetLabel("640x480 to 160x120");
 }
 
 // FeatureParams::relight for hog at 640x480 (the node's blur, the automatic level, one thread): what a
@@ -207,6 +225,7 @@ BENCHMARK(pathStep)->Unit(benchmark::kMillisecond);
 BENCHMARK(keyframeYaw)->Unit(benchmark::kMillisecond);
 BENCHMARK(render)->Args({640, CV_8UC1})->Args({640, CV_8UC3})->Unit(benchmark::kMillisecond);
 BENCHMARK(witness)->ArgName("width")->Arg(200)->Arg(640)->Unit(benchmark::kMillisecond);
+BENCHMARK(depthAtLevel)->Unit(benchmark::kMillisecond);
 BENCHMARK(relight)->ArgNames({"on", "dim"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})->Unit(benchmark::kMillisecond);
 
 int main(int argc, char** argv)

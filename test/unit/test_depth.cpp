@@ -1,6 +1,7 @@
 // Per-pixel depth in the interaction matrix (Feature::setDepth, FeatureParams::interaction_depth):
 // a depth image of the constant depth changes nothing, the translational columns scale with 1/Z,
-// missing readings fall back, and on a scene with relief (config/scenes/corner.yaml: 0.8 to 1.9 m
+// the depth image reduced to the working level is each level pixel's readings' mean, missing readings
+// are filled from their neighbours (exactly on a plane), and on a scene with relief (config/scenes/corner.yaml: 0.8 to 1.9 m
 // across the view) the per-pixel matrix matches finite differences better than the constant one.
 #include "hbvs/image_ops.h"
 #include "hbvs/sim/simulation.h"
@@ -54,7 +55,7 @@ TEST(Depth, AConstantDepthImageIsTheConstantDepthAndTranslationScalesWithItsInve
   }
 }
 
-TEST(Depth, MissingReadingsFallBackAndBadDepthImagesAreRefused)
+TEST(Depth, MissingReadingsAreCountedAndBadDepthImagesAreRefused)
 {
   const CameraIntrinsics cam = camera();
   auto f = Feature::create(paramsFor("intensity"), cam);
@@ -64,14 +65,86 @@ TEST(Depth, MissingReadingsFallBackAndBadDepthImagesAreRefused)
   f->setDepth(depth);
   EXPECT_EQ(f->depthMissing(), 20 * cam.height);
   cv::Mat inverse;
-  EXPECT_EQ(inverseDepthAtLevel(depth, 1, cv::Size(cam.width / 2, cam.height / 2), 1.25, inverse), 10 * cam.height / 2);
-  EXPECT_FLOAT_EQ(inverse.at<float>(0, 0), 1.25f);                   // the fallback
-  EXPECT_FLOAT_EQ(inverse.at<float>(0, cam.width / 2 - 1), 1.25f * 1.0f);  // 1 / 0.8
+  // level 1: the pixel u's readings are the columns 2u - 1 and 2u, so u = 0 .. 9 have none
+  EXPECT_EQ(inverseDepthAtLevel(depth, 1, cv::Size(cam.width / 2, cam.height / 2), 2.0, inverse), 10 * cam.height / 2);
+  EXPECT_FLOAT_EQ(inverse.at<float>(0, 0), 1.25f);  // filled from its neighbours: 1 / 0.8, not the fallback
+  EXPECT_FLOAT_EQ(inverse.at<float>(0, cam.width / 2 - 1), 1.25f);
+  depth.setTo(std::numeric_limits<float>::infinity());  // REP 118: too far, no reading
+  EXPECT_EQ(inverseDepthAtLevel(depth, 1, cv::Size(cam.width / 2, cam.height / 2), 2.0, inverse), inverse.total());
+  EXPECT_EQ(cv::countNonZero(inverse != 2.0f), 0);  // the fallback only where the image has no reading
   EXPECT_THROW(f->setDepth(cv::Mat(10, 10, CV_32FC1, cv::Scalar(1.0))), std::invalid_argument);
   EXPECT_THROW(f->setDepth(cv::Mat(cam.height, cam.width, CV_16UC1, cv::Scalar(800))), std::invalid_argument);
   FeatureParams bad = paramsFor("hs");
   bad.interaction_depth = "median";
   EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+// The reduction to a level (four spans at a time at level 2, one at a time elsewhere) is the mean of
+// each level pixel's readings on its row, inverted, on every level and width; the holes of a tilted
+// plane (whose inverse depth is affine across the image) are filled with its own inverse depth, and a
+// row without any reading takes the row above it.
+TEST(Depth, TheLevelsInverseDepthIsItsReadingsMeanAndFillsAPlanesHoles)
+{
+  cv::RNG rng(7);
+  for (const int w : {64, 70, 640})
+    for (int level = 0; level <= 3; ++level)
+    {
+      const int h = 48, s = 1 << level;
+      cv::Mat depth(h, w, CV_32FC1);
+      rng.fill(depth, cv::RNG::UNIFORM, 0.5, 2.0);
+      for (int k = 0; k < w * h / 20; ++k)  // about 5 % without a reading, of every kind
+      {
+        const float none[] = {0.0f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(),
+                              -1.0f};
+        depth.at<float>(rng.uniform(0, h), rng.uniform(0, w)) = none[k % 4];
+      }
+      const cv::Size size((w + s - 1) / s, (h + s - 1) / s);
+      cv::Mat inverse;
+      int expected_missing = 0;
+      std::vector<float> reference(size.area());
+      for (int v = 0; v < size.height; ++v)
+        for (int u = 0; u < size.width; ++u)
+        {
+          double sum = 0.0;
+          int n = 0;
+          for (int x = std::max(0, s * u - s / 2); x < std::min(w, s * u - s / 2 + s); ++x)
+          {
+            const float z = depth.at<float>(s * v, x);
+            if (z > 0.0f && std::isfinite(z))
+            {
+              sum += z;
+              ++n;
+            }
+          }
+          reference[v * size.width + u] = n > 0 ? static_cast<float>(n / sum) : 0.0f;
+          expected_missing += n > 0 ? 0 : 1;
+        }
+      ASSERT_EQ(inverseDepthAtLevel(depth, level, size, 1.0, inverse), expected_missing) << w << " level " << level;
+      for (int v = 0; v < size.height; ++v)
+        for (int u = 0; u < size.width; ++u)
+        {
+          if (reference[v * size.width + u] > 0.0f)
+          {
+            ASSERT_NEAR(inverse.at<float>(v, u), reference[v * size.width + u], 2e-6f) << w << " level " << level;
+          }
+        }
+    }
+  // a tilted plane, 1/Z = 1.2 + 0.004 u - 0.002 v per pixel, with holes: a block, a row's end, whole rows
+  cv::Mat plane(120, 160, CV_32FC1);
+  for (int v = 0; v < plane.rows; ++v)
+    for (int u = 0; u < plane.cols; ++u)
+      plane.at<float>(v, u) = 1.0f / (1.2f + 0.004f * u - 0.002f * v);
+  plane(cv::Rect(40, 30, 24, 16)).setTo(0.0f);
+  plane(cv::Rect(150, 60, 10, 4)).setTo(std::numeric_limits<float>::quiet_NaN());
+  plane(cv::Rect(0, 100, 160, 8)).setTo(0.0f);
+  cv::Mat inverse;
+  EXPECT_EQ(inverseDepthAtLevel(plane, 0, plane.size(), 5.0, inverse), 24 * 16 + 10 * 4 + 160 * 8);
+  for (int v = 0; v < 100; ++v)
+    for (int u = 0; u < plane.cols; ++u)
+      ASSERT_NEAR(inverse.at<float>(v, u), 1.2f + 0.004f * (u < 150 || v < 60 || v >= 64 ? u : 149) - 0.002f * v, 1e-5f)
+          << u << ", " << v;  // a row's end takes its last reading
+  for (int v = 100; v < 108; ++v)
+    ASSERT_NEAR(inverse.at<float>(v, 80), inverse.at<float>(99, 80), 1e-7f) << v;  // the row above's
 }
 
 // On the corner (a box's edge pointing at the camera, depth 0.8 m at the centre to 1.9 m at the sides),

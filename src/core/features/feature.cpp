@@ -406,9 +406,17 @@ void Feature::setDepth(const cv::Mat& depth, bool desired)
                                 " but the camera is " + std::to_string(camera_.width) + "x" +
                                 std::to_string(camera_.height) + ": register the depth to the colour camera");
   const int missing = inverseDepthAtLevel(depth, level_, cv::Size(work_.width, work_.height), 1.0 / params_.depth, iz);
-  centralDiff(iz, izx, izy);  // per pixel of the level: d iz / du, d iz / dv ...
-  izx *= work_.fx;            // ... in normalised coordinates: d / dx = fx d / du
-  izy *= work_.fy;
+  if (depthGradient())
+  {
+    centralDiff(iz, izx, izy);  // per pixel of the level: d iz / du, d iz / dv ...
+    izx *= work_.fx;            // ... in normalised coordinates: d / dx = fx d / du
+    izy *= work_.fy;
+  }
+  else
+  {
+    izx.release();
+    izy.release();
+  }
   if (!desired)
     depth_missing_ = missing;
 }

@@ -59,6 +59,7 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+#include <type_traits>
 
 namespace hbvs
 {
@@ -131,6 +132,7 @@ public:
   const std::vector<cv::Rect>& cells() const override { return cells_; }
 
   void loadDesired(const cv::Mat& image) override;
+  bool depthGradient() const override { return M::kFlow; }
 
   void restart() override
   {

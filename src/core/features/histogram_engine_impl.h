@@ -279,51 +279,61 @@ double HistogramFeature<M>::cell(int k, const double* pstar, double wstar, doubl
       pad[a * np2 + b] = gcoef[ax1_(a - 1) * n2 + (M::kJoint ? ax2_(b - 1) : 0)];
   const double* g = pad;
   const double iz = 1.0 / params_.depth;
-  for (int r = rc.y; r < rc.y + rc.height; ++r)
-  {
-    RowSums rs;
-    const float* vr = vals_.ptr<float>(r);
-    const DepthRow zr(iz_, izx_, izy_, r);  // Feature::setDepth
-    for (int c = rc.x; c < rc.x + rc.width; ++c)
+  // the rows, with the constant depth or each pixel's own (Feature::setDepth), each its own loop
+  const auto rows = [&](auto per_pixel) {
+    constexpr bool kDepth = decltype(per_pixel)::value;
+    const double* xs = xs_.data();  // (held here: the pixel loop's stores cannot move it)
+    for (int r = rc.y; r < rc.y + rc.height; ++r)
     {
-      const double w = vr[3 * c + 2];
-      if (!(w > 0.0))
-        continue;
-      const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
-      Coef d1, d2, dw;
-      model_.coef(r, c, d1, d2, dw);
-      const SplineWeights s1 = splineWeights(v1);
-      double alpha1 = 0, alpha2 = 0, beta = 0;
-      if constexpr (M::kJoint)
+      RowSums rs;
+      const float* vr = vals_.ptr<float>(r);
+      const DepthRow zr(iz_, izx_, izy_, r);
+      for (int c = rc.x; c < rc.x + rc.width; ++c)
       {
-        // alpha1 = s1.dw' G s2.w, alpha2 = s1.w' G s2.dw, beta = s1.w' G s2.w over the 3x3 bins G
-        const SplineWeights s2 = splineWeights(v2);
-        const double* q = g + (s1.i0 + 1) * np2 + (s2.i0 + 1);
-        for (int a = 0; a < 3; ++a, q += np2)
+        const double w = vr[3 * c + 2];
+        if (!(w > 0.0))
+          continue;
+        const double v1 = vr[3 * c], v2 = vr[3 * c + 1];
+        Coef d1, d2, dw;
+        model_.coef(r, c, d1, d2, dw);
+        const SplineWeights s1 = splineWeights(v1);
+        double alpha1 = 0, alpha2 = 0, beta = 0;
+        if constexpr (M::kJoint)
         {
-          const double tw = q[0] * s2.w[0] + q[1] * s2.w[1] + q[2] * s2.w[2];
-          const double td = q[0] * s2.dw[0] + q[1] * s2.dw[1] + q[2] * s2.dw[2];
-          alpha1 += s1.dw[a] * tw;
-          beta += s1.w[a] * tw;
-          alpha2 += s1.w[a] * td;
+          // alpha1 = s1.dw' G s2.w, alpha2 = s1.w' G s2.dw, beta = s1.w' G s2.w over the 3x3 bins G
+          const SplineWeights s2 = splineWeights(v2);
+          const double* q = g + (s1.i0 + 1) * np2 + (s2.i0 + 1);
+          for (int a = 0; a < 3; ++a, q += np2)
+          {
+            const double tw = q[0] * s2.w[0] + q[1] * s2.w[1] + q[2] * s2.w[2];
+            const double td = q[0] * s2.dw[0] + q[1] * s2.dw[1] + q[2] * s2.dw[2];
+            alpha1 += s1.dw[a] * tw;
+            beta += s1.w[a] * tw;
+            alpha2 += s1.w[a] * td;
+          }
         }
+        else
+        {
+          const double* q = g + (s1.i0 + 1);
+          const double g0 = q[0], g1 = q[1], g2 = q[2];
+          alpha1 = g0 * s1.dw[0] + g1 * s1.dw[1] + g2 * s1.dw[2];
+          if constexpr (M::kWeighted)
+            beta = g0 * s1.w[0] + g1 * s1.w[1] + g2 * s1.w[2];
+        }
+        double izp[3];
+        addPixelTerm<M, kDepth>(rs, alpha1 * w, alpha2 * w, beta - gamma, d1, d2, dw, xs[c],
+                                kDepth ? zr.template at<M::kFlow>(c, izp) : nullptr);
       }
+      if (kDepth)
+        rs.foldDepth(ys_[r], L);
       else
-      {
-        const double* q = g + (s1.i0 + 1);
-        const double g0 = q[0], g1 = q[1], g2 = q[2];
-        alpha1 = g0 * s1.dw[0] + g1 * s1.dw[1] + g2 * s1.dw[2];
-        if constexpr (M::kWeighted)
-          beta = g0 * s1.w[0] + g1 * s1.w[1] + g2 * s1.w[2];
-      }
-      double izp[3];
-      addPixelTerm<M>(rs, alpha1 * w, alpha2 * w, beta - gamma, d1, d2, dw, xs_[c], zr.at(c, izp));
+        rs.fold(ys_[r], iz, L);
     }
-    if (zr)
-      rs.foldDepth(ys_[r], L);
-    else
-      rs.fold(ys_[r], iz, L);
-  }
+  };
+  if (iz_.empty())
+    rows(std::false_type());
+  else
+    rows(std::true_type());
   L /= rest_ ? static_cast<double>(rc.area()) : W;
   if (params_.esm)
   {
@@ -376,7 +386,7 @@ void HistogramFeature<M>::binJacobian(const cv::Rect& rc, const double* p, doubl
       const SplineWeights s1 = splineWeights(v1);
       const double x = xs_[c];
       double izp[3];
-      const double* pz = zr.at(c, izp);
+      const double* pz = zr.template at<M::kFlow>(c, izp);
       auto add = [&](int bin, double a1, double a2, double b) {
         // per-pixel derivative of w phi(v - i)
         addPixelTerm<M>(rows_[bin], a1, a2, b, d1, d2, dw, x, pz);

@@ -97,26 +97,35 @@ struct DepthRow
     if (!z.empty())
     {
       iz = z.ptr<float>(r);
-      izx = zx.ptr<float>(r);
-      izy = zy.ptr<float>(r);
+      if (!zx.empty())  // Feature::depthGradient
+      {
+        izx = zx.ptr<float>(r);
+        izy = zy.ptr<float>(r);
+      }
     }
   }
   explicit operator bool() const { return iz != nullptr; }
-  /// Pixel c's [iz, izx, izy] in `buf` (addPixelTerm's), or nullptr without a depth.
+  /// Pixel c's [iz, izx, izy] in `buf` (addPixelTerm's), or nullptr without a depth; `kFlow` false:
+  /// iz only (the derivatives enter the flow terms alone).
+  template <bool kFlow = true>
   const double* at(int c, double* buf) const
   {
     if (!iz)
       return nullptr;
     buf[0] = iz[c];
-    buf[1] = izx[c];
-    buf[2] = izy[c];
+    if (kFlow)
+    {
+      buf[1] = izx[c];
+      buf[2] = izy[c];
+    }
     return buf;
   }
 };
 
 /// `iz`: the pixel's inverse depth and its derivatives across the image [iz, izx, izy]
 /// (Feature::setDepth), or nullptr for the constant depth.
-template <class M>
+/// `kDepth`: whether `iz` may be set (false: the constant depth's loop, with no per-pixel test).
+template <class M, bool kDepth = true>
 inline void addPixelTerm(RowSums& rs, double a1, double a2, double b, const Coef& d1, const Coef& d2, const Coef& dw,
                          double x, const double* iz = nullptr)
 {
@@ -134,7 +143,7 @@ inline void addPixelTerm(RowSums& rs, double a1, double a2, double b, const Coef
     t.b += b * dw.b;
   }
   rs.add(t, x);
-  if (iz)
+  if (kDepth && iz)
     rs.addDepth(t, x, iz[0]);
   if constexpr (M::kFlow)
   {
@@ -150,7 +159,7 @@ inline void addPixelTerm(RowSums& rs, double a1, double a2, double b, const Coef
       t.c4 += a2 * d2.c4;
     }
     rs.addFlow(t, x);
-    if (iz)
+    if (kDepth && iz)
       rs.addFlowDepth(t, x, iz[0], iz[1], iz[2]);
   }
 }

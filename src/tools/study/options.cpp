@@ -342,13 +342,13 @@ const std::vector<Spec>& table()
        integer(&Options::verdict_frames)},
       {"--interaction-depth", "constant|desired|current",
        "the depth in the interaction matrix: --depth everywhere (the paper's), or per pixel the\n"
-       "renderer's depth image of the desired pose, or of every frame (an RGB-D camera's; the scene's\n"
-       "background falls back to --depth) (FeatureParams::interaction_depth) (constant)",
+       "renderer's depth image of the desired pose, or of every frame (an RGB-D camera's; a pixel without\n"
+       "a reading takes its neighbours') (FeatureParams::interaction_depth) (constant)",
        choice("constant,desired,current", [](Options& o, const std::string& v) { o.interaction_depth = v; })},
       {"--feature-depth", "M",
        "the feature's constant depth (FeatureParams::depth: eq. 22's Z, the witness's plane, the fallback\n"
-       "of a missing reading) when it is not the scene's distance --depth, e.g. a depth set 30 % off\n"
-       "(0: --depth) (0)",
+       "of a depth image without a reading) when it is not the scene's distance --depth, e.g. a depth\n"
+       "set 30 % off (0: --depth) (0)",
        real(&Options::feature_depth)},
       {"--depth-camera", "NOISE,HOLES",
        "the RGB-D camera's depth images with --interaction-depth desired|current: Gaussian noise of\n"
