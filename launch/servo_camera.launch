@@ -7,7 +7,7 @@
        roslaunch hbvs servo_camera.launch camera:=/my_cam robot:=gantry output_frame:=base_link
      An RGB-D camera: its depth registered to the colour camera (32FC1 [m] or 16UC1 [mm]) gives every
      pixel its depth in the interaction matrix, e.g. a RealSense (rs_camera.launch align_depth:=true):
-       roslaunch hbvs servo_camera.launch camera:=/camera image:=color/image_raw interaction_depth:=current
+       roslaunch hbvs servo_camera.launch camera:=/camera image:=color/image_raw interaction_depth:=desired
                  depth_registered:=aligned_depth_to_color
      (openni2 / freenect: depth_registered:=depth_registered, their default). The desired image then
      takes its depth from the camera (~set_desired_image with an empty image) or from goal_depth.png beside
