@@ -412,11 +412,6 @@ void Feature::setDepth(const cv::Mat& depth, bool desired)
     izx *= work_.fx;            // ... in normalised coordinates: d / dx = fx d / du
     izy *= work_.fy;
   }
-  else
-  {
-    izx.release();
-    izy.release();
-  }
   if (!desired)
     depth_missing_ = missing;
 }

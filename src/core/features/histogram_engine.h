@@ -58,8 +58,8 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
-#include <vector>
 #include <type_traits>
+#include <vector>
 
 namespace hbvs
 {

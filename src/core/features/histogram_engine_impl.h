@@ -282,7 +282,6 @@ double HistogramFeature<M>::cell(int k, const double* pstar, double wstar, doubl
   // the rows, with the constant depth or each pixel's own (Feature::setDepth), each its own loop
   const auto rows = [&](auto per_pixel) {
     constexpr bool kDepth = decltype(per_pixel)::value;
-    const double* xs = xs_.data();  // (held here: the pixel loop's stores cannot move it)
     for (int r = rc.y; r < rc.y + rc.height; ++r)
     {
       RowSums rs;
@@ -321,10 +320,10 @@ double HistogramFeature<M>::cell(int k, const double* pstar, double wstar, doubl
             beta = g0 * s1.w[0] + g1 * s1.w[1] + g2 * s1.w[2];
         }
         double izp[3];
-        addPixelTerm<M, kDepth>(rs, alpha1 * w, alpha2 * w, beta - gamma, d1, d2, dw, xs[c],
+        addPixelTerm<M, kDepth>(rs, alpha1 * w, alpha2 * w, beta - gamma, d1, d2, dw, xs_[c],
                                 kDepth ? zr.template at<M::kFlow>(c, izp) : nullptr);
       }
-      if (kDepth)
+      if constexpr (kDepth)
         rs.foldDepth(ys_[r], L);
       else
         rs.fold(ys_[r], iz, L);

@@ -106,8 +106,8 @@ struct DepthRow
   }
   explicit operator bool() const { return iz != nullptr; }
   /// Pixel c's [iz, izx, izy] in `buf` (addPixelTerm's), or nullptr without a depth; `kFlow` false:
-  /// iz only (the derivatives enter the flow terms alone).
-  template <bool kFlow = true>
+  /// iz only (the derivatives enter the flow terms alone, and only Feature::depthGradient's have them).
+  template <bool kFlow>
   const double* at(int c, double* buf) const
   {
     if (!iz)
