@@ -23,6 +23,14 @@ near_step_switch: 0.01   # [0, 1]: ... or once the cost, below this x its first 
                          # without falling by a tenth) where that step says at most near_linear / near_angular: under
                          # dim light the 8-bit camera's floor of the cost lies above near_switch, and the cell terms
                          # jitter about the goal (docs/results.md "the near switch where the cost stopped falling"); 0: off
+saturation_damping: true # a command beyond max_linear / max_angular is fitted into them by raising the damping
+                         # (the step the model says goes farthest within the limits), not scaled down (false,
+                         # the paper's): far from the goal the long step's direction flips frame to frame
+                         # (docs/ablations/command-smoothness.md)
+model_memory: 0.75       # [0, 1): while the limits bind, the law's model (H, g) is averaged over the frames,
+                         # this frame's weight 1 - m (1 - 1 / excess), excess the factor by which the last step's
+                         # command exceeded the limits: the histogram costs ripple at the millimetres a frame
+                         # moves far from the goal (docs/ablations/command-smoothness.md); 0: this frame's alone
 mu_min: 0.0001
 mu_max: 1.0
 mu_decrease: 0.7

@@ -48,6 +48,22 @@ struct ControlParams
   /// its parts, keeps the translation that compensates the turn. 0 (default): none, the paper's law.
   /// Range [0, pi]. Each feature's measured value: config/features/<feature>.yaml (30 deg for hs).
   double trust_angular = 0.0;
+  /// The saturation as the step's trust region: when the Levenberg-Marquardt step's command exceeds
+  /// max_linear or max_angular, the damping rises instead, mu diag(H) + nu S with S the limits' metric
+  /// (each part in units of its limit), nu the least that fits the command within both limits: the step that
+  /// the linear model says goes farthest within the limits, not the long step scaled down. Far from the goal
+  /// the long step is dominated by H's weak directions, and their noise flips its direction from frame to
+  /// frame (docs/ablations/command-smoothness.md). false: scaled, direction kept (the paper's law).
+  bool saturation_damping = false;
+  /// While the limits bind (the last frame's step asked for a command beyond max_linear or max_angular),
+  /// the law's Gauss-Newton model (H, g) is an average over the frames: the last average's weight is this,
+  /// this frame's 1 - this. Far from the goal the histogram costs ripple at the scale of the few millimetres
+  /// the camera moves in a frame, and the single frame's gradient, amplified along H's weak directions,
+  /// with them; there the command's length is the limits', so the average's lag costs no stability. Within
+  /// the limits (near the goal, or without limits) this frame's model alone: there a lagging model is a
+  /// lagging loop (the default study without limits loses 25 points of its largest step with the average
+  /// always on). Range [0, 1); 0: this frame's model alone (the paper's).
+  double model_memory = 0.0;
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
   /// frame's, the twist comes from the per-bin residual with the desired image's matrix
   /// (FeatureResult::H_near, g_near; FeatureParams::near_bins, the default); back to the
@@ -84,11 +100,15 @@ struct ControlParams
 
 /// v = -lambda (H + mu diag(H))^-1 g on the DoF of the mask (the others are exactly 0), with
 /// H = L^T L and g = L^T e, the step (H + mu diag(H))^-1 g first scaled as a whole into
-/// trust_angular. Saturation scales the linear and the angular parts so their norms stay within the
-/// limits, keeping each part's direction. Returns zero when g is zero or the
-/// reduced system is singular (no information along some servoed DoF) -- never NaN.
+/// trust_angular. A command beyond the limits is fitted into them by damping (saturation_damping) or
+/// scaled: the linear and the angular parts so their norms stay within the limits, keeping each part's
+/// direction. Returns zero when g is zero or the reduced system is singular (no information along some
+/// servoed DoF) -- never NaN.
 /// @param[out] solved false when the system was singular or the input non-finite.
-Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved = nullptr);
+/// @param[out] excess the factor by which the step's command exceeded the limits before it was fitted
+///             or scaled (the larger of the two parts' norm / limit; 1 when within them or without limits).
+Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved = nullptr,
+                      double* excess = nullptr);
 
 /// Saturates a twist as computeVelocity does.
 Twist saturate(const Twist& v, double max_linear, double max_angular);

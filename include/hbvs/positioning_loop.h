@@ -65,7 +65,8 @@ private:
 /// The paper's literal law (eq. 15 as section V-A runs it), for reproductions: disjoint cells
 /// (cell_overlap 0), the hue as HSV gives it (hs_synth_hue_origin 0 and no hue fade, hs_dark and hs_synth_dark 0, no rest bin for hs), no regrid after a stall, one blur for every feature (blur_scale 1), the cells' Matusita distances
 /// rho as the error (hellinger false), the current image's interaction matrix, mu fixed, no trust
-/// region of the step (trust_angular 0), no near-goal switch. Everything else (gain, mu, bins, grid,
+/// region of the step (trust_angular 0), the command scaled into the saturation (saturation_damping false),
+/// this frame's model alone (model_memory 0), no near-goal switch. Everything else (gain, mu, bins, grid,
 /// blur, saturation) stays as set.
 void usePaperLaw(FeatureParams& feature, ControlParams& control);
 
@@ -148,5 +149,11 @@ private:
   bool resting_ = false;   // a verdict held with the twist settled: zero twist from then on (LoopStep::polishing)
   int near_frames_ = 0;     // frames of step_ring_ (refinement)
   Vector6 step_ring_[10];  // the law's last undamped Gauss-Newton steps (kRefineFrames)
+  // ControlParams::model_memory: the law's averaged model, whether it is of the per-bin terms, and the
+  // factor by which the last frame's step exceeded the limits (1: within them, this frame's model alone)
+  Matrix6 H_model_ = Matrix6::Zero();
+  Vector6 g_model_ = Vector6::Zero();
+  bool model_near_ = false;
+  double excess_ = 1.0;
 };
 }  // namespace hbvs

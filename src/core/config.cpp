@@ -202,6 +202,8 @@ void readControl(const Reader& r, ControlParams& c)
   r.number("max_linear", c.max_linear);
   r.number("max_angular", c.max_angular);
   r.number("trust_angular", c.trust_angular);
+  r.flag("saturation_damping", c.saturation_damping);
+  r.number("model_memory", c.model_memory);
   std::string damping;
   if (r.choice("damping", {"fixed", "adaptive"}, "fixed (the paper's law), adaptive", damping))
     c.damping.adaptive = damping == "adaptive";

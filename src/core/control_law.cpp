@@ -18,6 +18,9 @@ void ControlParams::validate() const
   requireRange("max_linear", max_linear, 0.0, 1e3, "m/s (0: no limit)");
   requireRange("max_angular", max_angular, 0.0, 1e3, "rad/s (0: no limit)");
   requireRange("trust_angular", trust_angular, 0.0, M_PI, "rad (0: no trust region)");
+  if (!(model_memory >= 0.0 && model_memory < 1.0))
+    throw std::invalid_argument("model_memory is " + std::to_string(model_memory) +
+                                ", must be in [0, 1) (0: this frame's model alone)");
   requireRange("near_switch", near_switch, 0.0, 1.0, "(0: the paper's law throughout)");
   requireRange("near_release", near_release, 1.0, 1e6, "(1: no hysteresis)");
   requireRange("near_linear", near_linear, 0.0, 10.0, "m (0: near_switch alone)");
@@ -107,14 +110,80 @@ bool reduced(const Matrix6& H, const Vector6& g, const DofMask& mask, MatR& Hr, 
   return Hr.allFinite() && gr.allFinite();
 }
 
+/// The larger of the command -lambda x's linear and angular norms over their limits (0 without limits).
+double commandExcess(const VecR& x, const int idx[6], int n, const ControlParams& p)
+{
+  double part[2] = {0.0, 0.0};
+  for (int i = 0; i < n; ++i)
+    part[idx[i] < 3 ? 0 : 1] += x[i] * x[i];
+  const double limit[2] = {p.max_linear, p.max_angular};
+  double e = 0.0;
+  for (int k = 0; k < 2; ++k)
+    if (limit[k] > 0.0)
+      e = std::max(e, p.lambda * std::sqrt(part[k]) / limit[k]);
+  return e;
+}
+
+/// ControlParams::saturation_damping: the step of (Hd + nu S) x = g, Hd the damped system, S the limits'
+/// metric (1 / limit^2 on each limited DoF, 0 on the others, scaled to Hd's mean diagonal), for the least
+/// nu whose command is within the limits (found to a factor 1 + 1e-6 by bisection on log nu: the
+/// command's S-norm falls as nu grows). `x` holds the undamped-by-nu step on entry.
+void fitByDamping(const MatR& Hd, const VecR& g, const int idx[6], int n, const ControlParams& p, VecR& x)
+{
+  VecR s(n);
+  double ssum = 0.0, hsum = 0.0;
+  for (int i = 0; i < n; ++i)
+  {
+    const double limit = idx[i] < 3 ? p.max_linear : p.max_angular;
+    s[i] = limit > 0.0 ? 1.0 / (limit * limit) : 0.0;
+    ssum += s[i];
+    hsum += Hd(i, i);
+  }
+  s *= hsum / ssum;  // ssum > 0: some limit is set
+  MatR A;
+  VecR y;
+  auto within = [&](double nu) {
+    A = Hd;
+    for (int i = 0; i < n; ++i)
+      A(i, i) += nu * s[i];
+    y = Eigen::LDLT<MatR>(A).solve(g);
+    return y.allFinite() && commandExcess(y, idx, n, p) <= 1.0;
+  };
+  double hi = 1e-6;
+  while (!within(hi))
+  {
+    if (hi > 1e12)
+    {
+      x.setZero();  // nothing fits: no information along the limited DoF (not reached with H > 0)
+      return;
+    }
+    hi *= 4.0;
+  }
+  VecR best = y;
+  double lo = hi / 4.0;
+  while (hi / lo > 1.0 + 1e-6)
+  {
+    const double mid = std::sqrt(lo * hi);
+    if (within(mid))
+    {
+      hi = mid;
+      best = y;
+    }
+    else
+      lo = mid;
+  }
+  x = best;
+}
 }  // namespace
 
-Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved)
+Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& params, bool* solved, double* excess)
 {
   params.validate();
   Twist v = Twist::Zero();
   if (solved)
     *solved = false;
+  if (excess)
+    *excess = 1.0;
   if (!H.allFinite() || !g.allFinite())
     return v;
   MatR Hr;
@@ -153,11 +222,16 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
     if (turn > params.trust_angular)
       x *= params.trust_angular / turn;
   }
+  const double over = commandExcess(x, idx, n, params);
+  if (excess)
+    *excess = std::max(1.0, over);
+  if (params.saturation_damping && over > 1.0)
+    fitByDamping(Hr, gr, idx, n, params, x);
   for (int i = 0; i < n; ++i)
     v[idx[i]] = -params.lambda * x[i];
   if (solved)
     *solved = true;
-  return saturate(v, params.max_linear, params.max_angular);
+  return saturate(v, params.max_linear, params.max_angular);  // fitted: a rounding's worth at most
 }
 void CommandLimits::validate() const
 {

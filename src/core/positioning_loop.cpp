@@ -76,6 +76,8 @@ void usePaperLaw(FeatureParams& feature, ControlParams& control)
   feature.desired_bins = false;
   control.damping.adaptive = false;
   control.trust_angular = 0.0;
+  control.saturation_damping = false;
+  control.model_memory = 0.0;
   control.near_switch = 0.0;
   control.near_linear = control.near_angular = 0.0;
 }
@@ -150,6 +152,7 @@ void PositioningLoop::restart()
   base_->restart();  // the robust weights' engagement starts over (FeatureParams::robust_engage)
   refined_ = regridded_ = resting_ = false;
   near_frames_ = 0;
+  excess_ = 1.0;
   monitor_.reset();
   damping_.reset(control_.mu);
   near_.reset();
@@ -217,8 +220,23 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
     step_.mu = law_.mu;
     step_.near = near_.update(result_);
     bool solved = false;
-    step_.law_v = computeVelocity(step_.near ? result_.H_near : result_.H, step_.near ? result_.g_near : result_.g,
-                                  law_, &solved);
+    const Matrix6& H = step_.near ? result_.H_near : result_.H;
+    const Vector6& g = step_.near ? result_.g_near : result_.g;
+    // ControlParams::model_memory: while the limits bind, the model is averaged over the frames (the
+    // same terms only: a switch of them, or of the grid, starts it over)
+    const double keep = excess_ > 1.0 ? control_.model_memory : 0.0;
+    if (keep > 0.0 && model_near_ == step_.near && H.allFinite() && g.allFinite())
+    {
+      H_model_ = keep * H_model_ + (1.0 - keep) * H;
+      g_model_ = keep * g_model_ + (1.0 - keep) * g;
+    }
+    else
+    {
+      H_model_ = H;
+      g_model_ = g;
+    }
+    model_near_ = step_.near;
+    step_.law_v = computeVelocity(H_model_, g_model_, law_, &solved, &excess_);
     step_.solved = (solved || result_.g.squaredNorm() == 0.0) && step_.law_v.allFinite();
     if (!step_.law_v.allFinite())
       step_.law_v.setZero();
@@ -252,6 +270,7 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
     damping_.reset(control_.mu);
     near_.reset();
     near_frames_ = 0;
+    excess_ = 1.0;
     step_.regridded = true;
     step_.outcome = ServoOutcome::Running;
     return step_;
@@ -287,6 +306,7 @@ const LoopStep& PositioningLoop::step(const cv::Mat& image, const cv::Mat& depth
       near_.rescale(ratio(scratch_.cost, result_.cost));
       stage_ = std::move(fine);
       active_ = stage_.get();
+      excess_ = 1.0;
       monitor_.restartWindow();
       step_.refined = true;
     }

@@ -75,6 +75,8 @@ inline ControlParams studyLaw(const std::string& type)
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * hbvs_test::kDeg;
   cp.trust_angular = ownTrust(type);
+  cp.saturation_damping = true;
+  cp.model_memory = 0.75;
   return cp;
 }
 

@@ -1,6 +1,8 @@
 // The command a robot is sent: the limits it accepts (CommandShaper), what a real robot does with
 // it in the simulator (VelocityResponse) and how smooth a run's commands were (SmoothnessMeter).
 #include "hbvs/control_law.h"
+#include "hbvs/config.h"
+#include "hbvs/positioning_loop.h"
 #include "hbvs/sim/simulation.h"
 #include "test_helpers.h"
 
@@ -263,4 +265,52 @@ TEST(CommandClosedLoop, ALateLaggingRobotWithLimitedCommandsStillReachesTheGoal)
   ASSERT_GT(r.velocities.size(), 2u);
   EXPECT_LE(r.velocities[0].head<3>().norm(), 0.5 * dt * (1 + 1e-9));  // from rest
   EXPECT_LE(r.velocities[0].tail<3>().norm(), 1.5 * dt * (1 + 1e-9));
+}
+
+// The positioning demo in process (the paper's start, 640x480, the node's law: config/servo.yaml and
+// config/tuning/, an exact robot): intensity and hs converge within 300 iterations to 0.2 mm / 0.02 deg,
+// and no component of the command reverses more than 4 times (between excursions beyond 10 % of the
+// saturation). The law that scales its long steps into the saturation from a single frame's model
+// (saturation_damping false, model_memory 0) reverses intensity's wz 28 times and hs's 8 there
+// (docs/ablations/command-smoothness.md).
+TEST(CommandClosedLoop, FarFromTheGoalTheCommandKeepsItsDirection)
+{
+  const Scene s = loadScene(HBVS_SOURCE_DIR "/config/scenes/gantry.yaml", hbvs_test::dataDir());
+  const CameraIntrinsics cam = CameraIntrinsics::fromFov(640, 480, 60.0);
+  const Pose desired = hbvs_test::desiredPose(0.8);
+  const Pose start = desired * poseFromXyzRpy(0.144, -0.177, 0.013, -28 * kDeg, -18 * kDeg, -2.4 * kDeg);
+  for (const char* type : {"intensity", "hs"})
+  {
+    int reversals[2] = {0, 0};
+    for (int law = 0; law < 2; ++law)
+    {
+      ServoSettings set = defaultSettings(hbvs_test::configDir(), type);
+      set.feature.depth = 0.8;
+      set.feature.blur_sigma = 6.0;
+      ASSERT_TRUE(set.control.saturation_damping) << "config/tuning/law.yaml";
+      ASSERT_GT(set.control.model_memory, 0.0);
+      if (law == 1)
+      {
+        set.control.saturation_damping = false;
+        set.control.model_memory = 0.0;
+      }
+      PositioningParams pp;
+      pp.max_iterations = 400;
+      pp.stop_when_settled = true;
+      pp.convergence = set.convergence;
+      const PositioningResult r = runPositioning(s, cam, set.feature, set.control, desired, start, pp);
+      reversals[law] = r.smoothness.maxReversals();
+      std::printf("[ %s ] %s: %s after %d iterations, %.4f mm %.5f deg, most reversals of a component %d\n", type,
+                  law == 0 ? "the node's law" : "scaled, one frame's model", toString(r.outcome), r.iterations,
+                  1e3 * r.final_error.translation, r.final_error.rotation / kDeg, reversals[law]);
+      if (law == 1)
+        continue;
+      EXPECT_EQ(r.outcome, ServoOutcome::Converged) << type << ": " << r.reason;
+      EXPECT_LE(r.iterations, 300) << type;
+      EXPECT_LE(r.final_error.translation, 0.2e-3) << type;
+      EXPECT_LE(r.final_error.rotation, 0.02 * kDeg) << type;
+      EXPECT_LE(reversals[0], 4) << type;
+    }
+    EXPECT_LT(reversals[0], reversals[1]) << type << ": the mechanism is what keeps the direction";
+  }
 }

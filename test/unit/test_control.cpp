@@ -8,6 +8,8 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <random>
+#include <stdexcept>
 
 using namespace hbvs;
 
@@ -89,6 +91,70 @@ TEST(ControlLaw, SaturationKeepsDirection)
   EXPECT_NEAR(v.head<3>().norm(), p.max_linear, 1e-12);
   EXPECT_NEAR(v.tail<3>().norm(), p.max_angular, 1e-12);
   EXPECT_NEAR(v.head<3>().normalized().dot(free.head<3>().normalized()), 1.0, 1e-12);
+}
+
+// ControlParams::saturation_damping: a step whose command exceeds the limits is fitted into them by
+// damping, not scaled. The command is within both limits with one of them reached, and the step is the
+// trust region's in the limits' metric S: no step of the same S-length decreases the law's linear model
+// q(d) = g.d + d.Hd.d / 2 (Hd = H + mu diag H, d = v / lambda) more -- neither the scaled command's
+// direction nor any other. Within the limits the step is the law's own.
+TEST(ControlLaw, SaturationDampingFitsTheStepTheModelPrefersWithinTheLimits)
+{
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01;
+  for (unsigned seed = 11; seed < 16; ++seed)
+  {
+    Matrix6 H;
+    Vector6 g;
+    randomSystem(H, g, seed);
+    ControlParams p;
+    p.lambda = 5.0;
+    p.mu = 0.1;
+    const Twist free = computeVelocity(H, g, p);
+    p.max_linear = 0.05 * free.head<3>().norm();
+    p.max_angular = 0.08 * free.tail<3>().norm();
+    const Twist scaled = computeVelocity(H, g, p);
+    p.saturation_damping = true;
+    double excess = 0.0;
+    const Twist fitted = computeVelocity(H, g, p, nullptr, &excess);
+    EXPECT_GT(excess, 10.0) << seed;
+    const double rl = fitted.head<3>().norm() / p.max_linear, ra = fitted.tail<3>().norm() / p.max_angular;
+    EXPECT_LE(std::max(rl, ra), 1.0 + 1e-9) << seed;
+    EXPECT_GE(std::max(rl, ra), 1.0 - 1e-5) << seed << ": a limit is reached";
+    Matrix6 Hd = H;
+    Hd.diagonal() *= 1.0 + p.mu;
+    Vector6 S;
+    S << Vector6::Constant(1.0).head<3>() / (p.max_linear * p.max_linear),
+        Vector6::Constant(1.0).tail<3>() / (p.max_angular * p.max_angular);
+    auto q = [&](const Twist& v) {
+      const Vector6 d = v / p.lambda;
+      return g.dot(d) + 0.5 * d.dot(Hd * d);
+    };
+    auto length = [&](const Twist& v) { return std::sqrt(v.dot(S.cwiseProduct(v))); };
+    const double r = length(fitted);
+    EXPECT_LT(q(fitted), q(scaled * (r / length(scaled))) - 1e-12 * std::abs(q(fitted))) << seed;
+    for (int k = 0; k < 200; ++k)
+    {
+      Twist other;
+      for (int i = 0; i < 6; ++i)
+        other[i] = n01(rng);
+      ASSERT_LE(q(fitted), q(other * (r / length(other))) + 1e-9 * std::abs(q(fitted))) << seed << ", " << k;
+    }
+    // within the limits: the law's own step; the paper's law scales
+    p.max_linear = 2.0 * free.head<3>().norm();
+    p.max_angular = 2.0 * free.tail<3>().norm();
+    EXPECT_EQ(computeVelocity(H, g, p, nullptr, &excess), free);
+    EXPECT_EQ(excess, 1.0);
+    FeatureParams fp;
+    ControlParams paper = p;
+    paper.model_memory = 0.75;
+    usePaperLaw(fp, paper);
+    EXPECT_FALSE(paper.saturation_damping);
+    EXPECT_EQ(paper.model_memory, 0.0);
+  }
+  ControlParams bad;
+  bad.model_memory = 1.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 
 // ControlParams::trust_angular: a step that turns more than the trust region is scaled as a whole

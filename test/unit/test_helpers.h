@@ -88,6 +88,8 @@ inline hbvs::ControlParams servoYamlLaw(const std::string& type)
   cp.near_linear = 2e-3;
   cp.near_angular = 0.5 * kDeg;
   cp.trust_angular = ownTrust(type);
+  cp.saturation_damping = true;  // config/tuning/law.yaml
+  cp.model_memory = 0.75;
   return cp;
 }
 }  // namespace hbvs_test

@@ -71,6 +71,8 @@ ServoSettings runSettings(const Options& o, const std::string& method)
   cp.near_step_switch = o.near_step_switch;
   cp.near_linear = o.near_linear;
   cp.near_angular = o.near_angular_deg * M_PI / 180.0;
+  cp.saturation_damping = o.saturation_damping;
+  cp.model_memory = o.model_memory;
   if (o.paper_law)
     usePaperLaw(fp, cp);
   ConvergenceParams& rule = s.convergence;

@@ -58,6 +58,8 @@ struct Options
   double near_release = 10.0;                               // ControlParams::near_release, as config/servo.yaml
   double near_step_switch = 0.01;                           // ControlParams::near_step_switch, as config/servo.yaml
   double near_linear = 0.002, near_angular_deg = 0.5;       // ControlParams::near_linear, near_angular, as config/servo.yaml
+  bool saturation_damping = true;                           // ControlParams::saturation_damping, as config/tuning/law.yaml
+  double model_memory = 0.75;                               // ControlParams::model_memory, as config/tuning/law.yaml
   int desired_frames = PositioningParams().desired_frames;  // as config/servo.yaml's desired_frames
   std::string trace;                                        // per-iteration trace of the first run
   int width = 200, height = 150;
