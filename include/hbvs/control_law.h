@@ -61,7 +61,7 @@ struct ControlParams
   /// the camera moves in a frame, and the single frame's gradient, amplified along H's weak directions,
   /// with them; there the command's length is the limits', so the average's lag costs no stability. Within
   /// the limits (near the goal, or without limits) this frame's model alone: there a lagging model is a
-  /// lagging loop (the default study without limits loses 25 points of its largest step with the average
+  /// lagging loop (the default study without limits loses 17-45 points of its largest step with the average
   /// always on). Range [0, 1); 0: this frame's model alone (the paper's).
   double model_memory = 0.0;
   /// Near-goal law (NearGoalSwitch): once the cost has fallen below this fraction of the first
