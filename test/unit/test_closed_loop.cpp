@@ -51,8 +51,9 @@ INSTANTIATE_TEST_SUITE_P(AllFeatures, ClosedLoop,
 // 160x120, the adaptive damping and the per-bin law near the goal): with the feature's
 // overlapping cells (cell_overlap -1: 0.5, 0.25 for hs_synth) intensity, hs_synth (with its hue fade and dark
 // weights), hs and hog reach the goal within 300 iterations; with the paper's disjoint cells
-// intensity and hog stall 185-245 mm away and hs_synth is still 11 mm away after 300 iterations
-// (docs/results.md).
+// intensity (240 mm away after 300 iterations) and hog do not. hs (245 iterations) and, since the
+// saturation is the step's trust region (docs/ablations/command-smoothness.md), hs_synth (279; the
+// scaled law left it 11 mm away) converge with disjoint cells too.
 
 class PaperStart : public ::testing::TestWithParam<std::string>
 {
@@ -86,7 +87,7 @@ TEST_P(PaperStart, OverlappingCellsConvergeWithin300Iterations)
   EXPECT_EQ(r[1].outcome, ServoOutcome::Converged) << r[1].reason;
   EXPECT_LE(r[1].final_error.translation, 0.2e-3);
   EXPECT_LE(r[1].final_error.rotation, 0.02 * kDeg);
-  if (t != "hs")  // hs also converges with disjoint cells (in 245 iterations)
+  if (t != "hs" && t != "hs_synth")  // they converge with disjoint cells too (245, 279 iterations)
   {
     EXPECT_NE(r[0].outcome, ServoOutcome::Converged);
   }

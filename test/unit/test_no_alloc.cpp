@@ -64,6 +64,10 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     f->setDesired(desired);
     FeatureResult res;
     ControlParams cp;
+    // limits far below the step: the trust region's fit by damping runs every frame
+    cp.max_linear = 1e-5;
+    cp.max_angular = 1e-5;
+    cp.saturation_damping = true;
     ConvergenceMonitor monitor;
     GoalWitness witness(cam, p.depth);  // the verdict's, asked every frame here
     witness.setDesired(desired);
@@ -74,8 +78,10 @@ TEST(NoAllocation, WarmServoIterationDoesNotAllocate)
     for (int k = 0; k < 12; ++k)  // more than the monitor's window
     {
       f->compute(current, res);
-      const Twist v = computeVelocity(res.H, res.g, cp);
+      double excess = 0.0;
+      const Twist v = computeVelocity(res.H, res.g, cp, nullptr, &excess);
       ASSERT_TRUE(v.allFinite());
+      ASSERT_GT(excess, 1.0) << "the fit must run";
       const bool seen = witness.estimate(current, cp.dof_mask, offset);
       ASSERT_NE(monitor.update(Twist::Zero(), 1.0, 1.0, &offset, seen), ServoOutcome::Converged) << "1.4 cm away";
     }
