@@ -212,6 +212,11 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
   VecR x = ldlt.solve(gr);
   if (!x.allFinite())
     return v;
+  const double over = commandExcess(x, idx, n, params);
+  if (excess)
+    *excess = std::max(1.0, over);
+  if (params.saturation_damping && over > 1.0)
+    fitByDamping(Hr, gr, idx, n, params, x);
   if (params.trust_angular > 0.0)
   {
     // the trust region: the whole step scaled, so that its translation still compensates its turn
@@ -222,11 +227,6 @@ Twist computeVelocity(const Matrix6& H, const Vector6& g, const ControlParams& p
     if (turn > params.trust_angular)
       x *= params.trust_angular / turn;
   }
-  const double over = commandExcess(x, idx, n, params);
-  if (excess)
-    *excess = std::max(1.0, over);
-  if (params.saturation_damping && over > 1.0)
-    fitByDamping(Hr, gr, idx, n, params, x);
   for (int i = 0; i < n; ++i)
     v[idx[i]] = -params.lambda * x[i];
   if (solved)

@@ -97,7 +97,8 @@ TEST(ControlLaw, SaturationKeepsDirection)
 // damping, not scaled. The command is within both limits with one of them reached, and the step is the
 // trust region's in the limits' metric S: no step of the same S-length decreases the law's linear model
 // q(d) = g.d + d.Hd.d / 2 (Hd = H + mu diag H, d = v / lambda) more -- neither the scaled command's
-// direction nor any other. Within the limits the step is the law's own.
+// direction nor any other. trust_angular still bounds the fitted step's turn. Within the limits the step
+// is the law's own.
 TEST(ControlLaw, SaturationDampingFitsTheStepTheModelPrefersWithinTheLimits)
 {
   std::mt19937 rng(7);
@@ -140,6 +141,10 @@ TEST(ControlLaw, SaturationDampingFitsTheStepTheModelPrefersWithinTheLimits)
         other[i] = n01(rng);
       ASSERT_LE(q(fitted), q(other * (r / length(other))) + 1e-9 * std::abs(q(fitted))) << seed << ", " << k;
     }
+    // a trust region on the turn tighter than the limits still holds after the fit
+    ControlParams tight = p;
+    tight.trust_angular = 0.5 * fitted.tail<3>().norm() / p.lambda;
+    EXPECT_NEAR(computeVelocity(H, g, tight).tail<3>().norm() / p.lambda, tight.trust_angular, 1e-12) << seed;
     // within the limits: the law's own step; the paper's law scales
     p.max_linear = 2.0 * free.head<3>().norm();
     p.max_angular = 2.0 * free.tail<3>().norm();
