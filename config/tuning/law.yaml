@@ -27,10 +27,10 @@ saturation_damping: true # a command beyond max_linear / max_angular is fitted i
                          # (the step the model says goes farthest within the limits), not scaled down (false,
                          # the paper's): far from the goal the long step's direction flips frame to frame
                          # (docs/ablations/command-smoothness.md)
-model_memory: 0.75       # [0, 1): while the limits bind, the law's model (H, g) is averaged over the frames,
-                         # this frame's weight 1 - m (1 - 1 / excess), excess the factor by which the last step's
-                         # command exceeded the limits: the histogram costs ripple at the millimetres a frame
-                         # moves far from the goal (docs/ablations/command-smoothness.md); 0: this frame's alone
+model_memory: 0.75       # [0, 1): while the limits bind (the last frame's step asked for more than them), the law's
+                         # model (H, g) is averaged over the frames, this frame's weight 1 - m: the histogram costs
+                         # ripple at the millimetres a frame moves far from the goal; within the limits this
+                         # frame's alone (docs/ablations/command-smoothness.md); 0: this frame's alone always
 mu_min: 0.0001
 mu_max: 1.0
 mu_decrease: 0.7

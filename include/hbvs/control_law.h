@@ -102,8 +102,8 @@ struct ControlParams
 /// H = L^T L and g = L^T e. A step whose command is beyond the limits is first fitted into them by
 /// damping (saturation_damping); the step is then scaled as a whole into trust_angular; a command
 /// still beyond the limits is scaled: the linear and the angular parts so their norms stay within the
-/// limits, keeping each part's direction. Returns zero when g is zero or the reduced system is singular (no information along some
-/// servoed DoF) -- never NaN.
+/// limits, keeping each part's direction. Returns zero when g is zero or the reduced system is singular
+/// (no information along some servoed DoF) -- never NaN.
 /// @param[out] solved false when the system was singular or the input non-finite.
 /// @param[out] excess the factor by which the step's command exceeded the limits before it was fitted
 ///             or scaled (the larger of the two parts' norm / limit; 1 when within them or without limits).

@@ -127,7 +127,7 @@ double commandExcess(const VecR& x, const int idx[6], int n, const ControlParams
 /// ControlParams::saturation_damping: the step of (Hd + nu S) x = g, Hd the damped system, S the limits'
 /// metric (1 / limit^2 on each limited DoF, 0 on the others, scaled to Hd's mean diagonal), for the least
 /// nu whose command is within the limits (found to a factor 1 + 1e-6 by bisection on log nu: the
-/// command's S-norm falls as nu grows). `x` holds the undamped-by-nu step on entry.
+/// command's S-norm falls as nu grows), into `x`.
 void fitByDamping(const MatR& Hd, const VecR& g, const int idx[6], int n, const ControlParams& p, VecR& x)
 {
   VecR s(n);
